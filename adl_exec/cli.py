@@ -1,0 +1,161 @@
+"""The ``adl-exec`` command: run a task, validate files, list skills, show a tree.
+
+Exit codes: 0 success, 1 task failure, 2 bad input (never a traceback), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from adl_exec.errors import SpecError, SpecErrors
+from adl_exec.registry import SkillRegistry, signature
+from adl_exec.triggers import NoTaskMatch, default_trees_dir, discover_tasks, match_task
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="adl-exec", description="behaviour-tree task executive")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    run = sub.add_parser("run", help="run the task a command names")
+    run.add_argument("text", help='a command ("open the door"), a task name or a tree file')
+    run.add_argument("--world", help="world file (default: the tree's world)")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--gui", action="store_true")
+    run.add_argument("--out", help="output directory (default: runs/<task>-<time>-seed<N>)")
+    run.add_argument("--json", action="store_true", help="print the summary JSON last")
+    run.add_argument("--trees", help="folder of task trees")
+    run.add_argument("--sim-limit", type=float, default=300.0, help="task sim-time limit, s")
+    run.add_argument("--wall-limit", type=float, default=600.0, help="task wall-time limit, s")
+    val = sub.add_parser("validate", help="validate tree, domain, world or subtree files")
+    val.add_argument("files", nargs="+")
+    sub.add_parser("skills", help="list registered skills")
+    tree = sub.add_parser("tree", help="show the behaviour tree of a task file")
+    tree.add_argument("file")
+    tree.add_argument("--dot", help="write Graphviz DOT here")
+    tree.add_argument("--svg", help="write an SVG here (needs graphviz 'dot')")
+    return ap
+
+
+def cmd_validate(files: list[str], registry: SkillRegistry) -> int:
+    from adl_exec.schema import detect_kind, load_domain, load_subtree, load_task, load_world
+    from adl_exec.yamlpos import load_yaml
+    bad = False
+    for f in files:
+        try:
+            kind = detect_kind(load_yaml(f).data)
+            if kind == "tree":
+                load_task(f, registry)
+            elif kind == "domain":
+                load_domain(f, registry)
+            elif kind == "world":
+                load_world(f)
+            elif kind == "subtree":
+                load_subtree(f, registry)
+            else:
+                raise SpecErrors([SpecError(f, 1, 1, "a file of unknown kind", "top-level keys "
+                                            "task/tree, domain/actions, world/backend or subtree")])
+            print(f"ok: {f} ({kind})")
+        except SpecErrors as exc:
+            bad = True
+            print(str(exc), file=sys.stderr)
+    return 2 if bad else 0
+
+
+def cmd_skills(registry: SkillRegistry) -> int:
+    for name in registry.names():
+        cls = registry.get(name)
+        assert cls is not None
+        print(signature(cls))
+    for p in registry.problems:
+        print(str(p))
+    if not registry.names():
+        print("no skills registered")
+    return 0
+
+
+def _build_offline(file: str, registry: SkillRegistry):
+    from adl_exec.builder import build
+    from adl_exec.schema import load_task
+    from adl_exec.skill import SkillContext
+    from adl_exec.skillcall import Runtime
+    spec = load_task(file, registry)
+    return build(spec.root, Runtime(registry, SkillContext(backend=None), spec.domain))
+
+
+def cmd_tree(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    import py_trees
+    root = _build_offline(args.file, registry)
+    print(py_trees.display.unicode_tree(root))
+    if args.dot or args.svg:
+        try:
+            graph = py_trees.display.dot_tree(root)
+        except ImportError:
+            print("error: DOT output needs pydot (pip install pydot)", file=sys.stderr)
+            return 2
+        if args.dot:
+            Path(args.dot).write_text(graph.to_string())
+            print(f"wrote {args.dot}")
+        if args.svg:
+            if shutil.which("dot") is None:
+                print("error: SVG output needs graphviz's 'dot' on PATH; use --dot and render it "
+                      "elsewhere", file=sys.stderr)
+                return 2
+            subprocess.run(["dot", "-Tsvg", "-o", args.svg], input=graph.to_string(), text=True,
+                           check=True)
+            print(f"wrote {args.svg}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    from adl_exec.runner import run_task
+    tasks = discover_tasks(args.trees or default_trees_dir())
+    entry = match_task(args.text, tasks)
+    summary = run_task(entry.path, world_path=args.world, seed=args.seed, out_dir=args.out,
+                       gui=args.gui, registry=registry, sim_limit=args.sim_limit,
+                       wall_limit=args.wall_limit)
+    if args.json:
+        print(json.dumps(summary, default=str))
+    if summary.get("interrupted"):
+        return 130
+    return 0 if summary["success"] else 1
+
+
+def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -> int:
+    """Entry point; every bad input ends as a message and exit code 2, never a traceback."""
+    args = _parser().parse_args(argv)
+    try:
+        registry = registry or SkillRegistry()
+        if args.cmd == "validate":
+            return cmd_validate(args.files, registry)
+        if args.cmd == "skills":
+            return cmd_skills(registry)
+        if args.cmd == "tree":
+            return cmd_tree(args, registry)
+        return cmd_run(args, registry)
+    except SpecErrors as exc:
+        print(str(exc), file=sys.stderr)
+        return 2
+    except NoTaskMatch as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (LookupError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if os.environ.get("ADL_EXEC_DEBUG"):
+            raise
+        print(f"error: internal error: {type(exc).__name__}: {exc} "
+              "(set ADL_EXEC_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

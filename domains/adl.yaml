@@ -1,0 +1,51 @@
+# PDDL-style actions for assistive manipulation, shared by all trees.
+# Each action: symbolic preconditions (pre) -> computed checks that call skills and bind their
+# outputs (checks) -> the body (run) -> effects verified by sensor skills (verify) -> effects.
+domain: adl
+predicates:
+  Empty: {params: [gripper]}
+  At: {params: [gripper, pose]}
+  In: {params: [obj, gripper], sensor: graspHeld}
+  Turned: {params: [handle], sensor: handleTurned}
+  DoorOpen: {params: [door], sensor: doorOpened}
+actions:
+  grasp:
+    params: [obj, gripper, p1, p2, traj]
+    pre: [Empty(gripper), At(gripper, p1)]
+    checks: [isGraspPossible(p2, obj), isMotionPossible(traj, p1, p2)]
+    run: [openGripper(gripper), execute(traj), closeGripper(gripper)]
+    verify: [In(obj, gripper)]
+    effects: [In(obj, gripper), not Empty(gripper), At(gripper, p2), not At(gripper, p1)]
+  turn:
+    params: [obj, gripper, p1, p2, traj, angle]
+    pre: [In(obj, gripper), At(gripper, p1)]
+    checks: [isTurnPossible(traj, p2, obj, p1, angle)]
+    run: [execute(traj)]
+    verify: [In(obj, gripper), Turned(obj)]
+    effects: [Turned(obj), At(gripper, p2), not At(gripper, p1)]
+  pull:
+    params: [door, obj, gripper, p1, p2, traj, angle]
+    pre: [In(obj, gripper), Turned(obj), At(gripper, p1)]
+    checks: [isPullPossible(traj, p2, door, p1, angle)]
+    run: [execute(traj)]
+    verify: [In(obj, gripper), DoorOpen(door)]
+    effects: [DoorOpen(door), At(gripper, p2), not At(gripper, p1)]
+  returnHandle:
+    params: [obj, gripper, p1, p2, traj]
+    pre: [In(obj, gripper), Turned(obj), At(gripper, p1)]
+    checks: [isReturnHandlePossible(traj, p2, p1)]
+    run: [execute(traj)]
+    verify: [In(obj, gripper)]
+    effects: [not Turned(obj), At(gripper, p2), not At(gripper, p1)]
+  release:
+    params: [obj, gripper, p1, p2, traj]
+    pre: [In(obj, gripper), At(gripper, p1)]
+    checks: [isRetreatPossible(traj, p2, p1, 0.10)]
+    run: [openGripper(gripper), execute(traj)]
+    effects: [not In(obj, gripper), Empty(gripper), At(gripper, p2), not At(gripper, p1)]
+  moveTo:
+    params: [gripper, p1, p2, traj]
+    pre: [Empty(gripper), At(gripper, p1)]
+    checks: [isMotionPossible(traj, p1, p2)]
+    run: [execute(traj)]
+    effects: [At(gripper, p2), not At(gripper, p1)]

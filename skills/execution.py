@@ -1,0 +1,74 @@
+"""execute(traj): track a time-stamped trajectory in the simulator, watching for trouble.
+
+The trajectory is tracked at the physics rate by the robot's controller; each tick this skill
+checks the tracking error and unexpected contacts (any arm link touching anything; the gripper
+may touch things only when the trajectory allows contacts).  On trouble, or when halted, the
+arm brakes (ruckig, jerk-limited) to a stop.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.types import Trajectory
+from skills.sim.robot import TrackController
+
+START_TOLERANCE = 0.05       # rad
+TRACKING_LIMIT = 0.10        # rad: beyond this the arm is not where the plan says
+CONTACT_FORCE_LIMIT = 5.0    # N: an unexpected contact above this stops the arm
+SETTLE_SPEED = 0.02          # rad/s: at rest when every joint is slower than this
+SETTLE_TIMEOUT = 2.0         # s of sim time after the trajectory's end to come to rest
+
+
+class Execute(Skill):
+    name = "execute"
+    description = "Track a trajectory at the physics rate; brake on tracking error, contact, halt."
+    params = (Param("traj", "Trajectory", "in", "the trajectory to execute"),)
+    long_running = True
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        traj: Trajectory = inputs["traj"]
+        backend = self.ctx.backend
+        q, _ = backend.robot.joint_state()
+        gap = float(np.max(np.abs(q - traj.q[0])))
+        if gap > START_TOLERANCE:
+            return SkillResult.failure(f"trajectory starts {gap:.3f} rad from the arm's state")
+        fault = self.ctx.faults.check("execute", traj=traj.kind)
+        if fault is not None and hasattr(fault, "apply"):
+            fault.apply(backend)
+        self.traj, self.t0 = traj, backend.time
+        self.ctrl = TrackController(traj, self.t0)
+        self.max_error = 0.0
+        backend.robot.set_controller(self.ctrl)
+        return SkillResult.running(duration_s=round(traj.duration, 3))
+
+    def tick(self) -> SkillResult:
+        backend = self.ctx.backend
+        q, qd = backend.robot.joint_state()
+        q_des, _ = self.traj.sample(backend.time - self.t0)
+        err = float(np.max(np.abs(q - q_des)))
+        self.max_error = max(self.max_error, err)
+        if err > TRACKING_LIMIT:
+            return self._stop(f"tracking error {err:.3f} rad exceeds {TRACKING_LIMIT} rad")
+        bad = [(link, f) for link, f in backend.robot.external_contacts(bool(self.traj.allowed))
+               if f > CONTACT_FORCE_LIMIT]
+        if bad:
+            link, force = max(bad, key=lambda lf: lf[1])
+            return self._stop(f"unexpected contact on link {link} ({force:.1f} N)")
+        elapsed = backend.time - self.t0
+        if self.ctrl.done and float(np.max(np.abs(qd))) < SETTLE_SPEED:
+            return SkillResult.success(f"done in {elapsed:.2f} s, max tracking error "
+                                       f"{self.max_error:.4f} rad")
+        if elapsed > self.traj.duration + SETTLE_TIMEOUT:
+            return self._stop(f"arm did not settle {SETTLE_TIMEOUT} s after the trajectory")
+        return SkillResult.running()
+
+    def _stop(self, reason: str) -> SkillResult:
+        self.ctx.backend.brake()
+        return SkillResult.failure(reason, max_tracking_error=round(self.max_error, 4))
+
+    def halt(self) -> None:
+        self.ctx.backend.brake()

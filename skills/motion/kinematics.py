@@ -1,0 +1,143 @@
+"""Panda kinematics with pinocchio: forward kinematics, frame Jacobians and damped-least-squares IK.
+
+The model is built from the same URDF that pybullet simulates (pybullet_data's franka_panda),
+with the two finger joints locked, so the planner and the simulator agree on the geometry.
+The robot's base pose in the world is applied here, so callers speak world coordinates.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import pybullet_data
+from scipy.optimize import least_squares
+
+from adl_exec.geometry import Pose
+
+PANDA_URDF = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
+ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+TCP_FRAME = "panda_grasptarget"
+# Limits from the Panda's data sheet (the URDF carries position, velocity and effort limits only).
+ACC_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
+JERK_LIMITS = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
+
+
+@dataclass
+class IKResult:
+    q: np.ndarray
+    success: bool
+    position_error: float
+    rotation_error: float
+    iterations: int
+
+
+class PandaKinematics:
+    """Arm-only kinematic model (7 DOF) of the Panda mounted at ``base`` in the world."""
+
+    def __init__(self, base: Pose, urdf: str = PANDA_URDF) -> None:
+        full = pin.buildModelFromUrdf(urdf)
+        lock = [full.getJointId(n) for n in full.names if n not in ARM_JOINTS and n != "universe"]
+        self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
+        self.data = self.model.createData()
+        self.tcp = self.model.getFrameId(TCP_FRAME)
+        self.base = base.matrix()
+        self.base_inv = np.linalg.inv(self.base)
+        self.lower = self.model.lowerPositionLimit.copy()
+        self.upper = self.model.upperPositionLimit.copy()
+        self.mid = (self.lower + self.upper) / 2
+        self.half_range = (self.upper - self.lower) / 2
+        self.vel_limits = self.model.velocityLimit.copy()
+        self.acc_limits = ACC_LIMITS.copy()
+        self.jerk_limits = JERK_LIMITS.copy()
+
+    def fk(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """World pose (4x4) of the TCP (or a named frame) at configuration ``q``."""
+        fid = self.tcp if frame is None else self.model.getFrameId(frame)
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, float))
+        return self.base @ self.data.oMf[fid].homogeneous
+
+    def tcp_pose(self, q: np.ndarray) -> Pose:
+        return Pose.from_matrix(self.fk(q))
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """6x7 TCP Jacobian in the world-aligned frame at the TCP (linear rows first)."""
+        q = np.asarray(q, float)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp, pin.LOCAL_WORLD_ALIGNED)
+        R = self.base[:3, :3]
+        return np.vstack([R @ J[:3], R @ J[3:]])
+
+    def limit_margin(self, q: np.ndarray) -> np.ndarray:
+        """Per joint, the distance (rad) to the nearer limit."""
+        return np.minimum(q - self.lower, self.upper - q)
+
+    def within_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
+        return bool(np.all(q >= self.lower + margin) and np.all(q <= self.upper - margin))
+
+    def ik(self, target: np.ndarray, seed: np.ndarray, *, free_axis: np.ndarray | None = None,
+           pos_tol: float = 1e-3, rot_tol: float = 1e-2, max_iter: int = 100,
+           damping: float = 1e-3) -> IKResult:
+        """Damped least squares IK to a world pose ``target`` (4x4), joint limits clamped.
+
+        ``free_axis`` (unit vector, world frame) leaves rotation about that axis unconstrained,
+        e.g. a grasp that may spin about its approach direction.
+        """
+        q = np.clip(np.asarray(seed, float).copy(), self.lower, self.upper)
+        target_in_base = self.base_inv @ target
+        goal = pin.SE3(target_in_base[:3, :3], target_in_base[:3, 3])
+        e_pos = e_rot = np.inf
+        for it in range(max_iter):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            cur = self.data.oMf[self.tcp]
+            e_p = goal.translation - cur.translation
+            e_r = cur.rotation @ pin.log3(cur.rotation.T @ goal.rotation)
+            if free_axis is not None:
+                a = self.base_inv[:3, :3] @ free_axis
+                e_r = e_r - a * (a @ e_r)
+            e_pos, e_rot = float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
+            if e_pos < pos_tol and e_rot < rot_tol:
+                return IKResult(q, True, e_pos, e_rot, it)
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp, pin.LOCAL_WORLD_ALIGNED)
+            if free_axis is not None:
+                a = self.base_inv[:3, :3] @ free_axis
+                P = np.eye(3) - np.outer(a, a)
+                J = np.vstack([J[:3], P @ J[3:]])
+            err = np.concatenate([e_p, e_r])
+            J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(6))
+            # secondary task in the null space: drift towards the middle of the joint ranges,
+            # which keeps long Cartesian paths (turn, pull) away from the limits
+            dq = J_pinv @ err + (np.eye(7) - J_pinv @ J) @ (0.05 * (self.mid - q) / self.half_range)
+            step = np.max(np.abs(dq))
+            if step > 0.3:
+                dq *= 0.3 / step
+            q = np.clip(q + dq, self.lower, self.upper)
+        return self._ik_bounded(goal, q, free_axis, pos_tol, rot_tol)
+
+    def _ik_bounded(self, goal: pin.SE3, seed: np.ndarray, free_axis: np.ndarray | None,
+                    pos_tol: float, rot_tol: float) -> IKResult:
+        """Fallback when clamped DLS stalls at a joint limit: bounded least squares (scipy TRF)."""
+        a = None if free_axis is None else self.base_inv[:3, :3] @ free_axis
+
+        def residual(q: np.ndarray) -> np.ndarray:
+            pin.framesForwardKinematics(self.model, self.data, q)
+            cur = self.data.oMf[self.tcp]
+            e_r = cur.rotation @ pin.log3(cur.rotation.T @ goal.rotation)
+            if a is not None:
+                e_r = e_r - a * (a @ e_r)
+            return np.concatenate([cur.translation - goal.translation, -0.3 * e_r])
+
+        def jac(q: np.ndarray) -> np.ndarray:
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp,
+                                         pin.LOCAL_WORLD_ALIGNED)
+            Jr = J[3:] if a is None else (np.eye(3) - np.outer(a, a)) @ J[3:]
+            return np.vstack([J[:3], 0.3 * Jr])
+
+        eps = 1e-6
+        x0 = np.clip(seed, self.lower + eps, self.upper - eps)
+        sol = least_squares(residual, x0, jac=jac, bounds=(self.lower, self.upper),
+                            method="trf", xtol=1e-10, ftol=1e-10, max_nfev=100)
+        r = residual(sol.x)
+        e_pos, e_rot = float(np.linalg.norm(r[:3])), float(np.linalg.norm(r[3:]) / 0.3)
+        return IKResult(sol.x, e_pos < pos_tol and e_rot < rot_tol, e_pos, e_rot, int(sol.nfev))

@@ -1,0 +1,93 @@
+"""Joint-space sampling-based planning with OMPL (RRTConnect) against the planning scene.
+
+OMPL's own motion validation checks edges at a fixed resolution and can cut corners, so every
+simplified path is re-checked densely here before it is accepted (see facts-measured.md).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from skills.motion.scene import PlanningScene
+
+ou.setLogLevel(ou.LOG_ERROR)
+
+
+@dataclass
+class PlanResult:
+    path: np.ndarray | None      # (K, 7) waypoints, start and goal included
+    reason: str
+    plan_ms: float
+    simplify_ms: float
+    checks: int
+
+
+_seeded = False
+
+
+def seed_ompl(seed: int) -> None:
+    """OMPL's RNG seed only takes effect before the first planner exists: set it once, early."""
+    global _seeded  # noqa: PLW0603 - OMPL's RNG is process-global; we only remember we set it
+    if not _seeded:
+        ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)
+        _seeded = True
+
+
+def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
+                    lower: np.ndarray, upper: np.ndarray, *, allowed: frozenset[str] = frozenset(),
+                    budget_s: float = 2.0, attempts: int = 3) -> PlanResult:
+    """Plan a collision-free joint path from ``start`` to ``goal`` within ``budget_s`` seconds."""
+    checks0 = scene.checks
+    for name, q in (("start", start), ("goal", goal)):
+        hits = scene.collisions(q, allowed)
+        if hits:
+            return PlanResult(None, f"{name} configuration is in collision: {hits[0]}", 0, 0, 0)
+    if scene.first_collision_on_path(np.array([start, goal]), allowed) is None:
+        return PlanResult(np.array([start, goal]), "direct", 0.0, 0.0, scene.checks - checks0)
+    n = len(start)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(
+        lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed))
+    setup.getSpaceInformation().setStateValidityCheckingResolution(0.005)
+    s0, s1 = space.allocState(), space.allocState()
+    for i in range(n):
+        s0[i], s1[i] = float(start[i]), float(goal[i])
+    setup.setStartAndGoalStates(s0, s1)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    deadline = time.perf_counter() + budget_s
+    plan_ms = simplify_ms = 0.0
+    reason = "no path found"
+    for _ in range(attempts):
+        remaining = deadline - time.perf_counter()
+        if remaining <= 0.01:
+            reason = f"planning budget of {budget_s:.1f} s exhausted"
+            break
+        setup.clear()
+        t0 = time.perf_counter()
+        solved = setup.solve(remaining)
+        plan_ms += (time.perf_counter() - t0) * 1e3
+        if not setup.haveExactSolutionPath():
+            reason = f"OMPL RRTConnect found no exact solution in {remaining:.2f} s ({solved})"
+            continue
+        t0 = time.perf_counter()
+        setup.simplifySolution(min(0.5, max(0.05, deadline - time.perf_counter())))
+        simplify_ms += (time.perf_counter() - t0) * 1e3
+        sol = setup.getSolutionPath()
+        path = np.array([[sol.getState(k)[i] for i in range(n)] for k in range(sol.getStateCount())])
+        bad = scene.first_collision_on_path(path, allowed)
+        if bad is None:
+            return PlanResult(path, "ok", plan_ms, simplify_ms, scene.checks - checks0)
+        reason = f"simplified path cuts an obstacle at segment {bad[0]}: {bad[1]}"
+    return PlanResult(None, reason, plan_ms, simplify_ms, scene.checks - checks0)

@@ -1,0 +1,143 @@
+"""The planning scene: a private pybullet client holding the robot and what perception reported.
+
+Collision checks for planning run here, never in the simulated world, so planning cannot read
+or disturb the simulator's ground truth.  Obstacles are named; a check may allow contacts with
+named obstacles for the gripper links only (the handle being grasped), never as a global switch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from adl_exec.geometry import Pose
+from skills.motion.kinematics import PANDA_URDF
+
+ARM_JOINT_INDICES = tuple(range(7))
+FINGER_JOINT_INDICES = (9, 10)
+GRIPPER_LINKS = frozenset({8, 9, 10, 11})   # panda_hand, fingers, grasp target
+# Link pairs of the Panda whose meshes touch in every configuration (neighbours through fixed
+# joints); their contacts are not collisions.
+_ALWAYS_TOUCHING = {(6, 8), (7, 8), (6, 7), (8, 9), (8, 10), (9, 10), (7, 9), (7, 10), (5, 7)}
+
+
+def _is_allowed(name: str, allowed: frozenset[str]) -> bool:
+    """``handle`` allows the obstacles ``handle`` and ``handle:bar``, ``handle:stem``, ..."""
+    return name in allowed or name.split(":", 1)[0] in allowed
+
+
+@dataclass
+class Collision:
+    link: int
+    other: str
+    other_link: int
+    distance: float
+
+    def __str__(self) -> str:
+        return f"robot link {self.link} vs {self.other} (distance {self.distance * 1000:.1f} mm)"
+
+
+@dataclass
+class PlanningScene:
+    """Robot + named obstacles in a DIRECT pybullet client used only for collision queries."""
+
+    base: Pose
+    client: int = -1
+    robot: int = -1
+    obstacles: dict[str, int] = field(default_factory=dict)
+    checks: int = 0
+
+    def __post_init__(self) -> None:
+        self.client = p.connect(p.DIRECT)
+        self.robot = p.loadURDF(PANDA_URDF, self.base.position.tolist(), self.base.quat.tolist(),
+                                useFixedBase=True, flags=p.URDF_USE_SELF_COLLISION
+                                | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT,
+                                physicsClientId=self.client)
+        for a, b in _ALWAYS_TOUCHING:
+            p.setCollisionFilterPair(self.robot, self.robot, a, b, 0, physicsClientId=self.client)
+        self.set_fingers(0.04)
+
+    def close(self) -> None:
+        if self.client >= 0:
+            p.disconnect(self.client)
+            self.client = -1
+
+    # --- obstacles -------------------------------------------------------------------------
+    def add_box(self, name: str, pose: Pose, half_extents: np.ndarray) -> None:
+        self.remove(name)
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[float(v) for v in half_extents],
+                                       physicsClientId=self.client)
+        self.obstacles[name] = p.createMultiBody(0, shape, -1, pose.position.tolist(),
+                                                 pose.quat.tolist(), physicsClientId=self.client)
+
+    def add_cylinder(self, name: str, pose: Pose, radius: float, length: float) -> None:
+        """A cylinder whose axis is the z axis of ``pose``."""
+        self.remove(name)
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=float(radius), height=float(length),
+                                       physicsClientId=self.client)
+        self.obstacles[name] = p.createMultiBody(0, shape, -1, pose.position.tolist(),
+                                                 pose.quat.tolist(), physicsClientId=self.client)
+
+    def move(self, name: str, pose: Pose) -> None:
+        p.resetBasePositionAndOrientation(self.obstacles[name], pose.position.tolist(),
+                                          pose.quat.tolist(), physicsClientId=self.client)
+
+    def pose_of(self, name: str) -> Pose:
+        pos, quat = p.getBasePositionAndOrientation(self.obstacles[name],
+                                                    physicsClientId=self.client)
+        return Pose(np.array(pos), np.array(quat))
+
+    def remove(self, name: str) -> None:
+        body = self.obstacles.pop(name, None)
+        if body is not None:
+            p.removeBody(body, physicsClientId=self.client)
+
+    # --- queries ---------------------------------------------------------------------------
+    def set_fingers(self, width: float) -> None:
+        for j in FINGER_JOINT_INDICES:
+            p.resetJointState(self.robot, j, float(width) / 2.0, physicsClientId=self.client)
+
+    def set_arm(self, q: np.ndarray) -> None:
+        p.resetJointStatesMultiDof(self.robot, list(ARM_JOINT_INDICES),
+                                   [[float(v)] for v in q], physicsClientId=self.client)
+
+    def collisions(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
+                   margin: float = 0.0) -> list[Collision]:
+        """Contacts of the robot at ``q`` closer than ``margin`` (m), minus the allowed ones."""
+        self.checks += 1
+        self.set_arm(q)
+        p.performCollisionDetection(physicsClientId=self.client)
+        names = {body: name for name, body in self.obstacles.items()}
+        found: list[Collision] = []
+        for c in p.getContactPoints(bodyA=self.robot, physicsClientId=self.client):
+            body_b, link_a, link_b, dist = c[2], c[3], c[4], c[8]
+            if dist > margin:
+                continue
+            if body_b == self.robot:
+                if (min(link_a, link_b), max(link_a, link_b)) in _ALWAYS_TOUCHING:
+                    continue
+                found.append(Collision(link_a, "robot", link_b, dist))
+                continue
+            name = names.get(body_b, f"body{body_b}")
+            if link_a in GRIPPER_LINKS and _is_allowed(name, allowed):
+                continue
+            found.append(Collision(link_a, name, link_b, dist))
+        return found
+
+    def is_free(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
+                margin: float = 0.0) -> bool:
+        return not self.collisions(q, allowed, margin)
+
+    def first_collision_on_path(self, path: np.ndarray, allowed: frozenset[str] = frozenset(),
+                                resolution: float = 0.01) -> tuple[int, Collision] | None:
+        """Densely re-check a joint path (max joint step ``resolution`` rad between checks)."""
+        for i in range(len(path) - 1):
+            steps = max(1, int(np.ceil(np.max(np.abs(path[i + 1] - path[i])) / resolution)))
+            for s in range(steps + (1 if i == len(path) - 2 else 0)):
+                q = path[i] + (path[i + 1] - path[i]) * (s / steps)
+                hits = self.collisions(q, allowed)
+                if hits:
+                    return i, hits[0]
+        return None

@@ -1,0 +1,213 @@
+"""The robot-side motion service: kinematics + planning scene + planner + time parameterisation.
+
+One instance per backend (kept in ``backend.services``), so every motion skill plans against
+the same perceived scene.  Cartesian moves (approach, turn about an axis, pull along an arc,
+retreat) are turned into joint paths by IK along densely sampled TCP poses and are collision
+checked with the contacts they are allowed to make.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
+from skills.motion.kinematics import PandaKinematics
+from skills.motion.planner import plan_joint_path, seed_ompl
+from skills.motion.scene import PlanningScene
+from skills.motion.timing import parameterise
+from skills.motion.types import Trajectory
+
+FREE_SPEED = 0.45        # fraction of the joint velocity limits for free motion near people
+CARTESIAN_SPEED = 0.12   # fraction for motions in contact (approach, turn, pull, retreat)
+ACC_SCALE = 0.25
+
+
+class MotionError(Exception):
+    """A motion request that cannot be met, with the reason."""
+
+
+@dataclass
+class MotionService:
+    kin: PandaKinematics
+    scene: PlanningScene
+    dt: float
+    budget_s: float = 2.0
+    notes: dict = field(default_factory=dict)   # e.g. the goal of the last turn, for sensing
+
+    def close(self) -> None:
+        self.scene.close()
+
+    # --- free motion ------------------------------------------------------------------------
+    def plan_free(self, start: np.ndarray, goal: np.ndarray,
+                  allowed: frozenset[str] = frozenset()) -> tuple[Trajectory, dict]:
+        t0 = time.perf_counter()
+        res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
+                              allowed=allowed, budget_s=self.budget_s)
+        if res.path is None:
+            raise MotionError(f"no collision-free path: {res.reason}")
+        t1 = time.perf_counter()
+        traj = parameterise(res.path, self.kin.vel_limits * FREE_SPEED,
+                            self.kin.acc_limits * ACC_SCALE, dt=self.dt, kind="free",
+                            allowed=allowed)
+        self._check_samples(traj, allowed)
+        stats = {"waypoints": len(res.path), "plan_ms": round(res.plan_ms, 1),
+                 "simplify_ms": round(res.simplify_ms, 1), "collision_checks": res.checks,
+                 "parameterise_ms": round((time.perf_counter() - t1) * 1e3, 1),
+                 "duration_s": round(traj.duration, 2)}
+        traj.stats.update(stats)
+        traj.end_pose = self.kin.fk(traj.q[-1])
+        return traj, stats
+
+    def _check_samples(self, traj: Trajectory, allowed: frozenset[str]) -> None:
+        """The splined trajectory must stay collision free too (every 4th sample is enough at
+        240 Hz and these speeds: < 3 mm of TCP motion between checks)."""
+        for k in range(0, len(traj.q), 4):
+            hits = self.scene.collisions(traj.q[k], allowed)
+            if hits:
+                raise MotionError(f"time-parameterised path collides at t={traj.t[k]:.2f} s: "
+                                  f"{hits[0]}")
+
+    # --- IK ---------------------------------------------------------------------------------
+    def ik_seeds(self, target: np.ndarray, q_now: np.ndarray, rng: np.random.Generator,
+                 n_random: int = 4) -> list[np.ndarray]:
+        """Seeds for IK: the current configuration first, then postures facing the target."""
+        rel = self.kin.base_inv @ target
+        yaw = float(np.arctan2(rel[1, 3], rel[0, 3]))
+        seeds = [np.asarray(q_now, float)]
+        for q2, q4, q6 in ((0.3, -1.8, 2.1), (0.0, -1.5, 1.5), (-0.3, -2.2, 1.9), (0.6, -1.2, 1.8)):
+            for q7 in (0.785, -0.785, 2.356):
+                seeds.append(np.array([yaw, q2, 0.0, q4, 0.0, q6, q7]))
+        seeds += [rng.uniform(self.kin.lower, self.kin.upper) for _ in range(n_random)]
+        return seeds
+
+    def ik_solutions(self, target: np.ndarray, seeds: list[np.ndarray], *,
+                     allowed: frozenset[str] = frozenset(), margin: float = 0.0,
+                     max_solutions: int = 3) -> list[np.ndarray]:
+        """Distinct collision-free IK solutions, best first: near the first seed (the current
+        posture) and well inside the joint ranges."""
+        found: list[tuple[float, np.ndarray]] = []
+        for seed in seeds:
+            res = self.kin.ik(target, seed)
+            if not res.success or not self.kin.within_limits(res.q, 0.02):
+                continue
+            if any(np.max(np.abs(res.q - q)) < 0.1 for _, q in found):
+                continue
+            if not self.scene.is_free(res.q, allowed, margin):
+                continue
+            margin_cost = 4.0 * np.sum(np.clip(0.5 - self.kin.limit_margin(res.q), 0, None))
+            found.append((float(np.linalg.norm(res.q - seeds[0]) + margin_cost), res.q))
+            if len(found) >= max_solutions:
+                break
+        return [q for _, q in sorted(found, key=lambda cq: cq[0])]
+
+    def solve_ik(self, target: np.ndarray, seeds: list[np.ndarray], *,
+                 allowed: frozenset[str] = frozenset(), margin: float = 0.0) -> np.ndarray | None:
+        """The best collision-free IK solution, or None."""
+        sols = self.ik_solutions(target, seeds, allowed=allowed, margin=margin, max_solutions=1)
+        return sols[0] if sols else None
+
+    # --- Cartesian motion -------------------------------------------------------------------
+    def cartesian_path(self, q0: np.ndarray, poses: list[np.ndarray], *, kind: str,
+                       allowed: frozenset[str],
+                       before_check: Callable[[int], None] | None = None) -> np.ndarray:
+        """Joint path following TCP poses by IK seeded along the way; collision checked."""
+        path = [np.asarray(q0, float)]
+        for i, T in enumerate(poses):
+            res = self.kin.ik(T, path[-1], pos_tol=1.5e-3, rot_tol=1e-2)
+            if not res.success:
+                raise MotionError(f"{kind}: pose {i + 1}/{len(poses)} is out of reach "
+                                  f"(IK error {res.position_error * 1000:.1f} mm, "
+                                  f"{np.degrees(res.rotation_error):.1f} deg)")
+            jump = float(np.max(np.abs(res.q - path[-1])))
+            if jump > 0.25:
+                raise MotionError(f"{kind}: the arm would jump {jump:.2f} rad between poses "
+                                  f"{i} and {i + 1} (near a singularity)")
+            if not self.kin.within_limits(res.q, 0.01):
+                joint = int(np.argmin(self.kin.limit_margin(res.q)))
+                raise MotionError(f"{kind}: pose {i + 1}/{len(poses)} puts joint {joint + 1} at "
+                                  f"its limit ({res.q[joint]:.2f} rad)")
+            if before_check is not None:
+                before_check(i)
+            hits = self.scene.collisions(res.q, allowed)
+            if hits:
+                raise MotionError(f"{kind}: collision at pose {i + 1}/{len(poses)}: {hits[0]}")
+            path.append(res.q)
+        return np.array(path)
+
+    def timed(self, path: np.ndarray, *, kind: str, allowed: frozenset[str],
+              end_pose: np.ndarray | None = None, speed: float = CARTESIAN_SPEED) -> Trajectory:
+        """toppra on a Cartesian joint path, at the slow speed used in contact."""
+        traj = parameterise(path, self.kin.vel_limits * speed,
+                            self.kin.acc_limits * ACC_SCALE * 0.5, dt=self.dt, kind=kind,
+                            allowed=allowed, max_step=0.02)
+        traj.end_pose = self.kin.fk(path[-1]) if end_pose is None else end_pose
+        traj.stats["waypoints"] = len(path)
+        return traj
+
+    def cartesian(self, q0: np.ndarray, poses: list[np.ndarray], *, kind: str,
+                  allowed: frozenset[str], before_check: Callable[[int], None] | None = None,
+                  speed: float = CARTESIAN_SPEED) -> Trajectory:
+        path = self.cartesian_path(q0, poses, kind=kind, allowed=allowed,
+                                   before_check=before_check)
+        return self.timed(path, kind=kind, allowed=allowed, end_pose=poses[-1], speed=speed)
+
+    def straight_line(self, q0: np.ndarray, T_goal: np.ndarray, *, kind: str,
+                      allowed: frozenset[str]) -> Trajectory:
+        return self.cartesian(q0, line_poses(self.kin.fk(q0), T_goal), kind=kind,
+                              allowed=allowed)
+
+    def arc(self, q0: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float, *,
+            kind: str, allowed: frozenset[str],
+            before_check: Callable[[int], None] | None = None) -> Trajectory:
+        """Rotate the TCP about the line through ``point`` along ``axis`` by ``angle`` rad."""
+        poses = arc_poses(self.kin.fk(q0), point, axis, angle)
+        return self.cartesian(q0, poses, kind=kind, allowed=allowed, before_check=before_check)
+
+
+def line_poses(T0: np.ndarray, T1: np.ndarray, step: float = 0.005) -> list[np.ndarray]:
+    """TCP poses every ``step`` metres along a straight line, orientation slerped."""
+    n = max(2, int(np.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / step)))
+    slerp = Slerp([0, 1], Rotation.from_matrix([T0[:3, :3], T1[:3, :3]]))
+    poses = []
+    for k in range(1, n + 1):
+        a = k / n
+        T = np.eye(4)
+        T[:3, :3] = slerp(a).as_matrix()
+        T[:3, 3] = (1 - a) * T0[:3, 3] + a * T1[:3, 3]
+        poses.append(T)
+    return poses
+
+
+def arc_poses(T0: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float,
+              step_deg: float = 1.0) -> list[np.ndarray]:
+    """TCP poses every ``step_deg`` along a rotation about the line (``point``, ``axis``)."""
+    start = Pose.from_matrix(T0)
+    n = max(2, int(np.ceil(abs(np.degrees(angle)) / step_deg)))
+    return [rotate_pose_about_line(start, point, axis, angle * k / n).matrix()
+            for k in range(1, n + 1)]
+
+
+def rotation_error_deg(Ta: np.ndarray, Tb: np.ndarray) -> float:
+    return float(np.degrees(angle_between_rotations(Ta[:3, :3], Tb[:3, :3])))
+
+
+def motion_service(backend: object, seed: int = 0) -> MotionService:
+    """The backend's motion service, created on first use with the robot's mounting."""
+    services = backend.services  # type: ignore[attr-defined]
+    if "motion" not in services:
+        seed_ompl(seed)
+        robot = backend.robot  # type: ignore[attr-defined]
+        scene = PlanningScene(robot.base)
+        pedestal = getattr(backend, "pedestal", None)
+        if pedestal is not None:   # the robot's own mounting is known, not perceived
+            half = np.array(backend.world["robot"]["pedestal"]["size"], float) / 2  # type: ignore
+            scene.add_box("pedestal", pedestal, half - np.array([0, 0, 0.004]))
+        scene.add_box("floor", Pose(np.array([0, 0, -0.05]), np.array([0, 0, 0, 1.0])),
+                      np.array([3.0, 3.0, 0.05]))
+        services["motion"] = MotionService(robot.kin, scene, robot.dt)
+    return services["motion"]

@@ -1,0 +1,210 @@
+"""Motion skills, the front door of the motion stack: isMotionPossible and the Cartesian checks.
+
+Each plans from a start pose (the arm's measured configuration when the arm is there, so a
+check can also plan ahead from a pose an earlier check of the same action bound) and binds a
+time-parameterised Trajectory plus, for Cartesian moves, the pose reached.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from adl_exec.geometry import rotate_pose_about_line, rotation_about, unit
+from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.service import (
+    MotionError,
+    MotionService,
+    arc_poses,
+    line_poses,
+    motion_service,
+)
+from skills.motion.types import Trajectory
+from skills.motion.values import ArmPose, Grasp, config_of
+
+START_TOLERANCE = 0.05   # rad: closer than this, the arm is taken to be at the start pose
+HANDLE = frozenset({"handle"})
+
+
+def concatenate(first: Trajectory, second: Trajectory) -> Trajectory:
+    """Two rest-to-rest trajectories back to back."""
+    t = np.concatenate([first.t, first.t[-1] + first.t[1] - first.t[0] + second.t])
+    return Trajectory(t, np.vstack([first.q, second.q]), np.vstack([first.qd, second.qd]),
+                      kind=f"{first.kind}+{second.kind}", allowed=first.allowed | second.allowed,
+                      end_pose=second.end_pose, stats={**first.stats, **{
+                          f"{second.kind}_{k}": v for k, v in second.stats.items()}})
+
+
+def turn_axis(handle: Any) -> np.ndarray:
+    """The handle's rotation axis, signed so that a positive turn moves the lever's tip down."""
+    axis, bar = unit(handle.axis), unit(handle.bar_dir)
+    return -axis if np.cross(axis, bar)[2] > 0 else axis
+
+
+def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
+              keep_moved: bool) -> tuple[np.ndarray, dict]:
+    """Joint path swinging the held handle about the hinge by ``angle`` rad.
+
+    The door and handle obstacles swing along in the collision checks; with ``keep_moved`` they
+    stay at the final angle (the robot's belief after the pull), otherwise they are restored.
+    """
+    hinge, up = np.asarray(door.hinge_point, float), unit(door.hinge_axis)
+    scene = motion.scene
+    rest = {n: scene.pose_of(n) for n in scene.obstacles if n == "door" or n.startswith("handle")}
+    T0 = motion.kin.fk(q0)
+    lever = T0[:3, 3] - hinge
+    axis = up if np.cross(up, lever) @ unit(door.normal) > 0 else -up
+    poses = arc_poses(T0, hinge, axis, angle)
+
+    def swing_door(i: int) -> None:
+        for name, pose in rest.items():
+            scene.move(name, rotate_pose_about_line(pose, hinge, axis, angle * (i + 1) / len(poses)))
+
+    try:
+        path = motion.cartesian_path(q0, poses, kind="pull", allowed=HANDLE,
+                                     before_check=swing_door)
+    except MotionError:
+        keep_moved = False
+        raise
+    finally:
+        if not keep_moved:
+            for name, pose in rest.items():
+                scene.move(name, pose)
+    return path, {"hinge": hinge, "axis": axis, "angle": angle, "start": T0, "end": poses[-1]}
+
+
+class _MotionSkill(Skill):
+    def _start_config(self, start: Any) -> np.ndarray:
+        q_now, _ = self.ctx.backend.robot.joint_state()
+        if start is None:
+            return q_now
+        q_sym = config_of(start)
+        return q_now if float(np.max(np.abs(q_now - q_sym))) < START_TOLERANCE else q_sym
+
+
+class IsMotionPossible(_MotionSkill):
+    name = "isMotionPossible"
+    description = "Plan a collision-free trajectory (OMPL RRTConnect + toppra) between two poses."
+    params = (Param("traj", "Trajectory", "out", "the time-parameterised trajectory"),
+              Param("start", "Any", "in", "start pose (joint config, arm pose or grasp)"),
+              Param("goal", "Any", "in", "goal: joint config, arm pose, or a grasp (adds the "
+                    "straight approach from its pre-grasp)"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        try:
+            q0 = self._start_config(inputs["start"])
+            goal = inputs["goal"]
+            if isinstance(goal, Grasp):
+                # plan the approach backwards from the grasp, so it ends in the grasp's posture
+                back = motion.cartesian_path(goal.grasp.q, line_poses(goal.grasp.T, goal.pre.T),
+                                             kind="approach", allowed=HANDLE)
+                free, _ = motion.plan_free(q0, back[-1])
+                approach = motion.timed(back[::-1], kind="approach", allowed=HANDLE,
+                                        end_pose=goal.grasp.T)
+                traj = concatenate(free, approach)
+            else:
+                traj, _ = motion.plan_free(q0, config_of(goal))
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"{traj.duration:.2f} s trajectory", traj=traj)
+
+
+class IsTurnPossible(_MotionSkill):
+    name = "isTurnPossible"
+    description = "Plan turning a grasped lever handle down about its axis by an angle (deg)."
+    params = (Param("traj", "Trajectory", "out", "the turning trajectory"),
+              Param("end", "Pose", "out", "the arm pose after the turn"),
+              Param("handle", "HandleEstimate", "in", "the grasped handle"),
+              Param("start", "Any", "in", "the pose the arm holds the handle in"),
+              Param("angle", "float", "in", "degrees to turn"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        handle, angle = inputs["handle"], float(np.radians(inputs["angle"]))
+        axis = turn_axis(handle)
+        try:
+            q0 = self._start_config(inputs["start"])
+            traj = motion.arc(q0, np.asarray(handle.pivot), axis, angle, kind="turn",
+                              allowed=HANDLE)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        motion.notes["turn"] = {"pivot": np.asarray(handle.pivot, float), "axis": axis,
+                                "angle": angle, "start": motion.kin.fk(q0), "end": traj.end_pose}
+        motion.notes.pop("pull", None)
+        return SkillResult.success(f"turn {np.degrees(angle):.0f} deg in {traj.duration:.2f} s",
+                                   traj=traj, end=ArmPose(traj.end_pose, traj.q[-1]))
+
+
+class IsPullPossible(_MotionSkill):
+    name = "isPullPossible"
+    description = "Plan pulling a door open along its arc about the perceived hinge (deg)."
+    params = (Param("traj", "Trajectory", "out", "the pulling trajectory"),
+              Param("end", "Pose", "out", "the arm pose with the door open"),
+              Param("door", "DoorEstimate", "in", "the perceived door (hinge axis)"),
+              Param("start", "Any", "in", "the pose the arm holds the handle in"),
+              Param("angle", "float", "in", "degrees to open the door by"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        try:
+            q0 = self._start_config(inputs["start"])
+            path, note = pull_path(motion, q0, inputs["door"], float(np.radians(inputs["angle"])),
+                                   keep_moved=True)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        traj = motion.timed(path, kind="pull", allowed=HANDLE, end_pose=note["end"])
+        motion.notes["pull"] = note
+        return SkillResult.success(f"pull {np.degrees(note['angle']):.0f} deg in "
+                                   f"{traj.duration:.2f} s", traj=traj,
+                                   end=ArmPose(traj.end_pose, traj.q[-1]))
+
+
+class IsReturnHandlePossible(_MotionSkill):
+    name = "isReturnHandlePossible"
+    description = "Plan turning the held handle back to rest (wherever the door has swung to)."
+    params = (Param("traj", "Trajectory", "out", "the trajectory turning the handle back"),
+              Param("end", "Pose", "out", "the arm pose with the handle at rest"),
+              Param("start", "Any", "in", "the pose the arm holds the turned handle in"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        turn = motion.notes.get("turn")
+        if turn is None:
+            return SkillResult.failure("no turn has been planned: nothing to return")
+        pivot, axis = turn["pivot"], turn["axis"]
+        pull = motion.notes.get("pull")
+        if pull is not None:   # the handle swung with the door
+            R = rotation_about(pull["axis"], pull["angle"])
+            pivot = pull["hinge"] + R @ (pivot - pull["hinge"])
+            axis = R @ axis
+        try:
+            q0 = self._start_config(inputs["start"])
+            traj = motion.arc(q0, pivot, axis, -turn["angle"], kind="return", allowed=HANDLE)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"handle back in {traj.duration:.2f} s", traj=traj,
+                                   end=ArmPose(traj.end_pose, traj.q[-1]))
+
+
+class IsRetreatPossible(_MotionSkill):
+    name = "isRetreatPossible"
+    description = "Plan backing the hand straight out along its approach axis by a distance (m)."
+    params = (Param("traj", "Trajectory", "out", "the retreat trajectory"),
+              Param("end", "Pose", "out", "the arm pose after the retreat"),
+              Param("start", "Any", "in", "the current arm pose"),
+              Param("distance", "float", "in", "metres to back off"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        try:
+            q0 = self._start_config(inputs["start"])
+            T0 = motion.kin.fk(q0)
+            T1 = T0.copy()
+            T1[:3, 3] -= T0[:3, 2] * float(inputs["distance"])
+            traj = motion.straight_line(q0, T1, kind="retreat", allowed=HANDLE)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"retreat in {traj.duration:.2f} s", traj=traj,
+                                   end=ArmPose(T1, traj.q[-1]))

@@ -1,0 +1,43 @@
+"""Value types of the motion stack: joint paths and time-stamped trajectories."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Trajectory:
+    """A time-parameterised joint trajectory, sampled densely (``t`` strictly increasing).
+
+    ``allowed`` names the objects the arm may touch while it runs (e.g. the grasped handle);
+    ``kind`` says how it was made (``free``, ``approach``, ``turn``, ``pull``, ``retreat``).
+    """
+
+    t: np.ndarray          # (N,)
+    q: np.ndarray          # (N, 7)
+    qd: np.ndarray         # (N, 7)
+    kind: str = "free"
+    allowed: frozenset[str] = field(default_factory=frozenset)
+    end_pose: np.ndarray | None = None   # 4x4 TCP pose at the end (world)
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def sample(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired position and velocity at ``time`` (clamped to the ends), linear in between."""
+        if time <= 0.0:
+            return self.q[0].copy(), np.zeros(self.q.shape[1])
+        if time >= self.t[-1]:
+            return self.q[-1].copy(), np.zeros(self.q.shape[1])
+        i = int(np.searchsorted(self.t, time)) - 1
+        a = (time - self.t[i]) / (self.t[i + 1] - self.t[i])
+        return (1 - a) * self.q[i] + a * self.q[i + 1], (1 - a) * self.qd[i] + a * self.qd[i + 1]
+
+    def to_log(self) -> dict:
+        return {"kind": self.kind, "duration_s": round(self.duration, 3), "samples": len(self.t),
+                "start": np.round(self.q[0], 3).tolist(), "end": np.round(self.q[-1], 3).tolist(),
+                "allowed": sorted(self.allowed), **self.stats}

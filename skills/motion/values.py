@@ -1,0 +1,52 @@
+"""Values bound by the motion and grasp skills: arm poses and grasps (with joint solutions)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adl_exec.geometry import Pose
+
+
+@dataclass
+class ArmPose:
+    """An end-effector pose (world 4x4) together with the joint configuration that reaches it."""
+
+    T: np.ndarray
+    q: np.ndarray
+
+    def to_log(self) -> dict:
+        return {"tcp": Pose.from_matrix(self.T).to_dict(), "q": np.round(self.q, 3).tolist()}
+
+
+@dataclass
+class Grasp:
+    """A grasp: where to stand off (pre-grasp), where to close the fingers, and on what."""
+
+    target: str
+    pre: ArmPose
+    grasp: ArmPose
+    approach: np.ndarray       # unit vector, world frame, the direction the hand moves in
+    width: float               # expected finger opening on the object (m)
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.grasp.q
+
+    @property
+    def T(self) -> np.ndarray:
+        return self.grasp.T
+
+    def to_log(self) -> dict:
+        return {"target": self.target, "pre": self.pre.to_log(), "grasp": self.grasp.to_log(),
+                "approach": np.round(self.approach, 3).tolist(), "width": round(self.width, 4)}
+
+
+def config_of(value: object) -> np.ndarray:
+    """The joint configuration a pose-like value stands for (JointConfig, ArmPose or Grasp)."""
+    q = getattr(value, "q", value)
+    arr = np.asarray(q, float)
+    if arr.shape != (7,):
+        raise TypeError(f"expected a 7-joint configuration or an arm pose, got {type(value).__name__}")
+    return arr

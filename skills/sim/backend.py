@@ -1,0 +1,120 @@
+"""The pybullet backend: builds a world from its YAML, owns the clock, steps the physics.
+
+Skills see ``robot`` (encoders, tactile, controllers), ``camera`` (RGB-D frames), ``time`` and
+``services`` (robot-side software state such as the planning scene).  The simulator's ground
+truth (door and handle angles) stays in ``_truth`` and reaches only ``measures()``, which the
+evaluator calls to write summary.json.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+
+from adl_exec.geometry import Pose
+from skills.sim.camera import RGBDCamera, enable_egl
+from skills.sim.door import Door, sample_door_spec
+from skills.sim.robot import SimRobot
+
+
+class PybulletBackend:
+    """A simulated world: physics client, robot, camera and the objects of the scene."""
+
+    def __init__(self, world: dict[str, Any], seed: int, gui: bool = False) -> None:
+        self.world = world
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)
+        physics = world.get("physics", {})
+        self.dt = 1.0 / float(physics.get("rate_hz", 240))
+        self.client = p.connect(p.GUI if gui else p.DIRECT)
+        if not gui:   # software-GL renderer: ~2x faster frames; must precede any body
+            enable_egl(self.client)
+        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
+        p.setGravity(0, 0, float(physics.get("gravity", -9.81)), physicsClientId=self.client)
+        p.setTimeStep(self.dt, physicsClientId=self.client)
+        p.loadURDF("plane.urdf", physicsClientId=self.client)
+        robot_cfg = world["robot"]
+        base_cfg = robot_cfg.get("base", {})
+        yaw = np.radians(float(base_cfg.get("yaw_deg", 0.0)))
+        self.base = Pose(np.array(base_cfg.get("position", [0, 0, 0.6]), float),
+                         np.array([0, 0, np.sin(yaw / 2), np.cos(yaw / 2)]))
+        self.pedestal = self._add_pedestal(robot_cfg.get("pedestal", {}).get("size"))
+        self.named_configs = {k: np.array(v, float)
+                              for k, v in robot_cfg.get("named_configs", {}).items()}
+        home = self.named_configs.get("home", np.zeros(7))
+        self.robot = SimRobot(self.client, self.base, home, self.dt)
+        self._truth: dict[str, Any] = {}
+        if "door" in world:
+            self._truth["door"] = Door(self.client, sample_door_spec(world["door"], self.rng))
+        self.camera = RGBDCamera(self.client, world["camera"], self.rng) if "camera" in world \
+            else None
+        self.services: dict[str, Any] = {}
+        self._time = 0.0
+        self.steps = 0
+
+    def _add_pedestal(self, size: list[float] | None) -> Pose | None:
+        if not size:
+            return None
+        half = np.array(size, float) / 2
+        centre = self.base.position - np.array([0, 0, half[2] + 0.002])
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half.tolist(),
+                                       physicsClientId=self.client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half.tolist(),
+                                     rgbaColor=[0.3, 0.3, 0.35, 1], physicsClientId=self.client)
+        p.createMultiBody(0, shape, visual, centre.tolist(), physicsClientId=self.client)
+        return Pose(centre, np.array([0, 0, 0, 1.0]))
+
+    # --- the Backend protocol ------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self._time
+
+    def advance(self, seconds: float) -> None:
+        for _ in range(max(1, int(round(seconds / self.dt)))):
+            self.step()
+
+    def step(self) -> None:
+        self.robot.step(self._time)
+        for obj in self._truth.values():
+            obj.update()
+        p.stepSimulation(physicsClientId=self.client)
+        self._time += self.dt
+        self.steps += 1
+        self.robot.after_step()
+
+    def brake(self) -> None:
+        """Switch the arm to a jerk-limited stop from wherever it is."""
+        self.robot.brake(self._time)
+
+    def close(self) -> None:
+        for service in self.services.values():
+            if hasattr(service, "close"):
+                service.close()
+        self.services.clear()
+        if self.client >= 0:
+            p.disconnect(self.client)
+            self.client = -1
+
+    # --- evaluator side ---------------------------------------------------------------------
+    def measures(self) -> dict[str, Any]:
+        """Ground-truth measurements for summary.json (never given to skills)."""
+        out: dict[str, Any] = {}
+        if "door" in self._truth:
+            out.update(self._truth["door"].measure())
+        _, qd = self.robot.joint_state()
+        out["arm_speed_at_end_rad_s"] = round(float(np.max(np.abs(qd))), 4)
+        return out
+
+    def snapshot(self, path: Path) -> None:
+        if self.camera is not None:
+            self.camera.snapshot_png(path)
+
+
+def build_backend(world: dict[str, Any], world_path: Path, seed: int,
+                  gui: bool = False) -> PybulletBackend:
+    """Entry point (group ``adl_exec.backends``, name ``pybullet``)."""
+    return PybulletBackend(world, seed, gui)

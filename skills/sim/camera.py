@@ -1,0 +1,197 @@
+"""A PrimeSense-like RGB-D camera rendered by pybullet's TinyRenderer, with a depth noise model.
+
+The camera frame follows the OpenCV convention (x right, y down, z forward); ``Frame.depth`` is
+the metric depth along the optical axis (z), NaN where the sensor has no return.  The noise model
+(seeded): Gaussian depth noise with sigma = ``depth_sigma_at_1m * z**2``, quantisation to steps of
+``depth_quantum_at_1m * z**2``, missing returns within ``dropout_edge_px`` pixels of depth
+discontinuities (jumps > ``EDGE_JUMP``) and beyond ``far``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pybullet as p
+
+EDGE_JUMP = 0.03  # m, a depth jump between neighbouring pixels that counts as a discontinuity
+
+_EGL_CLIENTS: set[int] = set()
+
+
+def enable_egl(client: int) -> bool:
+    """Load pybullet's EGL renderer plugin (software GL here) into ``client``: ~3x faster frames.
+
+    Call it right after ``p.connect`` and BEFORE creating any body: bodies created earlier are
+    invisible to it.  Returns False (and the TinyRenderer stays in use) when it cannot load.
+    """
+    import pkgutil
+
+    try:
+        loader = pkgutil.get_loader("eglRenderer")
+        if loader is not None:
+            pid = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin",
+                               physicsClientId=client)
+        else:
+            pid = p.loadPlugin("eglRendererPlugin", physicsClientId=client)
+    except Exception:  # noqa: BLE001 - any failure means "not available"
+        return False
+    if pid < 0:
+        return False
+    _EGL_CLIENTS.add(client)
+    return True
+
+
+@dataclass
+class Frame:
+    """One RGB-D capture."""
+
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) float32, metres along the optical axis, NaN = no return
+    K: np.ndarray  # (3, 3) intrinsics
+    T_world_cam: np.ndarray  # (4, 4) camera pose in the world (OpenCV camera axes)
+    stamp: float = 0.0
+
+    @property
+    def height(self) -> int:
+        return int(self.depth.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.depth.shape[1])
+
+
+def look_at_pose(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """4x4 world pose of a camera at ``eye`` looking at ``target`` (x right, y down, z forward)."""
+    eye = np.asarray(eye, float)
+    z = np.asarray(target, float) - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, float))
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("camera looks along its up vector")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, eye
+    return T
+
+
+class RGBDCamera:
+    """A fixed RGB-D camera in a pybullet client, configured by the world's ``camera:`` section."""
+
+    def __init__(self, client: int, cfg: dict, rng: np.random.Generator) -> None:
+        self.client = client
+        self.rng = rng
+        self.name = str(cfg.get("name", "camera"))
+        self.width = int(cfg.get("width", 640))
+        self.height = int(cfg.get("height", 480))
+        self.vfov_deg = float(cfg.get("vertical_fov_deg", 45.0))
+        self.near = float(cfg.get("near", 0.3))
+        self.far = float(cfg.get("far", 4.0))
+        noise = cfg.get("noise", {}) or {}
+        self.sigma_1m = float(noise.get("depth_sigma_at_1m", 0.0))
+        self.quantum_1m = float(noise.get("depth_quantum_at_1m", 0.0))
+        self.dropout_px = int(noise.get("dropout_edge_px", 0))
+        self.set_pose(cfg.get("position", [0.0, 0.0, 1.0]), cfg.get("look_at", [1.0, 0.0, 1.0]))
+        fy = (self.height / 2.0) / math.tan(math.radians(self.vfov_deg) / 2.0)
+        # Pixel centres sit at integer indices: u = fx * X / Z + (W - 1) / 2.
+        self.K = np.array([[fy, 0.0, (self.width - 1) / 2.0],
+                           [0.0, fy, (self.height - 1) / 2.0],
+                           [0.0, 0.0, 1.0]])
+        self._proj = p.computeProjectionMatrixFOV(self.vfov_deg, self.width / self.height,
+                                                  self.near, self.far)
+
+    def set_pose(self, position, look_at) -> None:
+        """Move the camera (e.g. a pan-tilt head); keeps world z as the image's up."""
+        self.position = np.asarray(position, float)
+        self.look_at = np.asarray(look_at, float)
+        self.T_world_cam = look_at_pose(self.position, self.look_at)
+        self._view = p.computeViewMatrix(self.position.tolist(), self.look_at.tolist(), [0, 0, 1])
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free RGB (H,W,3 uint8) and metric depth (H,W float32, NaN = background)."""
+        renderer = (p.ER_BULLET_HARDWARE_OPENGL if self.client in _EGL_CLIENTS
+                    else p.ER_TINY_RENDERER)
+        _, _, rgba, zbuf, _ = p.getCameraImage(
+            self.width, self.height, self._view, self._proj, shadow=0,
+            renderer=renderer, flags=p.ER_NO_SEGMENTATION_MASK,
+            physicsClientId=self.client)
+        rgba = np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)
+        zbuf = np.asarray(zbuf, np.float32).reshape(self.height, self.width)
+        n, f = self.near, self.far
+        depth = (f * n / (f - (f - n) * zbuf)).astype(np.float32)
+        depth[zbuf >= 1.0 - 1e-6] = np.nan
+        return np.ascontiguousarray(rgba[:, :, :3]), depth
+
+    def _noisy(self, depth: np.ndarray) -> np.ndarray:
+        d = depth.copy()
+        valid = np.isfinite(d)
+        if self.dropout_px > 0:
+            filled = np.where(valid, d, np.float32(1e3))
+            jump = np.zeros(d.shape, bool)
+            dv = np.abs(np.diff(filled, axis=0)) > EDGE_JUMP
+            dh = np.abs(np.diff(filled, axis=1)) > EDGE_JUMP
+            jump[1:, :] |= dv
+            jump[:-1, :] |= dv
+            jump[:, 1:] |= dh
+            jump[:, :-1] |= dh
+            if self.dropout_px > 1:
+                k = 2 * (self.dropout_px - 1) + 1
+                jump = cv2.dilate(jump.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
+            d[jump] = np.nan
+        z2 = np.square(d)
+        if self.sigma_1m > 0:
+            d = d + (self.rng.standard_normal(d.shape).astype(np.float32)
+                     * np.float32(self.sigma_1m) * z2)
+        if self.quantum_1m > 0:
+            step = np.float32(self.quantum_1m) * z2
+            with np.errstate(invalid="ignore"):
+                d = np.round(d / step) * step
+        d[~(d <= self.far)] = np.nan  # beyond range, and NaN stays NaN
+        d[d < self.near] = np.nan
+        return d.astype(np.float32)
+
+    def capture(self, stamp: float = 0.0) -> Frame:
+        """Render one noisy RGB-D frame."""
+        rgb, depth = self.render()
+        return Frame(rgb=rgb, depth=self._noisy(depth), K=self.K.copy(),
+                     T_world_cam=self.T_world_cam.copy(), stamp=float(stamp))
+
+    def snapshot_png(self, path) -> None:
+        """Render and write the RGB image as a PNG."""
+        rgb, _ = self.render()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        if not cv2.imwrite(str(path), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
+            raise OSError(f"could not write {path}")
+
+
+_RAYS: dict[tuple, np.ndarray] = {}
+
+
+def camera_rays(K: np.ndarray, height: int, width: int) -> np.ndarray:
+    """(H, W, 3) rays (x/z, y/z, 1) in the camera frame, cached per intrinsics."""
+    key = (height, width, *np.round(np.asarray(K, float).ravel(), 9).tolist())
+    rays = _RAYS.get(key)
+    if rays is None:
+        u = (np.arange(width) - K[0, 2]) / K[0, 0]
+        v = (np.arange(height) - K[1, 2]) / K[1, 1]
+        rays = np.empty((height, width, 3), np.float64)
+        rays[:, :, 0] = u[None, :]
+        rays[:, :, 1] = v[:, None]
+        rays[:, :, 2] = 1.0
+        if len(_RAYS) > 16:
+            _RAYS.clear()
+        _RAYS[key] = rays
+    return rays
+
+
+def depth_to_points(frame: Frame) -> np.ndarray:
+    """Organized (H, W, 3) points in the WORLD frame; NaN where there is no return."""
+    rays = camera_rays(frame.K, frame.height, frame.width)
+    pc = rays * frame.depth[:, :, None].astype(np.float64)
+    R = frame.T_world_cam[:3, :3]
+    return pc @ R.T + frame.T_world_cam[:3, 3]

@@ -1,0 +1,176 @@
+"""The simulated Panda: joint encoders, position-controlled joints, a parallel gripper with
+tactile contact sensing, and the arm controllers (hold, track a trajectory, brake).
+
+Controllers are stepped at the physics rate by the backend, so trajectories are tracked at
+240 Hz whatever the behaviour-tree tick rate is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
+
+from adl_exec.geometry import Pose
+from skills.motion.kinematics import PANDA_URDF, PandaKinematics
+from skills.motion.scene import ARM_JOINT_INDICES, FINGER_JOINT_INDICES, GRIPPER_LINKS
+from skills.motion.types import Trajectory
+
+ARM_EFFORTS = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+GRIPPER_MAX_WIDTH = 0.08
+
+
+class HoldController:
+    """Hold a configuration (zero velocity)."""
+
+    def __init__(self, q: np.ndarray) -> None:
+        self.q = np.asarray(q, float).copy()
+
+    def command(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return self.q, np.zeros_like(self.q)
+
+    done = True
+
+
+class TrackController:
+    """Follow a time-stamped trajectory that starts at sim time ``t0``."""
+
+    def __init__(self, traj: Trajectory, t0: float) -> None:
+        self.traj, self.t0 = traj, t0
+        self.done = False
+
+    def command(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        rel = t - self.t0
+        self.done = rel >= self.traj.duration
+        return self.traj.sample(rel)
+
+
+class BrakeController:
+    """A jerk-limited stop (ruckig, velocity interface) from the state at ``t0`` to standstill."""
+
+    def __init__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, t0: float, dt: float,
+                 vmax: np.ndarray, amax: np.ndarray, jmax: np.ndarray) -> None:
+        dof = len(q)
+        otg, inp, out = Ruckig(dof, dt), InputParameter(dof), OutputParameter(dof)
+        inp.control_interface = ControlInterface.Velocity
+        inp.current_position = [float(v) for v in q]
+        inp.current_velocity = [float(v) for v in np.clip(qd, -vmax, vmax)]
+        inp.current_acceleration = [float(v) for v in np.clip(qdd, -amax, amax)]
+        inp.target_velocity = [0.0] * dof
+        inp.target_acceleration = [0.0] * dof
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
+            [float(v) for v in vmax], [float(v) for v in amax], [float(v) for v in jmax])
+        qs, vs = [np.asarray(q, float)], [np.asarray(qd, float)]
+        result = Result.Working
+        while result == Result.Working and len(qs) < 10_000:
+            result = otg.update(inp, out)
+            qs.append(np.array(out.new_position))
+            vs.append(np.array(out.new_velocity))
+            out.pass_to_input(inp)
+        self.t0, self.dt = t0, dt
+        self.q, self.qd = np.array(qs), np.array(vs)
+        self.duration = (len(qs) - 1) * dt
+        self.done = False
+
+    def command(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        i = min(int(round((t - self.t0) / self.dt)), len(self.q) - 1)
+        self.done = i >= len(self.q) - 1
+        return self.q[i], self.qd[i]
+
+
+@dataclass
+class SimRobot:
+    """Panda in the simulated world.  Everything here is what a real robot could sense."""
+
+    client: int
+    base: Pose
+    home: np.ndarray
+    dt: float
+    body: int = -1
+    controller: object = None
+    gripper_target: float = GRIPPER_MAX_WIDTH
+    gripper_force: float = 40.0
+    kin: PandaKinematics = field(init=False)
+    _last_qd: np.ndarray = field(init=False)
+    _qdd: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.body = p.loadURDF(PANDA_URDF, self.base.position.tolist(), self.base.quat.tolist(),
+                               useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+                               physicsClientId=self.client)
+        self.kin = PandaKinematics(self.base)
+        for j, v in zip(ARM_JOINT_INDICES, self.home, strict=True):
+            p.resetJointState(self.body, j, float(v), physicsClientId=self.client)
+        for j in FINGER_JOINT_INDICES:
+            p.resetJointState(self.body, j, GRIPPER_MAX_WIDTH / 2, physicsClientId=self.client)
+            p.changeDynamics(self.body, j, lateralFriction=1.2, spinningFriction=0.01,
+                             physicsClientId=self.client)
+        self.controller = HoldController(self.home)
+        self._last_qd = np.zeros(7)
+        self._qdd = np.zeros(7)
+
+    # --- sensing (encoders, tactile) -------------------------------------------------------
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        states = p.getJointStates(self.body, list(ARM_JOINT_INDICES), physicsClientId=self.client)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def gripper_width(self) -> float:
+        states = p.getJointStates(self.body, list(FINGER_JOINT_INDICES), physicsClientId=self.client)
+        return float(states[0][0] + states[1][0])
+
+    def finger_forces(self) -> tuple[float, float]:
+        """Normal force (N) on each finger pad, as a tactile sensor would report it."""
+        forces = []
+        for j in FINGER_JOINT_INDICES:
+            cs = p.getContactPoints(bodyA=self.body, linkIndexA=j, physicsClientId=self.client)
+            forces.append(float(sum(c[9] for c in cs if c[2] != self.body)))
+        return forces[0], forces[1]
+
+    def external_contacts(self, gripper_allowed: bool) -> list[tuple[int, float]]:
+        """(link, force) of contacts with the environment that are not allowed right now."""
+        bad = []
+        for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
+            if c[2] == self.body:
+                continue
+            if gripper_allowed and c[3] in GRIPPER_LINKS:
+                continue
+            bad.append((int(c[3]), float(c[9])))
+        return bad
+
+    def tcp_pose(self) -> np.ndarray:
+        return self.kin.fk(self.joint_state()[0])
+
+    # --- actuation ------------------------------------------------------------------------
+    def set_controller(self, controller: object) -> None:
+        self.controller = controller
+
+    def command_gripper(self, width: float, force: float = 40.0) -> None:
+        self.gripper_target = float(np.clip(width, 0.0, GRIPPER_MAX_WIDTH))
+        self.gripper_force = float(force)
+
+    def brake(self, t: float) -> BrakeController:
+        q, qd = self.joint_state()
+        ctrl = BrakeController(q, qd, self._qdd, t, self.dt, self.kin.vel_limits,
+                               self.kin.acc_limits * 0.5, self.kin.jerk_limits * 0.5)
+        self.controller = ctrl
+        return ctrl
+
+    def step(self, t: float) -> None:
+        """Send this physics step's joint commands (called before stepSimulation)."""
+        q_des, qd_des = self.controller.command(t)
+        p.setJointMotorControlArray(
+            self.body, list(ARM_JOINT_INDICES), p.POSITION_CONTROL,
+            targetPositions=[float(v) for v in q_des], targetVelocities=[float(v) for v in qd_des],
+            forces=ARM_EFFORTS, positionGains=[0.3] * 7, velocityGains=[1.0] * 7,
+            physicsClientId=self.client)
+        p.setJointMotorControlArray(
+            self.body, list(FINGER_JOINT_INDICES), p.POSITION_CONTROL,
+            targetPositions=[self.gripper_target / 2] * 2, forces=[self.gripper_force] * 2,
+            positionGains=[0.05] * 2, physicsClientId=self.client)
+
+    def after_step(self) -> None:
+        _, qd = self.joint_state()
+        self._qdd = (qd - self._last_qd) / self.dt
+        self._last_qd = qd

@@ -1,0 +1,166 @@
+"""Handle and hinge detection from the simulated depth camera, checked against ground truth.
+
+The tests may read the door's ground truth; the detector only sees the Frame.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+import pytest
+import yaml
+
+from adl_exec.skill import SkillContext, Status
+from skills.perception.handle import DetectHandle, detect_handle
+from skills.perception.types import DoorEstimate, HandleEstimate
+from skills.sim.camera import RGBDCamera
+from skills.sim.door import Door, sample_door_spec
+
+WORLD = yaml.safe_load((Path(__file__).resolve().parents[1] / "worlds" / "door.yaml").read_text())
+
+
+def angle_deg(a, b) -> float:
+    c = np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b)
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+class Scene:
+    """A DIRECT client with floor, pedestal, the Panda at home, a sampled door and the camera."""
+
+    def __init__(self, seed: int, door_overrides: dict | None = None, with_door=True,
+                 with_robot=True):
+        world = copy.deepcopy(WORLD)
+        world["door"].update(door_overrides or {})
+        self.client = c = p.connect(p.DIRECT)
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
+        p.loadURDF("plane.urdf", physicsClientId=c)
+        rng = np.random.default_rng(seed)
+        self.door = Door(c, sample_door_spec(world["door"], rng)) if with_door else None
+        if with_robot:
+            half = [v / 2 for v in world["robot"]["pedestal"]["size"]]
+            p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=half,
+                                                        physicsClientId=c),
+                              p.createVisualShape(p.GEOM_BOX, halfExtents=half,
+                                                  physicsClientId=c),
+                              [0, 0, half[2]], physicsClientId=c)
+            robot = p.loadURDF("franka_panda/panda.urdf", world["robot"]["base"]["position"],
+                               useFixedBase=True, physicsClientId=c)
+            for j, q in enumerate(world["robot"]["named_configs"]["home"]):
+                p.resetJointState(robot, j, q, physicsClientId=c)
+        self.camera = RGBDCamera(c, world["camera"], rng)
+        self.time = 0.0
+
+    def close(self):
+        p.disconnect(self.client)
+
+
+def errors(handle: HandleEstimate, door_est: DoorEstimate, door: Door) -> dict:
+    gt = door.true_handle_pose()
+    hinge = door.true_hinge()
+    off = door_est.hinge_point - hinge["point"]
+    return {
+        "pivot_mm": 1000 * float(np.linalg.norm(handle.pivot - gt["pivot"])),
+        "axis_deg": angle_deg(handle.axis, gt["axis"]),
+        "bar_deg": angle_deg(handle.bar_dir, gt["bar_dir"]),
+        "hinge_mm": 1000 * float(np.linalg.norm(off[:2])),  # horizontal distance to the axis
+        "length_mm": 1000 * abs(handle.length - gt["length"]),
+    }
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_detects_handle_and_hinge(seed):
+    scene = Scene(seed)
+    try:
+        out = detect_handle(scene.camera.capture())
+        assert not isinstance(out, str), out
+        handle, door_est = out
+        e = errors(handle, door_est, scene.door)
+        assert e["pivot_mm"] < 20.0, e
+        assert e["axis_deg"] < 5.0 and e["bar_deg"] < 5.0, e
+        assert e["hinge_mm"] < 50.0, e
+        assert e["length_mm"] < 15.0, e
+        assert abs(door_est.width - scene.door.spec.width) < 0.03
+        assert angle_deg(door_est.normal, scene.door.outward_normal()) < 3.0
+        assert angle_deg(door_est.hinge_axis, [0, 0, 1]) < 3.0
+        assert handle.confidence > 0.5 and handle.n_points > 100
+        log = handle.to_log()
+        assert len(log["pivot"]) == 3 and isinstance(log["n_points"], int)
+        assert len(door_est.to_log()["hinge_point"]) == 3
+    finally:
+        scene.close()
+
+
+def test_right_hinged_door():
+    scene = Scene(11, {"hinge_side": "right"})
+    try:
+        out = detect_handle(scene.camera.capture())
+        assert not isinstance(out, str), out
+        e = errors(*out, scene.door)
+        assert e["pivot_mm"] < 20.0 and e["bar_deg"] < 5.0 and e["hinge_mm"] < 50.0, e
+        assert out[0].bar_dir[1] < -0.9  # toward the hinge at -y
+    finally:
+        scene.close()
+
+
+def test_no_handle_gives_a_reason():
+    scene = Scene(0, {"with_handle": False})
+    try:
+        out = detect_handle(scene.camera.capture())
+        assert isinstance(out, str) and "handle" in out
+    finally:
+        scene.close()
+
+
+def test_no_door_gives_a_reason():
+    scene = Scene(0, with_door=False)
+    try:
+        out = detect_handle(scene.camera.capture())
+        assert isinstance(out, str)
+    finally:
+        scene.close()
+
+
+def test_detect_handle_skill_with_stand_in_backend():
+    scene = Scene(3)
+    try:
+        backend = SimpleNamespace(camera=scene.camera, time=1.25)
+        skill = DetectHandle(SkillContext(backend=backend))
+        assert DetectHandle.name == "detect_handle"
+        assert [pr.name for pr in DetectHandle.outputs()] == ["handle", "door"]
+        assert DetectHandle.inputs() == ()
+        res = skill.start({})
+        assert res.status is Status.SUCCESS, res.reason
+        assert isinstance(res.outputs["handle"], HandleEstimate)
+        assert isinstance(res.outputs["door"], DoorEstimate)
+        assert errors(res.outputs["handle"], res.outputs["door"], scene.door)["pivot_mm"] < 20
+        assert "detect_s" in res.info
+    finally:
+        scene.close()
+    empty = Scene(0, with_door=False, with_robot=False)
+    try:
+        res = DetectHandle(SkillContext(backend=SimpleNamespace(camera=empty.camera,
+                                                                time=0.0))).start({})
+        assert res.status is Status.FAILURE and res.reason
+    finally:
+        empty.close()
+
+
+def test_partly_turned_handle_direction_follows():
+    scene = Scene(5)
+    try:
+        door = scene.door
+        p.resetJointState(door.body, door.handle_joint, np.radians(15.0),
+                          physicsClientId=scene.client)
+        out = detect_handle(scene.camera.capture())
+        assert not isinstance(out, str), out
+        e = errors(*out, door)
+        assert e["bar_deg"] < 5.0 and e["pivot_mm"] < 20.0, e
+        assert out[0].bar_dir[2] < -0.2  # the free end points down
+    finally:
+        scene.close()
