@@ -40,7 +40,7 @@ actions:
   release:
     params: [obj, gripper, p1, p2, traj]
     pre: [In(obj, gripper), At(gripper, p1)]
-    checks: [isRetreatPossible(traj, p2, p1, 0.10)]
+    checks: [isRetreatPossible(traj, p2, p1, 0.06)]
     run: [openGripper(gripper), execute(traj)]
     effects: [not In(obj, gripper), Empty(gripper), At(gripper, p2), not At(gripper, p1)]
   moveTo:

@@ -14,15 +14,22 @@ import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.geometry import rotation_about, unit
-from skills.motion.service import MotionError, MotionService, arc_poses, motion_service
-from skills.motion.skills import pull_path, turn_axis
+from skills.motion.service import (
+    MotionError,
+    MotionService,
+    arc_poses,
+    line_poses,
+    motion_service,
+)
+from skills.motion.skills import pull_path, retreat_pose, returned_handle_line, turn_axis
 from skills.motion.values import ArmPose, Grasp
 
 PRE_GRASP_DISTANCE = 0.10
 ALLOWED = frozenset({"handle"})
 TILTS_DEG = (0.0, 35.0, 20.0, 50.0, -20.0)
 LOOKAHEAD_TURN_DEG = 45.0   # a lever needs about this much to unlatch
-LOOKAHEAD_PULL_DEG = 30.0   # and the door this much swing to count as open
+LOOKAHEAD_PULL_DEG = 25.0   # and the door this much swing to count as open
+LOOKAHEAD_RETREAT_M = 0.06
 
 
 def handle_grasp_candidates(handle: Any) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -46,19 +53,31 @@ def handle_grasp_candidates(handle: Any) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any) -> bool:
-    """Look ahead: from this grasp, can the arm turn the lever and swing the door?
+    """Look ahead: from this grasp, can the arm do the whole lever task?
 
-    A grasp the arm cannot turn the handle from is no grasp for this task; the door (if the
-    planning scene knows it) must also swing open from the turned pose.
+    Turn the lever, swing the door (if the planning scene knows it), turn the lever back and
+    back the hand out.  A grasp the arm cannot finish the task from is no grasp for this task.
     """
+    held = ALLOWED
     try:
-        turn = motion.cartesian_path(q_grasp, arc_poses(motion.kin.fk(q_grasp), handle.pivot,
-                                                        turn_axis(handle),
-                                                        np.radians(LOOKAHEAD_TURN_DEG)),
-                                     kind="turn", allowed=ALLOWED)
+        T = motion.kin.fk(q_grasp)
+        axis = turn_axis(handle)
+        angle = np.radians(LOOKAHEAD_TURN_DEG)
+        q = motion.cartesian_path(q_grasp, arc_poses(T, handle.pivot, axis, angle), kind="turn",
+                                  allowed=held)[-1]
+        turn = {"pivot": np.asarray(handle.pivot, float), "axis": axis, "angle": angle}
+        pull = None
         door = motion.notes.get("door")
         if door is not None:
-            pull_path(motion, turn[-1], door, np.radians(LOOKAHEAD_PULL_DEG), keep_moved=False)
+            path, pull = pull_path(motion, q, door, np.radians(LOOKAHEAD_PULL_DEG),
+                                   keep_moved=False)
+            q = path[-1]
+        pivot, axis_now = returned_handle_line(turn, pull)
+        q = motion.cartesian_path(q, arc_poses(motion.kin.fk(q), pivot, axis_now, -angle),
+                                  kind="return", allowed=held)[-1]
+        T = motion.kin.fk(q)
+        motion.cartesian_path(q, line_poses(T, retreat_pose(T, LOOKAHEAD_RETREAT_M)),
+                              kind="retreat", allowed=held)
     except MotionError:
         return False
     return True
@@ -75,19 +94,29 @@ class IsGraspPossible(Skill):
         motion = motion_service(self.ctx.backend)
         q_now, _ = self.ctx.backend.robot.joint_state()
         candidates = handle_grasp_candidates(handle)
-        for tried, (T, approach) in enumerate(candidates, start=1):
+        # 1) every reachable grasp posture with a reachable pre-grasp, cheapest first: close
+        #    to the current posture and clear of the joint limits
+        options = []
+        for T, approach in candidates:
             T_pre = T.copy()
             T_pre[:3, 3] -= approach * PRE_GRASP_DISTANCE
-            seeds = motion.ik_seeds(T, q_now, self.ctx.rng)
-            for q_grasp in motion.ik_solutions(T, seeds, allowed=ALLOWED):
+            for q_grasp in motion.ik_solutions(T, motion.ik_seeds(T, q_now, self.ctx.rng),
+                                               allowed=ALLOWED):
                 q_pre = motion.solve_ik(T_pre, [q_grasp], margin=0.01)
                 if q_pre is None or np.max(np.abs(q_pre - q_grasp)) > 1.0:
                     continue
-                if not lever_task_feasible(motion, q_grasp, handle):
-                    continue
+                cost = float(np.linalg.norm(q_grasp - q_now)) + 4.0 * float(
+                    np.sum(np.clip(0.5 - motion.kin.limit_margin(q_grasp), 0, None)))
+                options.append((cost, T, T_pre, q_grasp, q_pre, approach))
+        options.sort(key=lambda o: o[0])
+        # 2) the first from which the whole task can be done
+        for rank, (_, T, T_pre, q_grasp, q_pre, approach) in enumerate(options, start=1):
+            if lever_task_feasible(motion, q_grasp, handle):
                 grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q_grasp), approach,
                               width=2 * float(handle.radius))
-                return SkillResult.success(f"grasp {tried} of {len(candidates)}", grasp=grasp)
-        tried = len(candidates)
-        return SkillResult.failure(f"no reachable collision-free grasp among {tried} candidates "
-                                   f"on the handle at {np.round(handle.pivot, 3).tolist()}")
+                return SkillResult.success(f"grasp posture {rank} of {len(options)} "
+                                           f"({len(candidates)} grasp poses)", grasp=grasp)
+        return SkillResult.failure(
+            f"no grasp on the handle at {np.round(handle.pivot, 3).tolist()} lets the arm turn it "
+            f"and open the door: {len(options)} reachable postures of {len(candidates)} grasp "
+            f"poses, none feasible for the whole task")

@@ -10,7 +10,7 @@ robot:
   base: {position: [0.0, 0.0, 0.6], yaw_deg: 0.0}
   pedestal: {size: [0.3, 0.3, 0.6]}
   named_configs:
-    home: [0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785]
+    home: [0.0, -1.0, 0.0, -2.7, 0.0, 1.75, 0.785]   # tucked: clear of a door swung open
 door:
   width: 0.80
   height: 2.00

@@ -108,7 +108,9 @@ class PandaKinematics:
             J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(6))
             # secondary task in the null space: drift towards the middle of the joint ranges,
             # which keeps long Cartesian paths (turn, pull) away from the limits
-            dq = J_pinv @ err + (np.eye(7) - J_pinv @ J) @ (0.05 * (self.mid - q) / self.half_range)
+            # (faded out near the goal, where the damped pseudo-inverse's null space leaks)
+            gain = 0.05 * min(1.0, e_pos / 0.01)
+            dq = J_pinv @ err + (np.eye(7) - J_pinv @ J) @ (gain * (self.mid - q) / self.half_range)
             step = np.max(np.abs(dq))
             if step > 0.3:
                 dq *= 0.3 / step

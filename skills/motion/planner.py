@@ -41,14 +41,16 @@ def seed_ompl(seed: int) -> None:
 
 def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
                     lower: np.ndarray, upper: np.ndarray, *, allowed: frozenset[str] = frozenset(),
-                    budget_s: float = 2.0, attempts: int = 3) -> PlanResult:
-    """Plan a collision-free joint path from ``start`` to ``goal`` within ``budget_s`` seconds."""
+                    budget_s: float = 2.0, attempts: int = 3,
+                    margin: float = 0.0) -> PlanResult:
+    """Plan a joint path from ``start`` to ``goal`` within ``budget_s`` seconds that keeps
+    ``margin`` metres from every obstacle (the allowed ones excepted)."""
     checks0 = scene.checks
     for name, q in (("start", start), ("goal", goal)):
-        hits = scene.collisions(q, allowed)
+        hits = scene.collisions(q, allowed, margin)
         if hits:
             return PlanResult(None, f"{name} configuration is in collision: {hits[0]}", 0, 0, 0)
-    if scene.first_collision_on_path(np.array([start, goal]), allowed) is None:
+    if scene.first_collision_on_path(np.array([start, goal]), allowed, margin=margin) is None:
         return PlanResult(np.array([start, goal]), "direct", 0.0, 0.0, scene.checks - checks0)
     n = len(start)
     space = ob.RealVectorStateSpace(n)
@@ -59,7 +61,7 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(
-        lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed))
+        lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed, margin))
     setup.getSpaceInformation().setStateValidityCheckingResolution(0.005)
     s0, s1 = space.allocState(), space.allocState()
     for i in range(n):
@@ -82,11 +84,11 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
             reason = f"OMPL RRTConnect found no exact solution in {remaining:.2f} s ({solved})"
             continue
         t0 = time.perf_counter()
-        setup.simplifySolution(min(0.5, max(0.05, deadline - time.perf_counter())))
+        setup.simplifySolution()   # untimed: the result must not depend on the CPU's speed
         simplify_ms += (time.perf_counter() - t0) * 1e3
         sol = setup.getSolutionPath()
         path = np.array([[sol.getState(k)[i] for i in range(n)] for k in range(sol.getStateCount())])
-        bad = scene.first_collision_on_path(path, allowed)
+        bad = scene.first_collision_on_path(path, allowed, margin=margin)
         if bad is None:
             return PlanResult(path, "ok", plan_ms, simplify_ms, scene.checks - checks0)
         reason = f"simplified path cuts an obstacle at segment {bad[0]}: {bad[1]}"

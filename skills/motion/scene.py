@@ -131,13 +131,14 @@ class PlanningScene:
         return not self.collisions(q, allowed, margin)
 
     def first_collision_on_path(self, path: np.ndarray, allowed: frozenset[str] = frozenset(),
-                                resolution: float = 0.01) -> tuple[int, Collision] | None:
+                                resolution: float = 0.01,
+                                margin: float = 0.0) -> tuple[int, Collision] | None:
         """Densely re-check a joint path (max joint step ``resolution`` rad between checks)."""
         for i in range(len(path) - 1):
             steps = max(1, int(np.ceil(np.max(np.abs(path[i + 1] - path[i])) / resolution)))
             for s in range(steps + (1 if i == len(path) - 2 else 0)):
                 q = path[i] + (path[i + 1] - path[i]) * (s / steps)
-                hits = self.collisions(q, allowed)
+                hits = self.collisions(q, allowed, margin)
                 if hits:
                     return i, hits[0]
         return None

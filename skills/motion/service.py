@@ -25,6 +25,8 @@ from skills.motion.types import Trajectory
 FREE_SPEED = 0.45        # fraction of the joint velocity limits for free motion near people
 CARTESIAN_SPEED = 0.12   # fraction for motions in contact (approach, turn, pull, retreat)
 ACC_SCALE = 0.25
+FREE_MARGIN = 0.01       # m: free motions keep this far from everything they may not touch
+MAX_JOINT_STEP = 0.1     # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 
 class MotionError(Exception):
@@ -46,8 +48,12 @@ class MotionService:
     def plan_free(self, start: np.ndarray, goal: np.ndarray,
                   allowed: frozenset[str] = frozenset()) -> tuple[Trajectory, dict]:
         t0 = time.perf_counter()
+        margin = FREE_MARGIN
+        if not (self.scene.is_free(start, allowed, margin) and self.scene.is_free(goal, allowed,
+                                                                                   margin)):
+            margin = 0.0   # starting (or ending) close to something: plan without the margin
         res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
-                              allowed=allowed, budget_s=self.budget_s)
+                              allowed=allowed, budget_s=self.budget_s, margin=margin)
         if res.path is None:
             raise MotionError(f"no collision-free path: {res.reason}")
         t1 = time.perf_counter()
@@ -55,7 +61,7 @@ class MotionService:
                             self.kin.acc_limits * ACC_SCALE, dt=self.dt, kind="free",
                             allowed=allowed)
         self._check_samples(traj, allowed)
-        stats = {"waypoints": len(res.path), "plan_ms": round(res.plan_ms, 1),
+        stats = {"waypoints": len(res.path), "margin_m": margin, "plan_ms": round(res.plan_ms, 1),
                  "simplify_ms": round(res.simplify_ms, 1), "collision_checks": res.checks,
                  "parameterise_ms": round((time.perf_counter() - t1) * 1e3, 1),
                  "duration_s": round(traj.duration, 2)}
@@ -124,7 +130,7 @@ class MotionService:
                                   f"(IK error {res.position_error * 1000:.1f} mm, "
                                   f"{np.degrees(res.rotation_error):.1f} deg)")
             jump = float(np.max(np.abs(res.q - path[-1])))
-            if jump > 0.25:
+            if jump > MAX_JOINT_STEP:
                 raise MotionError(f"{kind}: the arm would jump {jump:.2f} rad between poses "
                                   f"{i} and {i + 1} (near a singularity)")
             if not self.kin.within_limits(res.q, 0.01):

@@ -74,6 +74,23 @@ def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
     return path, {"hinge": hinge, "axis": axis, "angle": angle, "start": T0, "end": poses[-1]}
 
 
+def returned_handle_line(turn: dict, pull: dict | None) -> tuple[np.ndarray, np.ndarray]:
+    """Pivot and turn axis of the handle now: where the turn found them, swung with the door."""
+    pivot, axis = np.asarray(turn["pivot"], float), np.asarray(turn["axis"], float)
+    if pull is not None:
+        R = rotation_about(pull["axis"], pull["angle"])
+        pivot = pull["hinge"] + R @ (pivot - pull["hinge"])
+        axis = R @ axis
+    return pivot, axis
+
+
+def retreat_pose(T: np.ndarray, distance: float) -> np.ndarray:
+    """The TCP pose ``distance`` metres back along its own approach axis."""
+    out = T.copy()
+    out[:3, 3] -= T[:3, 2] * distance
+    return out
+
+
 class _MotionSkill(Skill):
     def _start_config(self, start: Any) -> np.ndarray:
         q_now, _ = self.ctx.backend.robot.joint_state()
@@ -173,12 +190,7 @@ class IsReturnHandlePossible(_MotionSkill):
         turn = motion.notes.get("turn")
         if turn is None:
             return SkillResult.failure("no turn has been planned: nothing to return")
-        pivot, axis = turn["pivot"], turn["axis"]
-        pull = motion.notes.get("pull")
-        if pull is not None:   # the handle swung with the door
-            R = rotation_about(pull["axis"], pull["angle"])
-            pivot = pull["hinge"] + R @ (pivot - pull["hinge"])
-            axis = R @ axis
+        pivot, axis = returned_handle_line(turn, motion.notes.get("pull"))
         try:
             q0 = self._start_config(inputs["start"])
             traj = motion.arc(q0, pivot, axis, -turn["angle"], kind="return", allowed=HANDLE)
@@ -200,9 +212,7 @@ class IsRetreatPossible(_MotionSkill):
         motion = motion_service(self.ctx.backend)
         try:
             q0 = self._start_config(inputs["start"])
-            T0 = motion.kin.fk(q0)
-            T1 = T0.copy()
-            T1[:3, 3] -= T0[:3, 2] * float(inputs["distance"])
+            T1 = retreat_pose(motion.kin.fk(q0), float(inputs["distance"]))
             traj = motion.straight_line(q0, T1, kind="retreat", allowed=HANDLE)
         except MotionError as err:
             return SkillResult.failure(str(err))

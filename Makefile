@@ -1,0 +1,32 @@
+# Two commands do everything on a fresh machine:
+#   make demo   set up, then open the door in simulation (headless) and report
+#   make test   set up, then run the test suite (slow tests excluded; `make test-all` runs them)
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+SEED ?= 1
+
+.PHONY: setup demo test test-all lint bench clean
+
+$(STAMP): pyproject.toml scripts/setup.sh
+	VENV=$(VENV) bash scripts/setup.sh
+
+setup: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/adl-exec run "open the door" --seed $(SEED)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow" -q
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check adl_exec skills tests benchmarks
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/door_seeds.py --seeds 100-149
+
+clean:
+	rm -rf $(VENV) build *.egg-info

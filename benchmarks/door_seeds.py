@@ -1,0 +1,83 @@
+"""Run the door task over many seeds (each in its own process) and print a success table.
+
+    python benchmarks/door_seeds.py --seeds 100-149 --workers 2
+
+Writes benchmarks/results/door_seeds.json with per-seed outcomes, the success rate, the
+median sim and wall time, and the failure reasons.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def parse_seeds(text: str) -> list[int]:
+    seeds: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        seeds.extend(range(int(lo), int(hi or lo) + 1))
+    return seeds
+
+
+def run_one(seed: int, out_root: Path) -> dict:
+    out = out_root / f"seed{seed}"
+    proc = subprocess.run([sys.executable, "-m", "adl_exec.cli", "run", "open the door",
+                           "--seed", str(seed), "--out", str(out), "--json"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=900)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if not lines:
+        return {"seed": seed, "success": False, "outcome": "crash",
+                "reason": (proc.stderr or proc.stdout)[-300:], "exit": proc.returncode}
+    summary = json.loads(lines[-1])
+    summary["exit"] = proc.returncode
+    return summary
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="100-149")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="runs/door_seeds")
+    args = ap.parse_args()
+    seeds = parse_seeds(args.seeds)
+    out_root = ROOT / args.out
+    results = []
+    with ThreadPoolExecutor(args.workers) as pool:
+        for i, res in enumerate(pool.map(lambda s: run_one(s, out_root), seeds), start=1):
+            m = res.get("measures", {})
+            print(f"[{i:3d}/{len(seeds)}] seed {res['seed']:4d} {res.get('outcome', '?'):8s} "
+                  f"door {m.get('door_angle_deg', float('nan')):6.1f} deg  handle max "
+                  f"{m.get('handle_max_angle_deg', float('nan')):5.1f} deg  "
+                  f"sim {res.get('sim_s', 0):5.1f} s  wall {res.get('wall_s', 0):5.1f} s  "
+                  f"{res.get('reason', '')[:110]}", flush=True)
+            results.append(res)
+    ok = [r for r in results if r.get("success") and r["measures"].get("door_angle_deg", 0) >= 20]
+    report = {
+        "seeds": len(results), "successes": len(ok),
+        "success_rate": round(len(ok) / max(1, len(results)), 3),
+        "sim_s_median": round(statistics.median(r["sim_s"] for r in results if "sim_s" in r), 2),
+        "wall_s_median": round(statistics.median(r["wall_s"] for r in results if "wall_s" in r), 2),
+        "door_angle_deg_median": round(statistics.median(
+            r["measures"]["door_angle_deg"] for r in results if "measures" in r), 1),
+        "failures": [{"seed": r["seed"], "reason": r.get("reason", "")} for r in results
+                     if r not in ok],
+        "runs": [{"seed": r["seed"], "outcome": r.get("outcome"), "sim_s": r.get("sim_s"),
+                  "wall_s": r.get("wall_s"), "measures": r.get("measures", {})} for r in results],
+    }
+    print(f"\nsuccess {len(ok)}/{len(results)} ({100 * report['success_rate']:.0f}%), median sim "
+          f"{report['sim_s_median']} s, median wall {report['wall_s_median']} s")
+    (ROOT / "benchmarks" / "results").mkdir(parents=True, exist_ok=True)
+    (ROOT / "benchmarks" / "results" / "door_seeds.json").write_text(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
