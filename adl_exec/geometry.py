@@ -48,7 +48,7 @@ def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 def rotate_pose_about_line(pose: Pose, point: np.ndarray, axis: np.ndarray, angle: float) -> Pose:
-    """The pose carried by a rotation of ``angle`` about the line through ``point`` along ``axis``."""
+    """The pose carried by a rotation of ``angle`` about the line (``point``, ``axis``)."""
     R = rotation_about(axis, angle)
     point = np.asarray(point, float)
     return Pose.from_rotation(point + R @ (pose.position - point), R @ pose.rotation)

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.geometry import rotation_about, unit
+from adl_exec.skill import Param, Skill, SkillResult
 from skills.motion.service import (
     MotionError,
     MotionService,

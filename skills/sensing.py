@@ -52,7 +52,7 @@ class _HeldMotionSensor(Skill):
 
 class HandleTurned(_HeldMotionSensor):
     name = "handleTurned"
-    description = "Sense that the held handle turned: the hand swept the planned arc, still holding."
+    description = "Sense that the held handle turned: the hand swept the arc, still holding."
     params = (Param("handle", "HandleEstimate", "in", "the handle"),)
     note = "turn"
 

@@ -14,8 +14,8 @@ from adl_exec.console import ConsoleReporter
 from adl_exec.runner import run_task
 from adl_exec.skill import Status
 from skills.execution import Execute
-from skills.gripper import CloseGripper, GraspHeld, OpenGripper
 from skills.grasp import IsGraspPossible
+from skills.gripper import CloseGripper, GraspHeld, OpenGripper
 from skills.motion.skills import IsMotionPossible
 from skills.perception.handle import DetectHandle
 from skills.scene_update import UpdatePlanningScene

@@ -78,11 +78,12 @@ class PandaKinematics:
 
     def ik(self, target: np.ndarray, seed: np.ndarray, *, free_axis: np.ndarray | None = None,
            pos_tol: float = 1e-3, rot_tol: float = 1e-2, max_iter: int = 100,
-           damping: float = 1e-3) -> IKResult:
+           damping: float = 1e-3, posture_gain: float = 0.05) -> IKResult:
         """Damped least squares IK to a world pose ``target`` (4x4), joint limits clamped.
 
         ``free_axis`` (unit vector, world frame) leaves rotation about that axis unconstrained,
-        e.g. a grasp that may spin about its approach direction.
+        e.g. a grasp that may spin about its approach direction.  ``posture_gain`` weighs a
+        null-space drift towards mid-range; 0 gives the least joint motion (Cartesian paths).
         """
         q = np.clip(np.asarray(seed, float).copy(), self.lower, self.upper)
         target_in_base = self.base_inv @ target
@@ -99,7 +100,8 @@ class PandaKinematics:
             e_pos, e_rot = float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
             if e_pos < pos_tol and e_rot < rot_tol:
                 return IKResult(q, True, e_pos, e_rot, it)
-            J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp, pin.LOCAL_WORLD_ALIGNED)
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp,
+                                         pin.LOCAL_WORLD_ALIGNED)
             if free_axis is not None:
                 a = self.base_inv[:3, :3] @ free_axis
                 P = np.eye(3) - np.outer(a, a)
@@ -109,7 +111,7 @@ class PandaKinematics:
             # secondary task in the null space: drift towards the middle of the joint ranges,
             # which keeps long Cartesian paths (turn, pull) away from the limits
             # (faded out near the goal, where the damped pseudo-inverse's null space leaks)
-            gain = 0.05 * min(1.0, e_pos / 0.01)
+            gain = posture_gain * min(1.0, e_pos / 0.01)
             dq = J_pinv @ err + (np.eye(7) - J_pinv @ J) @ (gain * (self.mid - q) / self.half_range)
             step = np.max(np.abs(dq))
             if step > 0.3:

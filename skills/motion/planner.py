@@ -87,7 +87,8 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
         setup.simplifySolution()   # untimed: the result must not depend on the CPU's speed
         simplify_ms += (time.perf_counter() - t0) * 1e3
         sol = setup.getSolutionPath()
-        path = np.array([[sol.getState(k)[i] for i in range(n)] for k in range(sol.getStateCount())])
+        path = np.array([[sol.getState(k)[i] for i in range(n)]
+                         for k in range(sol.getStateCount())])
         bad = scene.first_collision_on_path(path, allowed, margin=margin)
         if bad is None:
             return PlanResult(path, "ok", plan_ms, simplify_ms, scene.checks - checks0)

@@ -47,7 +47,6 @@ class MotionService:
     # --- free motion ------------------------------------------------------------------------
     def plan_free(self, start: np.ndarray, goal: np.ndarray,
                   allowed: frozenset[str] = frozenset()) -> tuple[Trajectory, dict]:
-        t0 = time.perf_counter()
         margin = FREE_MARGIN
         if not (self.scene.is_free(start, allowed, margin) and self.scene.is_free(goal, allowed,
                                                                                    margin)):
@@ -124,7 +123,7 @@ class MotionService:
         """Joint path following TCP poses by IK seeded along the way; collision checked."""
         path = [np.asarray(q0, float)]
         for i, T in enumerate(poses):
-            res = self.kin.ik(T, path[-1], pos_tol=1.5e-3, rot_tol=1e-2)
+            res = self.kin.ik(T, path[-1], pos_tol=1.5e-3, rot_tol=1e-2, posture_gain=0.0)
             if not res.success:
                 raise MotionError(f"{kind}: pose {i + 1}/{len(poses)} is out of reach "
                                   f"(IK error {res.position_error * 1000:.1f} mm, "

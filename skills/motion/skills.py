@@ -59,7 +59,8 @@ def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
 
     def swing_door(i: int) -> None:
         for name, pose in rest.items():
-            scene.move(name, rotate_pose_about_line(pose, hinge, axis, angle * (i + 1) / len(poses)))
+            share = angle * (i + 1) / len(poses)
+            scene.move(name, rotate_pose_about_line(pose, hinge, axis, share))
 
     try:
         path = motion.cartesian_path(q0, poses, kind="pull", allowed=HANDLE,

@@ -48,5 +48,6 @@ def config_of(value: object) -> np.ndarray:
     q = getattr(value, "q", value)
     arr = np.asarray(q, float)
     if arr.shape != (7,):
-        raise TypeError(f"expected a 7-joint configuration or an arm pose, got {type(value).__name__}")
+        raise TypeError(f"expected a 7-joint configuration or an arm pose, "
+                        f"got {type(value).__name__}")
     return arr

@@ -18,6 +18,7 @@ import pybullet_data
 from adl_exec.geometry import Pose
 from skills.sim.camera import RGBDCamera, enable_egl
 from skills.sim.door import Door, sample_door_spec
+from skills.sim.quiet import quiet_c_output
 from skills.sim.robot import SimRobot
 
 
@@ -32,7 +33,8 @@ class PybulletBackend:
         self.dt = 1.0 / float(physics.get("rate_hz", 240))
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         if not gui:   # software-GL renderer: ~2x faster frames; must precede any body
-            enable_egl(self.client)
+            with quiet_c_output():
+                enable_egl(self.client)
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
         p.setGravity(0, 0, float(physics.get("gravity", -9.81)), physicsClientId=self.client)
         p.setTimeStep(self.dt, physicsClientId=self.client)
@@ -96,7 +98,8 @@ class PybulletBackend:
                 service.close()
         self.services.clear()
         if self.client >= 0:
-            p.disconnect(self.client)
+            with quiet_c_output():
+                p.disconnect(self.client)
             self.client = -1
 
     # --- evaluator side ---------------------------------------------------------------------

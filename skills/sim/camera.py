@@ -17,6 +17,8 @@ import cv2
 import numpy as np
 import pybullet as p
 
+from skills.sim.quiet import quiet_c_output
+
 EDGE_JUMP = 0.03  # m, a depth jump between neighbouring pixels that counts as a discontinuity
 
 _EGL_CLIENTS: set[int] = set()
@@ -116,10 +118,11 @@ class RGBDCamera:
         """Noise-free RGB (H,W,3 uint8) and metric depth (H,W float32, NaN = background)."""
         renderer = (p.ER_BULLET_HARDWARE_OPENGL if self.client in _EGL_CLIENTS
                     else p.ER_TINY_RENDERER)
-        _, _, rgba, zbuf, _ = p.getCameraImage(
-            self.width, self.height, self._view, self._proj, shadow=0,
-            renderer=renderer, flags=p.ER_NO_SEGMENTATION_MASK,
-            physicsClientId=self.client)
+        with quiet_c_output():   # the EGL plugin prints its GL vendor on first use
+            _, _, rgba, zbuf, _ = p.getCameraImage(
+                self.width, self.height, self._view, self._proj, shadow=0,
+                renderer=renderer, flags=p.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=self.client)
         rgba = np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)
         zbuf = np.asarray(zbuf, np.float32).reshape(self.height, self.width)
         n, f = self.near, self.far

@@ -117,7 +117,8 @@ class SimRobot:
         return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def gripper_width(self) -> float:
-        states = p.getJointStates(self.body, list(FINGER_JOINT_INDICES), physicsClientId=self.client)
+        states = p.getJointStates(self.body, list(FINGER_JOINT_INDICES),
+                                  physicsClientId=self.client)
         return float(states[0][0] + states[1][0])
 
     def finger_forces(self) -> tuple[float, float]:
