@@ -12,6 +12,7 @@ from skills.motion.service import motion_service
 
 DOOR_THICKNESS = 0.04      # prior: interior doors are about 4 cm thick
 DOOR_TOP = 2.1             # prior: and at most about 2.1 m tall, standing on the floor
+OCCLUDED_LEVER_LENGTH = 0.16   # prior: lever handles are at most about 16 cm long
 
 
 def door_frame(door: Any) -> np.ndarray:
@@ -41,9 +42,12 @@ def handle_parts(handle: Any) -> list[tuple[str, Pose, float, float]]:
     """(name, pose with z along the cylinder axis, radius, length) of the handle's bar and stem."""
     bar_dir, axis = unit(handle.bar_dir), unit(handle.axis)
     pivot = np.asarray(handle.pivot, float)
+    # a lever whose tip was hidden may be longer than it looked: plan around the longest lever
+    bar = max(handle.length, OCCLUDED_LEVER_LENGTH) if getattr(handle, "tip_occluded", False) \
+        else handle.length
     parts = []
     for name, direction, centre, length in (
-            ("handle:bar", bar_dir, pivot + bar_dir * handle.length / 2, handle.length),
+            ("handle:bar", bar_dir, pivot + bar_dir * bar / 2, bar),
             ("handle:stem", axis, pivot - axis * 0.03, 0.06)):
         x = unit(np.cross(direction, [0.0, 0.0, 1.0]) if abs(direction[2]) < 0.9
                  else np.cross(direction, [1.0, 0.0, 0.0]))

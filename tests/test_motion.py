@@ -127,3 +127,18 @@ def test_executing_a_trajectory_that_does_not_start_at_the_arm_fails():
         assert motion_service(backend).scene.checks > 0
     finally:
         backend.close()
+
+
+def test_servo_move_is_jerk_limited_and_ends_at_rest(kin):
+    from skills.motion.timing import servo_move
+
+    q1 = HOME + np.array([0.1, -0.05, 0.0, 0.08, 0.0, -0.05, 0.2])
+    vmax, amax, jmax = kin.vel_limits * 0.2, kin.acc_limits * 0.25, kin.jerk_limits * 0.1
+    traj = servo_move(HOME, q1, vmax, amax, jmax)
+    assert np.allclose(traj.q[-1], q1, atol=1e-6) and np.allclose(traj.qd[-1], 0.0, atol=1e-6)
+    dt = traj.t[1] - traj.t[0]
+    acc = np.diff(traj.qd, axis=0) / dt
+    jerk = np.diff(acc, axis=0) / dt
+    assert np.all(np.abs(traj.qd) <= vmax + 1e-6)
+    assert np.all(np.abs(acc) <= amax * 1.01 + 1e-6)
+    assert np.all(np.abs(jerk) <= jmax * 1.05 + 1e-3)

@@ -69,6 +69,18 @@ class PandaKinematics:
         R = self.base[:3, :3]
         return np.vstack([R @ J[:3], R @ J[3:]])
 
+    def point_jacobian(self, q: np.ndarray, frame: int, point: np.ndarray) -> np.ndarray:
+        """3x7 world-frame Jacobian of a world ``point`` rigidly attached to ``frame``."""
+        q = np.asarray(q, float)
+        J = pin.computeFrameJacobian(self.model, self.data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+        origin = self.data.oMf[frame].translation
+        r = self.base_inv[:3, :3] @ np.asarray(point, float) + self.base_inv[:3, 3] - origin
+        Jw = J[3:]
+        # v_p = v_o + w x r  ->  rows of -[r]x Jw
+        Jp = J[:3] + np.vstack([r[2] * Jw[1] - r[1] * Jw[2], r[0] * Jw[2] - r[2] * Jw[0],
+                                 r[1] * Jw[0] - r[0] * Jw[1]])
+        return self.base[:3, :3] @ Jp
+
     def limit_margin(self, q: np.ndarray) -> np.ndarray:
         """Per joint, the distance (rad) to the nearer limit."""
         return np.minimum(q - self.lower, self.upper - q)

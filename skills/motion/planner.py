@@ -62,7 +62,9 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(
         lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed, margin))
-    setup.getSpaceInformation().setStateValidityCheckingResolution(0.005)
+    # a fraction of the space extent (~10 rad for the Panda): 0.003 checks every ~0.03 rad;
+    # coarser lets simplified paths cut corners (facts-measured.md), finer costs seconds
+    setup.getSpaceInformation().setStateValidityCheckingResolution(0.003)
     s0, s1 = space.allocState(), space.allocState()
     for i in range(n):
         s0[i], s1[i] = float(start[i]), float(goal[i])

@@ -48,6 +48,8 @@ class PlanningScene:
     robot: int = -1
     obstacles: dict[str, int] = field(default_factory=dict)
     checks: int = 0
+    _shapes: dict[str, tuple[int, list[float], Pose]] = field(default_factory=dict)
+    _compounds: dict[frozenset[str], int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.client = p.connect(p.DIRECT)
@@ -71,6 +73,8 @@ class PlanningScene:
                                        physicsClientId=self.client)
         self.obstacles[name] = p.createMultiBody(0, shape, -1, pose.position.tolist(),
                                                  pose.quat.tolist(), physicsClientId=self.client)
+        self._shapes[name] = (p.GEOM_BOX, [float(v) for v in half_extents], pose)
+        self._stale()
 
     def add_cylinder(self, name: str, pose: Pose, radius: float, length: float) -> None:
         """A cylinder whose axis is the z axis of ``pose``."""
@@ -79,10 +83,15 @@ class PlanningScene:
                                        physicsClientId=self.client)
         self.obstacles[name] = p.createMultiBody(0, shape, -1, pose.position.tolist(),
                                                  pose.quat.tolist(), physicsClientId=self.client)
+        self._shapes[name] = (p.GEOM_CYLINDER, [float(radius), float(length)], pose)
+        self._stale()
 
     def move(self, name: str, pose: Pose) -> None:
         p.resetBasePositionAndOrientation(self.obstacles[name], pose.position.tolist(),
                                           pose.quat.tolist(), physicsClientId=self.client)
+        kind, dims, _ = self._shapes[name]
+        self._shapes[name] = (kind, dims, pose)
+        self._stale()
 
     def pose_of(self, name: str) -> Pose:
         pos, quat = p.getBasePositionAndOrientation(self.obstacles[name],
@@ -93,6 +102,38 @@ class PlanningScene:
         body = self.obstacles.pop(name, None)
         if body is not None:
             p.removeBody(body, physicsClientId=self.client)
+            self._shapes.pop(name, None)
+            self._stale()
+
+    def _stale(self) -> None:
+        for body in self._compounds.values():
+            p.removeBody(body, physicsClientId=self.client)
+        self._compounds.clear()
+
+    def _compound(self, names: frozenset[str]) -> int | None:
+        """One static body holding the shapes of ``names`` (distance queries cost one call per
+        body, so a shelf of 15 boards and boxes becomes one query instead of 15)."""
+        if not names:
+            return None
+        if names not in self._compounds:
+            kinds, halves, radii, lengths, pos, orn = [], [], [], [], [], []
+            for name in sorted(names):
+                kind, dims, pose = self._shapes[name]
+                kinds.append(kind)
+                halves.append(dims if kind == p.GEOM_BOX else [0.0, 0.0, 0.0])
+                radii.append(dims[0] if kind == p.GEOM_CYLINDER else 0.0)
+                lengths.append(dims[1] if kind == p.GEOM_CYLINDER else 0.0)
+                pos.append(pose.position.tolist())
+                orn.append(pose.quat.tolist())
+            shape = p.createCollisionShapeArray(kinds, radii=radii, halfExtents=halves,
+                                                lengths=lengths, collisionFramePositions=pos,
+                                                collisionFrameOrientations=orn,
+                                                physicsClientId=self.client)
+            body = p.createMultiBody(0, shape, -1, [0, 0, 0], physicsClientId=self.client)
+            # the compound is for distance queries only: never part of contact checks
+            p.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=self.client)
+            self._compounds[names] = body
+        return self._compounds[names]
 
     # --- queries ---------------------------------------------------------------------------
     def set_fingers(self, width: float) -> None:
@@ -125,6 +166,23 @@ class PlanningScene:
                 continue
             found.append(Collision(link_a, name, link_b, dist))
         return found
+
+    def closest(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
+                distance: float = 0.05) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
+        """(robot link, signed distance, normal towards the robot, point on the robot) of every
+        robot-obstacle pair closer than ``distance`` (allowed gripper contacts left out)."""
+        self.set_arm(q)
+        free = frozenset(n for n in self.obstacles if not _is_allowed(n, allowed))
+        queries = [(b, False) for b in [self._compound(free)] if b is not None]
+        queries += [(self.obstacles[n], True) for n in self.obstacles if n not in free]
+        out = []
+        for body, gripper_may_touch in queries:
+            for c in p.getClosestPoints(self.robot, body, distance, physicsClientId=self.client):
+                link = c[3]
+                if gripper_may_touch and link in GRIPPER_LINKS:
+                    continue
+                out.append((link, float(c[8]), np.asarray(c[7], float), np.asarray(c[5], float)))
+        return out
 
     def is_free(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
                 margin: float = 0.0) -> bool:

@@ -16,7 +16,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
+from skills.motion.constraints import Constraints
 from skills.motion.kinematics import PandaKinematics
+from skills.motion.optimizer import PoseTarget, Problem, TrajectoryOptimiser
 from skills.motion.planner import plan_joint_path, seed_ompl
 from skills.motion.scene import PlanningScene
 from skills.motion.timing import parameterise
@@ -46,7 +48,13 @@ class MotionService:
 
     # --- free motion ------------------------------------------------------------------------
     def plan_free(self, start: np.ndarray, goal: np.ndarray,
-                  allowed: frozenset[str] = frozenset()) -> tuple[Trajectory, dict]:
+                  allowed: frozenset[str] = frozenset(),
+                  optimise: bool = True) -> tuple[Trajectory, dict]:
+        """OMPL seed -> trajectory optimisation (smoothing, clearance) -> toppra.
+
+        An unconstrained seed is already feasible, so if the optimiser fails or its result does
+        not pass the dense collision re-check, the seed path is kept (and the stats say so).
+        """
         margin = FREE_MARGIN
         if not (self.scene.is_free(start, allowed, margin) and self.scene.is_free(goal, allowed,
                                                                                    margin)):
@@ -55,23 +63,114 @@ class MotionService:
                               allowed=allowed, budget_s=self.budget_s, margin=margin)
         if res.path is None:
             raise MotionError(f"no collision-free path: {res.reason}")
+        stats: dict = {"seed_waypoints": len(res.path), "margin_m": margin,
+                       "seed_ms": round(res.plan_ms + res.simplify_ms, 1),
+                       "collision_checks": res.checks}
+        path = res.path
+        if optimise and len(res.path) > 2:
+            t0 = time.perf_counter()
+            prob = Problem(np.asarray(start, float), waypoint_count(res.path), q_goal=goal,
+                           allowed=allowed, safety=self._safety(start, goal, allowed))
+            opt = self.optimiser().optimise(prob, res.path)
+            stats.update(opt.stats())
+            if opt.success and self.scene.first_collision_on_path(opt.q, allowed,
+                                                                  margin=margin) is None:
+                path = opt.q
+                stats["optimised"] = True
+            else:
+                stats["optimised"] = False
+                stats["optimiser_note"] = opt.reason if not opt.success else \
+                    f"optimised path comes closer than {margin * 100:.0f} cm; kept the seed"
+            stats["optimise_ms"] = round((time.perf_counter() - t0) * 1e3, 1)
         t1 = time.perf_counter()
-        traj = parameterise(res.path, self.kin.vel_limits * FREE_SPEED,
-                            self.kin.acc_limits * ACC_SCALE, dt=self.dt, kind="free",
-                            allowed=allowed)
-        self._check_samples(traj, allowed)
-        stats = {"waypoints": len(res.path), "margin_m": margin, "plan_ms": round(res.plan_ms, 1),
-                 "simplify_ms": round(res.simplify_ms, 1), "collision_checks": res.checks,
-                 "parameterise_ms": round((time.perf_counter() - t1) * 1e3, 1),
-                 "duration_s": round(traj.duration, 2)}
+        traj = self._timed_free(path, allowed, kind="free")
+        t2 = time.perf_counter()
+        stats.update({"waypoints": len(path), "parameterise_ms": round((t2 - t1) * 1e3, 1),
+                      "validate_ms": round((time.perf_counter() - t2) * 1e3, 1),
+                      "duration_s": round(traj.duration, 2)})
         traj.stats.update(stats)
         traj.end_pose = self.kin.fk(traj.q[-1])
         return traj, stats
 
+    def plan_constrained(self, start: np.ndarray, goal: np.ndarray, constraints: Constraints,
+                         allowed: frozenset[str] = frozenset()) -> tuple[Trajectory, dict]:
+        """A motion to the TCP pose ``goal`` (4x4) that keeps the path constraints all along.
+
+        The OMPL seed (to an IK solution of the goal) ignores the constraints; the optimiser
+        imposes them on every waypoint and the goal pose (with its free axis); then the dense,
+        time-parameterised trajectory is checked against the tolerance, which is hard.
+        """
+        t0 = time.perf_counter()
+        q_goal = self.solve_ik(goal, self.ik_seeds(goal, start, np.random.default_rng(0)),
+                               free_axis=constraints.goal_free_axis, allowed=allowed)
+        if q_goal is None:
+            raise MotionError("constrained goal pose: no collision-free IK solution")
+        res = plan_joint_path(self.scene, start, q_goal, self.kin.lower, self.kin.upper,
+                              allowed=allowed, budget_s=self.budget_s, margin=FREE_MARGIN)
+        seed = res.path if res.path is not None else np.array([start, q_goal])
+        stats: dict = {"seed_ms": round((time.perf_counter() - t0) * 1e3, 1),
+                       "seed_found": res.path is not None}
+        t1 = time.perf_counter()
+        prob = Problem(np.asarray(start, float), max(20, waypoint_count(seed)),
+                       poses=[PoseTarget(goal, free_axis=constraints.goal_free_axis)],
+                       path=constraints.path_constraints(self.kin, start, tighten=0.6),
+                       allowed=allowed, safety=self._safety(start, q_goal, allowed))
+        for _ in range(2):   # a path that cuts a corner between waypoints: twice as many
+            opt = self.optimiser().optimise(prob, seed)
+            bad = self.scene.first_collision_on_path(opt.q, allowed) if opt.success else None
+            if not opt.success or bad is None:
+                break
+            prob.n_waypoints = min(2 * prob.n_waypoints, 60)
+            seed = opt.q
+        stats.update(opt.stats())
+        stats["optimise_ms"] = round((time.perf_counter() - t1) * 1e3, 1)
+        if not opt.success:
+            raise MotionError(f"constrained optimisation failed: {opt.reason}")
+        if bad is not None:
+            raise MotionError(f"optimised path collides at segment {bad[0]}: {bad[1]}")
+        t2 = time.perf_counter()
+        traj = self._timed_free(opt.q, allowed, kind="constrained")
+        worst = constraints.worst_violation(self.kin, traj.q, start)
+        stats.update({"waypoints": len(opt.q), "duration_s": round(traj.duration, 2),
+                      "parameterise_ms": round((time.perf_counter() - t2) * 1e3, 1),
+                      "max_deviation_deg": round(float(np.degrees(worst)), 3)})
+        if worst > constraints.tolerance:
+            raise MotionError(f"the trajectory leaves the constraint by {np.degrees(worst):.2f}"
+                              f" deg > {np.degrees(constraints.tolerance):.1f}")
+        traj.stats.update(stats)
+        traj.end_pose = self.kin.fk(traj.q[-1])
+        return traj, stats
+
+    def _safety(self, start: np.ndarray, goal: np.ndarray, allowed: frozenset[str]) -> float:
+        """The optimiser's clearance target: 2 cm, or less where the ends themselves are closer
+        (a hinge the goal itself violates would fight the goal constraint)."""
+        ends = [sd for q in (start, goal) for _, sd, _, _ in self.scene.closest(q, allowed, 0.03)]
+        return float(np.clip(min(ends, default=0.02) - 0.002, 0.003, 0.02))
+
+    def optimiser(self) -> TrajectoryOptimiser:
+        if "optimiser" not in self.notes:
+            self.notes["optimiser"] = TrajectoryOptimiser(self.kin, self.scene)
+        return self.notes["optimiser"]
+
+    def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str) -> Trajectory:
+        """toppra at the free-motion speed; the spline must stay collision free too.  If it
+        cuts a corner of the checked polyline, the path is densified so the spline hugs it."""
+        for max_step in (0.05, 0.01):
+            traj = parameterise(path, self.kin.vel_limits * FREE_SPEED,
+                                self.kin.acc_limits * ACC_SCALE, dt=self.dt, kind=kind,
+                                allowed=allowed, max_step=max_step)
+            try:
+                self._check_samples(traj, allowed)
+                return traj
+            except MotionError:
+                if max_step == 0.01:
+                    raise
+        raise AssertionError("unreachable")
+
     def _check_samples(self, traj: Trajectory, allowed: frozenset[str]) -> None:
-        """The splined trajectory must stay collision free too (every 4th sample is enough at
-        240 Hz and these speeds: < 3 mm of TCP motion between checks)."""
-        for k in range(0, len(traj.q), 4):
+        """The splined trajectory must stay collision free too: every sample (10 ms apart, a
+        few mm of TCP motion at these speeds) is checked."""
+        for k in range(len(traj.q)):
             hits = self.scene.collisions(traj.q[k], allowed)
             if hits:
                 raise MotionError(f"time-parameterised path collides at t={traj.t[k]:.2f} s: "
@@ -92,12 +191,13 @@ class MotionService:
 
     def ik_solutions(self, target: np.ndarray, seeds: list[np.ndarray], *,
                      allowed: frozenset[str] = frozenset(), margin: float = 0.0,
-                     max_solutions: int = 3) -> list[np.ndarray]:
+                     max_solutions: int = 3,
+                     free_axis: np.ndarray | None = None) -> list[np.ndarray]:
         """Distinct collision-free IK solutions, best first: near the first seed (the current
         posture) and well inside the joint ranges."""
         found: list[tuple[float, np.ndarray]] = []
         for seed in seeds:
-            res = self.kin.ik(target, seed)
+            res = self.kin.ik(target, seed, free_axis=free_axis)
             if not res.success or not self.kin.within_limits(res.q, 0.02):
                 continue
             if any(np.max(np.abs(res.q - q)) < 0.1 for _, q in found):
@@ -111,9 +211,11 @@ class MotionService:
         return [q for _, q in sorted(found, key=lambda cq: cq[0])]
 
     def solve_ik(self, target: np.ndarray, seeds: list[np.ndarray], *,
-                 allowed: frozenset[str] = frozenset(), margin: float = 0.0) -> np.ndarray | None:
+                 allowed: frozenset[str] = frozenset(), margin: float = 0.0,
+                 free_axis: np.ndarray | None = None) -> np.ndarray | None:
         """The best collision-free IK solution, or None."""
-        sols = self.ik_solutions(target, seeds, allowed=allowed, margin=margin, max_solutions=1)
+        sols = self.ik_solutions(target, seeds, allowed=allowed, margin=margin, max_solutions=1,
+                                 free_axis=free_axis)
         return sols[0] if sols else None
 
     # --- Cartesian motion -------------------------------------------------------------------
@@ -172,6 +274,13 @@ class MotionService:
         """Rotate the TCP about the line through ``point`` along ``axis`` by ``angle`` rad."""
         poses = arc_poses(self.kin.fk(q0), point, axis, angle)
         return self.cartesian(q0, poses, kind=kind, allowed=allowed, before_check=before_check)
+
+
+def waypoint_count(path: np.ndarray, step: float = 0.2) -> int:
+    """Waypoints for the optimiser: enough that no joint moves more than ``step`` rad between
+    two of them (the optimiser's per-segment limit is 0.3 rad), 12 to 40."""
+    longest = float(np.max(np.sum(np.abs(np.diff(path, axis=0)), axis=0)))
+    return int(np.clip(np.ceil(longest / step) + 1, 12, 40))
 
 
 def line_poses(T0: np.ndarray, T1: np.ndarray, step: float = 0.005) -> list[np.ndarray]:

@@ -13,6 +13,7 @@ import numpy as np
 
 from adl_exec.geometry import rotate_pose_about_line, rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.constraints import Constraints
 from skills.motion.service import (
     MotionError,
     MotionService,
@@ -20,11 +21,12 @@ from skills.motion.service import (
     line_poses,
     motion_service,
 )
+from skills.motion.timing import servo_move
 from skills.motion.types import Trajectory
 from skills.motion.values import ArmPose, Grasp, config_of
 
-START_TOLERANCE = 0.05   # rad: closer than this, the arm is taken to be at the start pose
 HANDLE = frozenset({"handle"})
+SERVO_MAX_STEP = 0.5     # rad: longer moves go through the planner
 
 
 def concatenate(first: Trajectory, second: Trajectory) -> Trajectory:
@@ -94,11 +96,12 @@ def retreat_pose(T: np.ndarray, distance: float) -> np.ndarray:
 
 class _MotionSkill(Skill):
     def _start_config(self, start: Any) -> np.ndarray:
-        q_now, _ = self.ctx.backend.robot.joint_state()
         if start is None:
-            return q_now
-        q_sym = config_of(start)
-        return q_now if float(np.max(np.abs(q_now - q_sym))) < START_TOLERANCE else q_sym
+            return self.ctx.backend.robot.joint_state()[0]
+        # plan from the symbolic start pose, not the measured one: the plan then agrees with the
+        # checks that looked ahead from it, and a later check of the same action can plan ahead;
+        # execute() refuses a trajectory that starts too far from the measured state
+        return config_of(start)
 
 
 class IsMotionPossible(_MotionSkill):
@@ -219,3 +222,79 @@ class IsRetreatPossible(_MotionSkill):
             return SkillResult.failure(str(err))
         return SkillResult.success(f"retreat in {traj.duration:.2f} s", traj=traj,
                                    end=ArmPose(T1, traj.q[-1]))
+
+
+class SetConstraints(Skill):
+    name = "setConstraints"
+    description = "Make a task constraint (level, axis, none) for a motion, with a tolerance."
+    params = (Param("constraints", "Constraints", "out", "the constraint set"),
+              Param("kind", "str", "in", "level | axis | none"),
+              Param("tolerance", "float", "in", "degrees"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        try:
+            c = Constraints(str(inputs["kind"]), float(np.radians(inputs["tolerance"])))
+        except ValueError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"{c.kind} within {inputs['tolerance']} deg", constraints=c)
+
+
+class IsConstrainedMotionPossible(_MotionSkill):
+    name = "isConstrainedMotionPossible"
+    description = "Plan a motion to a pose keeping task constraints (OMPL seed + optimiser)."
+    params = (Param("traj", "Trajectory", "out", "the constrained trajectory"),
+              Param("start", "Any", "in", "start pose"),
+              Param("goal", "Any", "in", "goal: an arm pose or a 4x4 TCP pose"),
+              Param("constraints", "Constraints", "in", "what to keep along the path"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        goal = inputs["goal"]
+        # an ArmPose/Grasp carries its 4x4 in .T (careful: a numpy array's .T is a transpose)
+        T = np.asarray(goal if isinstance(goal, np.ndarray) else getattr(goal, "T", goal), float)
+        if T.shape != (4, 4):
+            return SkillResult.failure("goal must be a pose (4x4 or an arm pose)")
+        try:
+            traj, _ = motion.plan_constrained(self._start_config(inputs["start"]), T,
+                                              inputs["constraints"])
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"{traj.duration:.2f} s, max deviation "
+                                   f"{traj.stats['max_deviation_deg']:.2f} deg", traj=traj)
+
+
+class IsServoMovePossible(_MotionSkill):
+    name = "isServoMovePossible"
+    description = "Plan a short, slow, jerk-limited (ruckig) move to a nearby pose."
+    params = (Param("traj", "Trajectory", "out", "the servo trajectory"),
+              Param("start", "Any", "in", "start pose"),
+              Param("goal", "Any", "in", "goal: a joint config, an arm pose or a 4x4 TCP pose"),
+              Param("speed", "float", "in", "fraction of the joint velocity limits (0-1]"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        speed = float(inputs["speed"])
+        if not 0.0 < speed <= 1.0:
+            return SkillResult.failure(f"speed must be in (0, 1], got {speed}")
+        q0 = self._start_config(inputs["start"])
+        goal = inputs["goal"]
+        if isinstance(goal, np.ndarray) and goal.shape == (4, 4):
+            q1 = motion.solve_ik(goal, [q0])
+            if q1 is None:
+                return SkillResult.failure("servo goal pose: no collision-free IK solution near "
+                                           "the start")
+        else:
+            q1 = config_of(goal)
+        if float(np.max(np.abs(q1 - q0))) > SERVO_MAX_STEP:
+            return SkillResult.failure(f"servo moves are short: the goal is "
+                                       f"{np.max(np.abs(q1 - q0)):.2f} rad away (> "
+                                       f"{SERVO_MAX_STEP} rad); plan it with isMotionPossible")
+        kin = motion.kin
+        traj = servo_move(q0, q1, kin.vel_limits * speed, kin.acc_limits * 0.25,
+                          kin.jerk_limits * 0.1, dt=motion.dt)
+        for k in range(0, len(traj.q), 4):
+            hits = motion.scene.collisions(traj.q[k])
+            if hits:
+                return SkillResult.failure(f"servo move collides at t={traj.t[k]:.2f} s: {hits[0]}")
+        traj.end_pose = kin.fk(q1)
+        return SkillResult.success(f"servo {traj.duration:.2f} s", traj=traj)
