@@ -90,12 +90,15 @@ class PandaKinematics:
 
     def ik(self, target: np.ndarray, seed: np.ndarray, *, free_axis: np.ndarray | None = None,
            pos_tol: float = 1e-3, rot_tol: float = 1e-2, max_iter: int = 100,
-           damping: float = 1e-3, posture_gain: float = 0.05) -> IKResult:
+           damping: float = 1e-3, posture_gain: float = 0.05,
+           fallback: bool = True) -> IKResult:
         """Damped least squares IK to a world pose ``target`` (4x4), joint limits clamped.
 
         ``free_axis`` (unit vector, world frame) leaves rotation about that axis unconstrained,
         e.g. a grasp that may spin about its approach direction.  ``posture_gain`` weighs a
         null-space drift towards mid-range; 0 gives the least joint motion (Cartesian paths).
+        ``fallback`` runs bounded least squares when DLS stalls (costly: skip it when many
+        seeds are tried anyway).
         """
         q = np.clip(np.asarray(seed, float).copy(), self.lower, self.upper)
         target_in_base = self.base_inv @ target
@@ -129,6 +132,8 @@ class PandaKinematics:
             if step > 0.3:
                 dq *= 0.3 / step
             q = np.clip(q + dq, self.lower, self.upper)
+        if not fallback:
+            return IKResult(q, False, e_pos, e_rot, max_iter)
         return self._ik_bounded(goal, q, free_axis, pos_tol, rot_tol)
 
     def _ik_bounded(self, goal: pin.SE3, seed: np.ndarray, free_axis: np.ndarray | None,

@@ -28,7 +28,7 @@ FREE_SPEED = 0.45        # fraction of the joint velocity limits for free motion
 CARTESIAN_SPEED = 0.12   # fraction for motions in contact (approach, turn, pull, retreat)
 ACC_SCALE = 0.25
 FREE_MARGIN = 0.01       # m: free motions keep this far from everything they may not touch
-MAX_JOINT_STEP = 0.1     # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
+MAX_JOINT_STEP = 0.05    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 
 class MotionError(Exception):
@@ -196,8 +196,9 @@ class MotionService:
         """Distinct collision-free IK solutions, best first: near the first seed (the current
         posture) and well inside the joint ranges."""
         found: list[tuple[float, np.ndarray]] = []
-        for seed in seeds:
-            res = self.kin.ik(target, seed, free_axis=free_axis)
+        for k, seed in enumerate(seeds):
+            # the least-squares fallback only from the current posture: other seeds are many
+            res = self.kin.ik(target, seed, free_axis=free_axis, fallback=k == 0)
             if not res.success or not self.kin.within_limits(res.q, 0.02):
                 continue
             if any(np.max(np.abs(res.q - q)) < 0.1 for _, q in found):
@@ -225,7 +226,8 @@ class MotionService:
         """Joint path following TCP poses by IK seeded along the way; collision checked."""
         path = [np.asarray(q0, float)]
         for i, T in enumerate(poses):
-            res = self.kin.ik(T, path[-1], pos_tol=1.5e-3, rot_tol=1e-2, posture_gain=0.0)
+            # tight tolerances: IK residual noise between waypoints makes a wiggly spline
+            res = self.kin.ik(T, path[-1], pos_tol=2e-4, rot_tol=2e-3, posture_gain=0.0)
             if not res.success:
                 raise MotionError(f"{kind}: pose {i + 1}/{len(poses)} is out of reach "
                                   f"(IK error {res.position_error * 1000:.1f} mm, "

@@ -37,7 +37,7 @@ def parameterise(path: np.ndarray, vel_limits: np.ndarray, acc_limits: np.ndarra
 
     Sampled every ``sample_dt`` (the controller interpolates linearly between samples at the
     physics rate ``dt``; at these accelerations the error is ~1e-4 rad).  The grid has 40
-    points per radian of path (100 to 250): denser grids cost time, not accuracy, here.
+    points per radian of path (150 to 300).
     """
     del dt  # the physics rate does not change the sampling; kept for callers' clarity
     path = np.asarray(path, float)
@@ -52,8 +52,10 @@ def parameterise(path: np.ndarray, vel_limits: np.ndarray, acc_limits: np.ndarra
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     ss = np.concatenate([[0.0], np.cumsum(seg)])
     ss /= ss[-1]
-    spline = ta.SplineInterpolator(ss, path, bc_type="clamped")
-    gridpoints = int(np.clip(40 * np.sum(seg), 100, 250))
+    # "natural" ends (zero curvature): with "clamped" ends (zero path slope) a coarse grid can
+    # pinch the path speed to ~0 at the last grid point -- a 2 s motion took 98 s
+    spline = ta.SplineInterpolator(ss, path, bc_type="natural")
+    gridpoints = int(np.clip(40 * np.sum(seg), 150, 300))
     cons = [constraint.JointVelocityConstraint(np.vstack([-vel_limits, vel_limits]).T),
             constraint.JointAccelerationConstraint(np.vstack([-acc_limits, acc_limits]).T)]
     solver = algo.TOPPRA(cons, spline, gridpoints=np.linspace(0, 1, gridpoints),
