@@ -166,3 +166,64 @@ def test_egl_renderer_matches_tiny_renderer():
     both = np.isfinite(a) & np.isfinite(b)
     assert both.mean() > 0.99
     assert np.percentile(np.abs(a - b)[both], 95) < 0.002
+
+
+# ------------------------------------------------------------- structured-light noise model
+def test_depth_is_quantised_in_disparity(client):
+    wall(client, 2.0)
+    cfg = cam_cfg(noise={"depth_sigma_at_1m": 0.0, "depth_quantum_at_1m": 0.001,
+                         "dropout_edge_px": 0, "baseline_m": 0.0, "grazing_start_deg": 90})
+    d = RGBDCamera(client, cfg, np.random.default_rng(0)).capture().depth
+    inv = 1.0 / d[np.isfinite(d)].astype(np.float64)
+    steps = inv / 0.001
+    assert np.allclose(steps, np.round(steps), atol=1e-3)  # integer disparity steps
+    levels = np.unique(np.round(d[np.isfinite(d)], 5))
+    gaps = np.diff(levels)
+    assert np.all(gaps > 0.8 * 0.001 * 1.9**2)  # step ~ quantum * z**2 (z ~ 2 m)
+
+
+def test_noise_is_unbiased_and_scales_with_z_squared(client):
+    sig = {}
+    for z in (1.0, 2.0):
+        b = wall(client, z)
+        cfg = cam_cfg(noise={"depth_sigma_at_1m": 0.002, "depth_quantum_at_1m": 1e-6,
+                             "dropout_edge_px": 0})
+        d = RGBDCamera(client, cfg, np.random.default_rng(3)).capture().depth
+        H, W = d.shape
+        patch = d[H // 2 - 40:H // 2 + 40, W // 2 - 40:W // 2 + 40].astype(np.float64)
+        clean = RGBDCamera(client, cam_cfg(noise={}), np.random.default_rng(3)).render()[1]
+        cpatch = clean[H // 2 - 40:H // 2 + 40, W // 2 - 40:W // 2 + 40]
+        err = patch - cpatch
+        sig[z] = float(np.std(err))
+        assert abs(float(np.mean(err))) < 0.15 * sig[z]
+        p.removeBody(b, physicsClientId=client)
+    assert abs(sig[1.0] - 0.002) < 0.0003
+    assert 3.4 < sig[2.0] / sig[1.0] < 4.6
+
+
+def test_grazing_surfaces_lose_returns(client):
+    # a floor seen at a grazing angle far away loses most returns; a frontal wall keeps them
+    box(client, [3.0, 0.0, -0.05], [3.0, 3.0, 0.05])
+    cfg = cam_cfg(position=[0.0, 0.0, 0.25], look_at=[1.0, 0.0, 0.2], far=6.0)
+    d = RGBDCamera(client, cfg, np.random.default_rng(4)).capture().depth
+    H = d.shape[0]
+    near_rows = np.isfinite(d[int(0.95 * H):]).mean()
+    far_rows = np.isfinite(d[int(0.52 * H):int(0.56 * H)]).mean()
+    assert near_rows > 0.9 and far_rows < 0.5, (near_rows, far_rows)
+
+
+def test_projector_shadow_beside_near_objects(client):
+    wall(client, 2.0)
+    box(client, [1.0, 0.0, 1.0], [0.05, 0.1, 0.3])  # a post 1 m in front of the wall
+    cfg = cam_cfg(noise={"depth_sigma_at_1m": 0.0, "depth_quantum_at_1m": 0.0,
+                         "dropout_edge_px": 0, "baseline_m": -0.075,
+                         "grazing_start_deg": 90})
+    cam = RGBDCamera(client, cfg, np.random.default_rng(0))
+    d = cam.capture().depth
+    row = d[d.shape[0] // 2]
+    post = np.flatnonzero(np.isfinite(row) & (row < 1.5))
+    left = row[post.min() - 12:post.min()]
+    right = row[post.max() + 1:post.max() + 13]
+    expected = cam.K[0, 0] * 0.075 * (1 / 0.95 - 1 / 2.0)  # shadow width in px
+    n_shadow = int(np.isnan(right).sum())  # projector at -x: the shadow falls on the right
+    assert np.isfinite(left).all() and abs(n_shadow - expected) <= 2, (n_shadow, expected)

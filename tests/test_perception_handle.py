@@ -164,3 +164,69 @@ def test_partly_turned_handle_direction_follows():
         assert out[0].bar_dir[2] < -0.2  # the free end points down
     finally:
         scene.close()
+
+
+# ---------------------------------------------------------------------- knobs and 3-D edges
+def _knob_scene(seed: int, hinge_side: str):
+    from skills.sim.objects import add_knob_door
+
+    scene = Scene(seed, with_door=False)
+    world = copy.deepcopy(WORLD)
+    world["door"]["hinge_side"] = hinge_side
+    spec = sample_door_spec(world["door"], np.random.default_rng(seed))
+    return scene, add_knob_door(scene.client, spec)
+
+
+@pytest.mark.parametrize("seed,side", [(0, "left"), (1, "right"), (2, "left")])
+def test_knob_centre_within_1cm(seed, side):
+    scene, truth = _knob_scene(seed, side)
+    try:
+        out = detect_handle(scene.camera.capture())
+        assert not isinstance(out, str), out
+        handle, door_est = out
+        assert handle.kind == "knob"
+        assert 1000 * np.linalg.norm(handle.pivot - truth["pivot"]) < 10.0
+        assert angle_deg(handle.axis, truth["axis"]) < 5.0
+        assert abs(handle.radius - truth["radius"]) < 0.006
+        hinge = truth["door"].true_hinge()
+        assert np.linalg.norm((door_est.hinge_point - hinge["point"])[:2]) < 0.05
+    finally:
+        scene.close()
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_lever_within_1cm_5deg(seed):
+    scene = Scene(seed)
+    try:
+        out = detect_handle(scene.camera.capture())
+        assert not isinstance(out, str), out
+        e = errors(*out, scene.door)
+        assert out[0].kind == "lever"
+        assert e["pivot_mm"] < 10.0 and e["axis_deg"] < 5.0 and e["bar_deg"] < 5.0, e
+    finally:
+        scene.close()
+
+
+def test_hough_finds_the_bar_as_a_parallel_line_pair():
+    from skills.perception.handle import _parallel_pairs
+
+    # two 60 px segments 12 px apart, one long door edge, one crossing segment
+    segs = np.array([[100, 100, 160, 101], [100, 112, 158, 113], [50, 20, 50, 400],
+                     [120, 80, 125, 140]], float)
+    pairs = _parallel_pairs(segs, (5, 30))
+    assert len(pairs) == 1
+    overlap, mid = pairs[0]
+    assert overlap > 50 and abs(mid[1] - 106.5) < 1.0
+
+
+def test_curvature_edges_fire_on_a_crease_not_on_a_plane():
+    from skills.perception.cloud import curvature_edges, organized_normals
+
+    H, W = 60, 80
+    u = np.arange(W)[None, :].repeat(H, 0) * 0.002
+    v = np.arange(H)[:, None].repeat(W, 1) * 0.002
+    z = 1.0 + np.where(u < 0.08, 0.0, (u - 0.08) * 1.0)  # a 45-degree crease at u = 0.08
+    P = np.dstack([u, v, z]).astype(np.float32)
+    edges = curvature_edges(organized_normals(P))
+    cols = 3 + np.flatnonzero(edges[10:-10, 3:-3].any(axis=0))  # (image borders aside)
+    assert len(cols) and np.all(np.abs(cols - 40) <= 2)

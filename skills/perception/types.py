@@ -28,6 +28,7 @@ class HandleEstimate:
     confidence: float
     n_points: int
     tip_occluded: bool = False  # the tip end touches an occluder: ``length`` is a lower bound
+    kind: str = "lever"  # "lever" or "knob" (a knob: pivot = knob centre, radius = knob's)
 
     @property
     def tip(self) -> np.ndarray:
@@ -37,7 +38,7 @@ class HandleEstimate:
         return {"pivot": _r(self.pivot), "axis": _r(self.axis), "bar_dir": _r(self.bar_dir),
                 "length": round(float(self.length), 4), "radius": round(float(self.radius), 4),
                 "confidence": round(float(self.confidence), 3), "n_points": int(self.n_points),
-                "tip_occluded": bool(self.tip_occluded)}
+                "tip_occluded": bool(self.tip_occluded), "kind": self.kind}
 
 
 @dataclass
@@ -60,3 +61,69 @@ class DoorEstimate:
         return {"normal": _r(self.normal), "point": _r(self.point),
                 "hinge_point": _r(self.hinge_point), "hinge_axis": _r(self.hinge_axis),
                 "width": round(float(self.width), 4), "n_inliers": int(self.n_inliers)}
+
+
+@dataclass
+class BowlEstimate:
+    """A perceived bowl: the centre of its rim circle, its rim radius and the table normal."""
+
+    centre: np.ndarray
+    radius: float
+    normal: np.ndarray
+    confidence: float
+
+    def to_log(self) -> dict:
+        return {"centre": _r(self.centre), "radius": round(float(self.radius), 4),
+                "confidence": round(float(self.confidence), 3)}
+
+
+@dataclass
+class SpoonEstimate:
+    """A perceived spoon (thesis ch. 4): its handle's axis and a grasp along it.
+
+    ``point`` lies on the handle's axis 3 cm from its free end (the grasp point); ``axis`` points
+    from the scoop toward the handle's free ``end``; ``approach`` is the grasp approach vector --
+    parallel to the table and normal to the vertical plane through the axis (sec. 4.4), pointing
+    away from the camera side the robot reaches from; ``closing`` is the gripper's closing
+    direction (perpendicular to the spoon's surface, in that vertical plane).
+    """
+
+    point: np.ndarray
+    axis: np.ndarray
+    end: np.ndarray
+    approach: np.ndarray
+    closing: np.ndarray
+    radius: float
+    length: float
+    confidence: float
+    n_points: int
+    rejected: int = 0  # rod-like candidates rejected as not enclosed by the bowl
+
+    def to_log(self) -> dict:
+        return {"point": _r(self.point), "axis": _r(self.axis), "end": _r(self.end),
+                "approach": _r(self.approach), "radius": round(float(self.radius), 4),
+                "length": round(float(self.length), 4),
+                "confidence": round(float(self.confidence), 3), "n_points": int(self.n_points),
+                "rejected": int(self.rejected)}
+
+
+@dataclass
+class ObjectPose:
+    """A known object's pose (MOPED-style): ``T_world_obj`` maps model to world coordinates."""
+
+    name: str
+    T_world_obj: np.ndarray
+    confidence: float
+    n_inliers: int
+    reprojection_px: float
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.asarray(self.T_world_obj, float)[:3, 3]
+
+    def to_log(self) -> dict:
+        return {"name": self.name, "position": _r(self.position),
+                "R": _r(np.asarray(self.T_world_obj)[:3, :3]),
+                "confidence": round(float(self.confidence), 3),
+                "n_inliers": int(self.n_inliers),
+                "reprojection_px": round(float(self.reprojection_px), 2)}

@@ -1,10 +1,21 @@
-"""A PrimeSense-like RGB-D camera rendered by pybullet's TinyRenderer, with a depth noise model.
+"""A PrimeSense-like RGB-D camera rendered by pybullet, with a structured-light depth model.
 
 The camera frame follows the OpenCV convention (x right, y down, z forward); ``Frame.depth`` is
-the metric depth along the optical axis (z), NaN where the sensor has no return.  The noise model
-(seeded): Gaussian depth noise with sigma = ``depth_sigma_at_1m * z**2``, quantisation to steps of
-``depth_quantum_at_1m * z**2``, missing returns within ``dropout_edge_px`` pixels of depth
-discontinuities (jumps > ``EDGE_JUMP``) and beyond ``far``.
+the metric depth along the optical axis (z), NaN where the sensor has no return.  Intrinsics come
+from the world file (``vertical_fov_deg``, ``width``, ``height``, optional ``fx``/``fy``/``cx``/
+``cy``).  The noise model mimics a structured-light sensor, which measures *disparity*
+(~ 1/z), so its errors grow with z**2 (all seeded by the camera's rng):
+
+* Gaussian disparity noise: depth sigma = ``depth_sigma_at_1m * z**2``;
+* disparity quantisation: depth steps of ``depth_quantum_at_1m * z**2`` (sub-pixel disparity);
+* missing returns within ``dropout_edge_px`` pixels of depth discontinuities (jumps >
+  ``EDGE_JUMP``), in the projector's shadow behind near objects (``baseline_m``: the
+  projector sits that far along the camera's +x), at grazing incidence (beyond
+  ``grazing_max_deg`` always, from ``grazing_start_deg`` with rising probability), and beyond
+  ``far`` / nearer than ``near``.
+
+An absent or empty ``noise:`` section is an ideal sensor; a non-empty one fills the keys it
+does not set with the PrimeSense defaults in ``NOISE_DEFAULTS``.
 """
 
 from __future__ import annotations
@@ -20,6 +31,14 @@ import pybullet as p
 from skills.sim.quiet import quiet_c_output
 
 EDGE_JUMP = 0.03  # m, a depth jump between neighbouring pixels that counts as a discontinuity
+NOISE_DEFAULTS = {  # a PrimeSense Carmine 1.09 / Kinect v1 class sensor
+    "depth_sigma_at_1m": 0.0015,
+    "depth_quantum_at_1m": 0.001,
+    "dropout_edge_px": 1,
+    "baseline_m": -0.075,  # projector on the camera's left (-x) as mounted on the head
+    "grazing_start_deg": 70.0,
+    "grazing_max_deg": 84.0,
+}
 
 _EGL_CLIENTS: set[int] = set()
 
@@ -94,12 +113,17 @@ class RGBDCamera:
         self.near = float(cfg.get("near", 0.3))
         self.far = float(cfg.get("far", 4.0))
         noise = cfg.get("noise", {}) or {}
+        noise = {**NOISE_DEFAULTS, **noise} if noise else {}
         self.sigma_1m = float(noise.get("depth_sigma_at_1m", 0.0))
         self.quantum_1m = float(noise.get("depth_quantum_at_1m", 0.0))
         self.dropout_px = int(noise.get("dropout_edge_px", 0))
+        self.baseline = float(noise.get("baseline_m", 0.0))
+        self.grazing = (float(noise.get("grazing_start_deg", 90.0)),
+                        float(noise.get("grazing_max_deg", 90.0)))
         self.set_pose(cfg.get("position", [0.0, 0.0, 1.0]), cfg.get("look_at", [1.0, 0.0, 1.0]))
         fy = (self.height / 2.0) / math.tan(math.radians(self.vfov_deg) / 2.0)
-        # Pixel centres sit at integer indices: u = fx * X / Z + (W - 1) / 2.
+        # Pixel centres sit at integer indices: u = fx * X / Z + (W - 1) / 2.  The renderer is a
+        # pinhole with square pixels and a centred principal point, so those are the intrinsics.
         self.K = np.array([[fy, 0.0, (self.width - 1) / 2.0],
                            [0.0, fy, (self.height - 1) / 2.0],
                            [0.0, 0.0, 1.0]])
@@ -130,33 +154,80 @@ class RGBDCamera:
         depth[zbuf >= 1.0 - 1e-6] = np.nan
         return np.ascontiguousarray(rgba[:, :, :3]), depth
 
+    def _edge_dropout(self, d: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """Pixels next to a depth jump: the correlation window straddles two surfaces."""
+        filled = np.where(valid, d, np.float32(1e3))
+        jump = np.zeros(d.shape, bool)
+        dv = np.abs(np.diff(filled, axis=0)) > EDGE_JUMP
+        dh = np.abs(np.diff(filled, axis=1)) > EDGE_JUMP
+        jump[1:, :] |= dv
+        jump[:-1, :] |= dv
+        jump[:, 1:] |= dh
+        jump[:, :-1] |= dh
+        if self.dropout_px > 1:
+            k = 2 * (self.dropout_px - 1) + 1
+            jump = cv2.dilate(jump.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
+        return jump
+
+    def _projector_shadow(self, d: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """Pixels the projector (``baseline`` m along camera +x) cannot light: behind near edges.
+
+        A lit surface maps to projector column u_p = u - fx * b / z, monotonic in u along a row
+        (increasing for b > 0); a pixel whose u_p passes that of a pixel further along the row
+        is hidden from the projector by that pixel.
+        """
+        fx = float(self.K[0, 0])
+        b = self.baseline
+        dd = d if b > 0 else d[:, ::-1]
+        vv = valid if b > 0 else valid[:, ::-1]
+        u = np.arange(d.shape[1], dtype=np.float32)[None, :]
+        up = np.where(vv, u - np.float32(fx * abs(b)) / np.where(vv, dd, 1), np.inf)
+        right_min = np.minimum.accumulate(up[:, ::-1], axis=1)[:, ::-1]
+        blocker = np.full_like(up, np.inf)
+        blocker[:, :-1] = right_min[:, 1:]
+        shadow = vv & (up > blocker + 0.5)
+        return shadow if b > 0 else shadow[:, ::-1]
+
+    def _incidence_deg(self, d: np.ndarray) -> np.ndarray:
+        """Angle between the viewing ray and the surface normal (from the clean depth)."""
+        pts = camera_rays(self.K, self.height, self.width) * d[:, :, None]
+        gx = np.zeros_like(pts)
+        gy = np.zeros_like(pts)
+        gx[:, 1:-1] = pts[:, 2:] - pts[:, :-2]
+        gy[1:-1] = pts[2:] - pts[:-2]
+        n = np.cross(gx, gy)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.abs(np.sum(n * pts, axis=2)) / (np.linalg.norm(n, axis=2)
+                                                    * np.linalg.norm(pts, axis=2))
+        ang = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
+        return np.where(np.isfinite(ang), ang, 0.0)
+
     def _noisy(self, depth: np.ndarray) -> np.ndarray:
         d = depth.copy()
         valid = np.isfinite(d)
+        lost = np.zeros(d.shape, bool)
         if self.dropout_px > 0:
-            filled = np.where(valid, d, np.float32(1e3))
-            jump = np.zeros(d.shape, bool)
-            dv = np.abs(np.diff(filled, axis=0)) > EDGE_JUMP
-            dh = np.abs(np.diff(filled, axis=1)) > EDGE_JUMP
-            jump[1:, :] |= dv
-            jump[:-1, :] |= dv
-            jump[:, 1:] |= dh
-            jump[:, :-1] |= dh
-            if self.dropout_px > 1:
-                k = 2 * (self.dropout_px - 1) + 1
-                jump = cv2.dilate(jump.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
-            d[jump] = np.nan
-        z2 = np.square(d)
-        if self.sigma_1m > 0:
-            d = d + (self.rng.standard_normal(d.shape).astype(np.float32)
-                     * np.float32(self.sigma_1m) * z2)
-        if self.quantum_1m > 0:
-            step = np.float32(self.quantum_1m) * z2
-            with np.errstate(invalid="ignore"):
-                d = np.round(d / step) * step
+            lost |= self._edge_dropout(d, valid)
+        if self.baseline != 0:
+            lost |= self._projector_shadow(d, valid)
+        g0, g1 = self.grazing
+        if g0 < 90.0:
+            ang = self._incidence_deg(d)
+            p_lost = np.clip((ang - g0) / max(g1 - g0, 1e-6), 0.0, 1.0)
+            lost |= self.rng.random(d.shape) < p_lost
+        d[lost] = np.nan
+        # structured light measures disparity ~ 1/z: noise and steps are uniform in 1/z, so
+        # they grow with z**2 in depth (sigma_z = sigma_1m * z**2, step_z = quantum_1m * z**2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            inv = 1.0 / d.astype(np.float64)
+            if self.sigma_1m > 0:
+                inv = inv + self.rng.standard_normal(d.shape) * self.sigma_1m
+            if self.quantum_1m > 0:
+                inv = np.round(inv / self.quantum_1m) * self.quantum_1m
+            d = (1.0 / inv).astype(np.float32)
         d[~(d <= self.far)] = np.nan  # beyond range, and NaN stays NaN
         d[d < self.near] = np.nan
-        return d.astype(np.float32)
+        return d
 
     def capture(self, stamp: float = 0.0) -> Frame:
         """Render one noisy RGB-D frame."""
