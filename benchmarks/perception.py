@@ -11,6 +11,15 @@ Scoring: a scene counts as *within 1 cm & 5 deg* when the detector reported a po
 position error < 10 mm and orientation error < 5 deg.  ``false_positive_rate`` is over extra
 scenes with the target absent (door without handle, bowl without spoon, no known object): the
 fraction in which the detector still reported something.
+
+Handles are seen from the head camera of worlds/door.yaml, jittered by a few cm (a robot that
+stopped about where it should); when the detector reports "not found" (it says "occluded" when
+something in front hides the door), the benchmark takes a second view from a head pose shifted
+sideways and up -- what a tree with ``retry`` + another view gets.  ``within_1cm_5deg_rate`` is
+that rate; ``within_1cm_5deg_rate_single_view`` is the first view's alone, and the scenes whose
+handle the robot's own arm hides (ground-truth ray visibility) are counted, not dropped.
+
+Timing: one thread (cv2.setNumThreads(1), OMP_NUM_THREADS=1); wall-clock and process-CPU ms.
 """
 
 from __future__ import annotations
@@ -18,16 +27,20 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
-import pybullet as p
-import pybullet_data
-import yaml
-from scipy.spatial.transform import Rotation
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core: before numpy/open3d load OpenMP
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+import pybullet as p  # noqa: E402
+import pybullet_data  # noqa: E402
+import yaml  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -40,6 +53,7 @@ from skills.sim.camera import RGBDCamera, enable_egl  # noqa: E402
 from skills.sim.door import Door, sample_door_spec  # noqa: E402
 from skills.sim.quiet import quiet_c_output  # noqa: E402
 
+cv2.setNumThreads(1)  # the detectors are timed on one core
 THESIS = {"handle": "90% (9/10)", "spoon": "70% (7/10)", "known_object": "96% (72/75) soap"}
 TARGET = {"handle": 0.99, "spoon": 0.97, "known_object": 0.97}
 
@@ -65,8 +79,28 @@ def close(c: int) -> None:
 
 
 # ------------------------------------------------------------------------------ handle scenes
+# The head camera's placement: the world file's pose, perturbed as a pan-tilt head on a robot
+# that stops roughly where it should (a few cm, a few degrees).  The second view is what a tree
+# gets when the detector reports "not found" and it retries after moving the head: the head
+# shifted sideways (and up) by a fixed amount, the side drawn per scene, plus the same jitter.
+HEAD_POS_JITTER = np.array([0.03, 0.05, 0.03])
+HEAD_LOOK_JITTER = np.array([0.05, 0.10, 0.06])
+SECOND_VIEW_SHIFT = np.array([0.0, 0.15, 0.08])  # m; y sign drawn per scene
+OCCLUDED_BELOW = 0.5  # visible fraction under which a scene's handle counts as occluded
+
+
+def _head_pose(world: dict, rng: np.random.Generator, shift=(0.0, 0.0, 0.0)) -> dict:
+    cfg = dict(world["camera"])
+    cfg["position"] = (np.array(cfg["position"]) + np.asarray(shift)
+                       + rng.uniform(-1, 1, 3) * HEAD_POS_JITTER).tolist()
+    cfg["look_at"] = (np.array(cfg["look_at"]) + rng.uniform(-1, 1, 3)
+                      * HEAD_LOOK_JITTER).tolist()
+    return cfg
+
+
 def handle_scene(seed: int, absent: bool = False) -> dict:
-    """A door world scene: lever or knob, either hinge side, varied distance and viewpoint."""
+    """A door world scene: lever or knob, either hinge side, varied distance and door yaw, seen
+    from the head camera (``frame``) and from a second head pose (``frame2``, for a retry)."""
     rng = np.random.default_rng(10_000 + seed)
     world = yaml.safe_load((ROOT / "worlds" / "door.yaml").read_text())
     kind = "knob" if seed % 2 else "lever"
@@ -86,6 +120,7 @@ def handle_scene(seed: int, absent: bool = False) -> dict:
         p.resetJointState(robot, j, q, physicsClientId=c)
     spec = sample_door_spec(world["door"], rng)
     truth: dict = {"kind": kind}
+    parts: set = set()  # (body, link) pairs of the handle, for the visibility rays
     if absent:
         Door(c, spec)
         truth["kind"] = None
@@ -95,36 +130,48 @@ def handle_scene(seed: int, absent: bool = False) -> dict:
             p.resetJointState(door.body, door.handle_joint, float(rng.uniform(0, 0.3)),
                               physicsClientId=c)
         truth.update(door.true_handle_pose())
+        parts = {(door.body, door.handle_link)}
     else:
-        truth.update(ob.add_knob_door(c, spec))
-    cam_cfg = dict(world["camera"])
-    cam_cfg["position"] = (np.array(cam_cfg["position"]) + rng.uniform(-1, 1, 3)
-                           * [0.08, 0.15, 0.10]).tolist()
-    cam_cfg["look_at"] = (np.array(cam_cfg["look_at"]) + rng.uniform(-1, 1, 3)
-                          * [0.05, 0.12, 0.08]).tolist()
-    frame = RGBDCamera(c, cam_cfg, rng).capture()
+        knob = ob.add_knob_door(c, spec)
+        truth.update(knob)
+        bodies = knob["knob_bodies"]
+        parts = {(b, -1) for b in (bodies if isinstance(bodies, list) else [bodies])}
+    cfg1 = _head_pose(world, rng)
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    cfg2 = _head_pose(world, rng, SECOND_VIEW_SHIFT * [1.0, side, 1.0])
+    cam = RGBDCamera(c, cfg1, rng)
+    frame = cam.capture()
+    cam.set_pose(cfg2["position"], cfg2["look_at"])
+    frame2 = cam.capture()
     if truth["kind"] is not None:
-        truth["visible_fraction"] = _visible_fraction(c, cam_cfg["position"], truth)
+        truth["visible_fraction"] = _visible_fraction(c, cfg1["position"], truth, parts)
+        truth["visible_fraction2"] = _visible_fraction(c, cfg2["position"], truth, parts)
+    truth.pop("door", None)
+    truth.pop("knob_bodies", None)
     close(c)
-    return {"frame": frame, "truth": truth}
+    return {"frame": frame, "frame2": frame2, "truth": truth}
 
 
-def _visible_fraction(c: int, eye, truth: dict) -> float:
-    """Fraction of rays from the camera to points on the handle that reach it (ground truth
-    visibility: the robot's own arm may hide the handle from some viewpoints)."""
+def _visible_fraction(c: int, eye, truth: dict, parts: set) -> float:
+    """Fraction of rays from the camera through points of the handle whose first hit is the
+    handle itself (ground-truth visibility: the robot's own arm may hide the handle)."""
+    eye = np.asarray(eye, float)
     if truth["kind"] == "lever":
         targets = [truth["pivot"] + s * truth["length"] * truth["bar_dir"]
-                   for s in np.linspace(0.1, 0.95, 10)]
-    else:
-        targets = [truth["pivot"] + 0.02 * truth["axis"]]
-    eye = np.asarray(eye, float)
-    hits = p.rayTestBatch([eye.tolist()] * len(targets),
-                          [(t + 0.03 * (t - eye) / np.linalg.norm(t - eye)).tolist()
-                           for t in targets], physicsClientId=c)
-    # visible: nothing hit more than 4 cm in front of the target point (the handle itself)
-    ok = [h[0] < 0 or np.linalg.norm(np.asarray(h[3]) - eye) > np.linalg.norm(t - eye) - 0.04
-          for h, t in zip(hits, targets, strict=True)]
-    return float(np.mean(ok))
+                   for s in np.linspace(0.1, 0.95, 12)]
+    else:  # a grid across the ball as seen from the camera
+        c0 = np.asarray(truth["pivot"], float)
+        view = (c0 - eye) / np.linalg.norm(c0 - eye)
+        e1 = np.cross(view, [0.0, 0.0, 1.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(view, e1)
+        r = 0.7 * truth["radius"]
+        targets = [c0] + [c0 + r * (math.cos(t) * e1 + math.sin(t) * e2)
+                          for t in np.linspace(0, 2 * math.pi, 12, endpoint=False)]
+    ends = [(t + 0.03 * (t - eye) / np.linalg.norm(t - eye)).tolist() for t in targets]
+    p.performCollisionDetection(physicsClientId=c)  # resetJointState leaves stale AABBs
+    hits = p.rayTestBatch([eye.tolist()] * len(targets), ends, physicsClientId=c)
+    return float(np.mean([(h[0], h[1]) in parts for h in hits]))
 
 
 def score_handle(out, truth) -> dict:
@@ -261,6 +308,10 @@ def summarise(rows: list[dict], fp_rows: list[bool], ms: list[float]) -> dict:
         "false_positive_rate": round(sum(fp_rows) / len(fp_rows), 4) if fp_rows else None,
         "ms_per_frame_median": round(statistics.median(ms), 1),
         "ms_per_frame_p95": round(float(np.percentile(ms, 95)), 1),
+        "cpu_ms_per_frame_median": round(statistics.median(CPU_MS), 1),
+        "cpu_ms_per_frame_p95": round(float(np.percentile(CPU_MS, 95)), 1),
+        "timing": "wall-clock and process-CPU ms of the detector call alone (rendering "
+                  "excluded), one thread (cv2.setNumThreads(1), OMP_NUM_THREADS=1)",
         "failures": [{"scene": i, **{k: (round(v, 2) if isinstance(v, float) else v)
                                      for k, v in r.items()}}
                      for i, r in enumerate(rows)
@@ -269,42 +320,81 @@ def summarise(rows: list[dict], fp_rows: list[bool], ms: list[float]) -> dict:
     return out
 
 
+def _ok_rate(rows: list[dict]) -> float:
+    return round(sum(r["detected"] and r["pos_mm"] < 10 and r["ori_deg"] < 5 for r in rows)
+                 / max(1, len(rows)), 4)
+
+
+CPU_MS: list[float] = []  # process CPU time of each timed call (robust to a loaded machine)
+
+
 def timed(fn, *args, **kw):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn(*args, **kw)
+    CPU_MS.append(1000 * (time.process_time() - c0))
     return out, 1000 * (time.perf_counter() - t0)
 
 
 def run(n: int, n_fp: int, which: list[str]) -> dict:
     results: dict = {}
     if "handle" in which:
-        rows, ms, fps = [], [], []
+        CPU_MS.clear()
+        rows, rows1, ms, fps = [], [], [], []
+        n_retry = 0
         for s in range(n):
             sc = handle_scene(s)
             out, t = timed(detect_handle, sc["frame"])
-            r = score_handle(out, sc["truth"])
-            r["kind"] = sc["truth"]["kind"]
-            r["visible"] = round(sc["truth"]["visible_fraction"], 2)
-            rows.append(r)
             ms.append(t)
+            r1 = score_handle(out, sc["truth"])
+            r = dict(r1)
+            if isinstance(out, str):  # "not found": the tree retries from another head pose
+                n_retry += 1
+                out2, t2 = timed(detect_handle, sc["frame2"])
+                ms.append(t2)
+                r = score_handle(out2, sc["truth"])
+                r["view"] = 2
+                r["first_view_reason"] = out
+            for row in (r1, r):
+                row["kind"] = sc["truth"]["kind"]
+                row["visible"] = round(sc["truth"]["visible_fraction"], 2)
+                row["visible2"] = round(sc["truth"]["visible_fraction2"], 2)
+            rows1.append(r1)
+            rows.append(r)
         for s in range(n_fp):
             sc = handle_scene(100_000 + s, absent=True)
             out, t = timed(detect_handle, sc["frame"])
+            if isinstance(out, str):  # the retry policy applies to empty doors as well
+                out, t2 = timed(detect_handle, sc["frame2"])
+                ms.append(t2)
             fps.append(not isinstance(out, str))
             ms.append(t)
         res = summarise(rows, fps, ms)
-        vis = [r for r in rows if r["visible"] >= 0.5]
+        res["within_1cm_5deg_rate_is"] = ("with a second view: when the first head view "
+                                          "reports not found, a retry from a second head pose")
+        res["within_1cm_5deg_rate_single_view"] = _ok_rate(rows1)
+        res["detection_rate_single_view"] = round(
+            sum(r["detected"] for r in rows1) / max(1, n), 4)
+        res["second_views_taken"] = n_retry
+        res["viewpoints"] = ("head camera of worlds/door.yaml, position +/- "
+                             f"{HEAD_POS_JITTER.tolist()} m, look-at +/- "
+                             f"{HEAD_LOOK_JITTER.tolist()} m; second view shifted "
+                             f"{SECOND_VIEW_SHIFT.tolist()} m (y sign random)")
+        occ1 = [r for r in rows1 if r["visible"] < OCCLUDED_BELOW]
+        occ_both = [r for r in rows1 if max(r["visible"], r["visible2"]) < OCCLUDED_BELOW]
+        res["occluded_scenes_first_view"] = len(occ1)
+        res["occluded_scenes_both_views"] = len(occ_both)
+        res["occluded_definition"] = (f"ground-truth visible fraction of the handle < "
+                                      f"{OCCLUDED_BELOW} (rays from the camera to points on "
+                                      "the handle that hit it first)")
+        vis = [r for r in rows1 if r["visible"] >= OCCLUDED_BELOW]
         res["scenes_handle_visible"] = len(vis)
-        res["within_1cm_5deg_rate_visible"] = round(
-            sum(r["detected"] and r["pos_mm"] < 10 and r["ori_deg"] < 5 for r in vis)
-            / max(1, len(vis)), 4)
+        res["within_1cm_5deg_rate_visible_single_view"] = _ok_rate(vis)
         for kind in ("lever", "knob"):
-            sub = [r for r in rows if r["kind"] == kind]
-            res[f"{kind}_within_1cm_5deg_rate"] = round(
-                sum(r["detected"] and r["pos_mm"] < 10 and r["ori_deg"] < 5 for r in sub)
-                / max(1, len(sub)), 4)
+            res[f"{kind}_within_1cm_5deg_rate"] = _ok_rate([r for r in rows
+                                                            if r["kind"] == kind])
         results["handle"] = res
     if "spoon" in which:
+        CPU_MS.clear()
         rows, ms, fps = [], [], []
         for s in range(n):
             sc = spoon_scene(s)
@@ -322,6 +412,7 @@ def run(n: int, n_fp: int, which: list[str]) -> dict:
     if "known_object" in which:
         assets = ob.AssetDir()
         model = known_model(assets)
+        CPU_MS.clear()
         rows, ms, fps = [], [], []
         for s in range(n):
             sc = known_scene(s, assets)

@@ -230,3 +230,40 @@ def test_curvature_edges_fire_on_a_crease_not_on_a_plane():
     edges = curvature_edges(organized_normals(P))
     cols = 3 + np.flatnonzero(edges[10:-10, 3:-3].any(axis=0))  # (image borders aside)
     assert len(cols) and np.all(np.abs(cols - 40) <= 2)
+
+
+def _bench():
+    import importlib.util
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("perception_bench",
+                                                  root / "benchmarks" / "perception.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_lever_with_its_bar_hidden_is_not_reported_as_a_knob():
+    """Benchmark scene 40, second head pose: the arm hides the bar, the visible stem stub is
+    round.  The detector must say "not found" (a tree then asks for another view), not report
+    a knob; from the first head pose the lever is found."""
+    bench = _bench()
+    sc = bench.handle_scene(40)
+    out2 = detect_handle(sc["frame2"])
+    assert isinstance(out2, str) or out2[0].kind == "lever", out2
+    out1 = detect_handle(sc["frame"])
+    assert not isinstance(out1, str), out1
+    e = bench.score_handle(out1, sc["truth"])
+    assert e["kind_ok"] and e["pos_mm"] < 10 and e["ori_deg"] < 5, e
+
+
+def test_handle_hidden_by_the_arm_says_occluded():
+    """Benchmark scene 46: from the first head pose the arm hides the lever completely; the
+    reason says so, and the second view finds it."""
+    bench = _bench()
+    sc = bench.handle_scene(46)
+    assert sc["truth"]["visible_fraction"] < bench.OCCLUDED_BELOW
+    out = detect_handle(sc["frame"])
+    assert isinstance(out, str) and "occluded" in out, out
+    e = bench.score_handle(detect_handle(sc["frame2"]), sc["truth"])
+    assert e["detected"] and e["pos_mm"] < 10 and e["ori_deg"] < 5, e

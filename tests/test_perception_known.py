@@ -55,6 +55,20 @@ def test_two_instances_are_both_found(assets, model):
     assert len(out) == 2 and e["pos_mm"] < 10.0 and e["ori_deg"] < 5.0, e
 
 
+@pytest.mark.parametrize("seed", [57, 82])
+def test_former_failures_lying_second_instance_and_flat_face(seed, assets, model):
+    """57: a second instance lying on its side (few matches) was missed; 82: RANSAC PnP on one
+    small face gave a pose 6 cm off in depth, rejected, so nothing was found.  The 3-D/3-D
+    RANSAC on the keypoints' depth and the sequential search over unexplained matches find
+    both."""
+    sc = bench.known_scene(seed, assets)
+    out = detect_objects(sc["frame"], model)
+    assert not isinstance(out, str), out
+    e = bench.score_known(out, sc["truth"])
+    assert len(out) == len(sc["truth"]["instances"]), e
+    assert e["pos_mm"] < 10.0 and e["ori_deg"] < 5.0 and e["extra"] == 0, e
+
+
 def test_absent_object_reports_a_reason(assets, model):
     out = detect_objects(bench.known_scene(100_000, assets, absent=True)["frame"], model)
     assert isinstance(out, str) and out

@@ -322,10 +322,36 @@ def _knob_pose(hp: np.ndarray, p0: np.ndarray, n: np.ndarray) -> dict | None:
         if fit is None:
             return None
         c, r = fit
-    if not 0.012 <= r <= 0.05:
+    # a knob's cap, not the stub of a lever whose bar is hidden (its stem and bar root fit a
+    # ~1.4 cm sphere; ball knobs fit 2-3 cm)
+    if not 0.019 <= r <= 0.05:
         return None
     return {"pivot": c, "radius": r, "n_points": int(len(cap))}
 
+
+
+def _occlusion_note(frame: Frame, dist_img: np.ndarray, door: _Door,
+                    protrusion: tuple[float, float]) -> str:
+    """When something stands between the camera and the door (e.g. the robot's own arm),
+    say how much of the door it hides: the handle may be behind it."""
+    sub = strided_pixels(frame, 4)
+    with np.errstate(invalid="ignore"):
+        occ = sub[dist_img.flat[sub] > protrusion[1] + 0.02]
+    if len(occ) == 0:
+        return ""
+    # where the occluder's pixels meet the door plane along their viewing rays
+    cam = frame.T_world_cam[:3, 3]
+    pts = pixel_points(frame, occ)
+    ray = pts - cam
+    t = ((door.p0 - cam) @ door.n) / (ray @ door.n)
+    hit = cam + t[:, None] * ray
+    a = (hit - door.p0) @ door.u
+    b = (hit - door.p0) @ door.v
+    on = (a > door.a_lo) & (a < door.a_hi) & (b > door.b_lo) & (b < door.b_hi)
+    if on.sum() < 20:
+        return ""
+    return (f"; {on.sum() * 16} px of the door are hidden by something in front of it "
+            "(occluded: ask for another view)")
 
 
 def detect_handle(
@@ -362,7 +388,8 @@ def detect_handle(
         band_img = (dist_img > protrusion[0]) & (dist_img < protrusion[1])
     bpix = np.flatnonzero(band_img)
     if len(bpix) < 20:
-        return "no protrusion from the door plane (no handle found)"
+        return ("no protrusion from the door plane (no handle found)"
+                + _occlusion_note(frame, dist_img, door, protrusion))
     bpts = pixel_points(frame, bpix)
     a = (bpts - p0) @ u
     b = (bpts - p0) @ v
@@ -371,7 +398,8 @@ def detect_handle(
             & (rel[:, 0] >= roi_ahead[0]) & (bpts[:, 2] >= min_height))
     bpix, cpts, a, b = bpix[keep], bpts[keep], a[keep], b[keep]
     if len(bpix) < 20:
-        return "no protrusion from the door plane (no handle found)"
+        return ("no protrusion from the door plane (no handle found)"
+                + _occlusion_note(frame, dist_img, door, protrusion))
     band_img = np.zeros((H, W), bool)
     band_img.flat[bpix] = True
     # ---- 3.-4. 3-D edges and Hough line pairs (evidence of a lever's bar)
@@ -421,13 +449,20 @@ def detect_handle(
         hp = cpts[m]
         knob = _knob_pose(hp, p0, n)
         if knob is None:
-            return "a round protrusion on the door, but no knob-shaped (spherical) cap"
+            with np.errstate(invalid="ignore"):
+                occluder = dist_img > protrusion[1] + 0.02
+            note = ""
+            if np.any(_occluded(occluder, bpix[m])):  # e.g. a lever with its bar hidden
+                note = ("; it is partly hidden by something in front (occluded: ask for "
+                        "another view)")
+            return "a round protrusion on the door, but no knob-shaped (spherical) cap" + note
         pivot, radius, length, kind, paired = knob["pivot"], knob["radius"], 0.0, "knob", True
         d1 = v.copy()
         lev = {"fit_ok": True, "cues_agree": True, "tip_occluded": False,
                "pivot_occluded": False}
     else:
-        return f"no handle-sized cluster on the door (cluster extents {sizes[:6]} m)"
+        return (f"no handle-sized cluster on the door (cluster extents {sizes[:6]} m)"
+                + _occlusion_note(frame, dist_img, door, protrusion))
     fit_ok, cues_agree = lev["fit_ok"], lev["cues_agree"]
     tip_occluded, pivot_occluded = lev["tip_occluded"], lev["pivot_occluded"]
     # ---- 6. the hinge: the door edge farther from the pivot

@@ -86,25 +86,29 @@ def build_model(name: str, frames: list[Frame], T_world_obj: np.ndarray,
 
 
 def _match(model: ObjectModel, desc: np.ndarray, ratio: float) -> np.ndarray:
-    """(scene index, model index) pairs passing the distinct-point ratio test."""
-    knn = model.flann().knnMatch(desc, k=4)
-    pairs = []
-    for ms in knn:
-        if not ms:
-            continue
-        best = ms[0]
-        p_best = model.points[best.trainIdx]
-        for m in ms[1:]:
-            if np.linalg.norm(model.points[m.trainIdx] - p_best) > 0.01:
-                if best.distance < ratio * m.distance:
-                    pairs.append((best.queryIdx, best.trainIdx))
-                break
-        else:
-            pairs.append((best.queryIdx, best.trainIdx))
-    return np.array(pairs, int).reshape(-1, 2)
+    """(scene index, model index) pairs passing the distinct-point ratio test: the best match
+    against the nearest descriptor of a *different* model point (> 1 cm away)."""
+    k = 4
+    knn = model.flann().knnMatch(desc, k=k)
+    tr = np.full((len(knn), k), -1, int)
+    dist = np.full((len(knn), k), np.inf)
+    for i, ms in enumerate(knn):
+        for j, m in enumerate(ms):
+            tr[i, j], dist[i, j] = m.trainIdx, m.distance
+    has = tr[:, 0] >= 0
+    tr, dist = tr[has], dist[has]
+    q = np.flatnonzero(has)
+    p_best = model.points[tr[:, 0]]
+    other = np.linalg.norm(model.points[np.maximum(tr[:, 1:], 0)] - p_best[:, None], axis=2)
+    other = (other > 0.01) & (tr[:, 1:] >= 0)
+    first = np.argmax(other, axis=1)  # the nearest neighbour of a different point
+    any_other = other.any(axis=1)
+    d2 = dist[np.arange(len(tr)), 1 + first]
+    keep = ~any_other | (dist[:, 0] < ratio * d2)
+    return np.column_stack([q[keep], tr[keep, 0]]).reshape(-1, 2)
 
 
-def mean_shift(xy: np.ndarray, bandwidth: float, iters: int = 20) -> np.ndarray:
+def mean_shift(xy: np.ndarray, bandwidth: float, iters: int = 12) -> np.ndarray:
     """Mean-shift cluster labels of 2-D points (flat kernel)."""
     modes = xy.astype(float).copy()
     for _ in range(iters):
@@ -165,14 +169,13 @@ def _same_pose(a: _Hyp, b: _Hyp, trans: float = 0.03, rot_deg: float = 20.0) -> 
 
 
 def _refine_rgbd(h: _Hyp, obj: np.ndarray, img: np.ndarray, depth: np.ndarray,
-                 K: np.ndarray) -> _Hyp:
+                 K: np.ndarray, iters: int = 8) -> _Hyp:
     """Joint refinement on reprojection (px) and measured depth at the inlier keypoints.
 
     The image pins the pose across the view; depth pins its distance, which a small object's
-    reprojection alone leaves loosest.  Robust (soft-L1) so stray depth at edges cannot pull.
+    reprojection alone leaves loosest.  Gauss-Newton on the pose (analytic Jacobian, small-angle
+    updates) with soft-L1 (IRLS) weights, so stray depth at edges cannot pull.
     """
-    from scipy.optimize import least_squares
-
     o, uv = obj[h.idx], img[h.idx]
     iu = np.clip(np.round(uv[:, 0]).astype(int), 0, depth.shape[1] - 1)
     iv = np.clip(np.round(uv[:, 1]).astype(int), 0, depth.shape[0] - 1)
@@ -181,16 +184,37 @@ def _refine_rgbd(h: _Hyp, obj: np.ndarray, img: np.ndarray, depth: np.ndarray,
     if ok.sum() < 6:
         return h
     sig = 0.0015 * meas[ok] ** 2 + 0.002
-
-    def res(x):
-        R = cv2.Rodrigues(x[:3])[0]
-        pc = o @ R.T + x[3:]
-        pr = pc[:, :2] / pc[:, 2:3] * [K[0, 0], K[1, 1]] + [K[0, 2], K[1, 2]]
-        return np.concatenate([(pr - uv).ravel() / 0.7, (pc[ok, 2] - meas[ok]) / sig])
-
-    x0 = np.concatenate([h.rvec.ravel(), h.tvec.ravel()])
-    sol = least_squares(res, x0, loss="soft_l1", f_scale=2.0, max_nfev=50)
-    return _Hyp(sol.x[:3].reshape(3, 1), sol.x[3:].reshape(3, 1), h.idx)
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    R, t = h.R(), h.tvec.ravel().astype(float)
+    f_scale = 2.0
+    for _ in range(iters):
+        pc = o @ R.T + t
+        x, y, z = pc[:, 0], pc[:, 1], pc[:, 2]
+        if np.any(z <= 1e-3):
+            return h
+        r_img = (np.column_stack([fx * x / z + cx, fy * y / z + cy]) - uv) / 0.7
+        r_dep = (z[ok] - meas[ok]) / sig
+        # d pc / d(w, v) for pc' = pc + w x pc + v:  [-[pc]x | I]
+        Jp = np.zeros((len(pc), 3, 6))
+        Jp[:, 0, 1], Jp[:, 0, 2], Jp[:, 1, 0] = z, -y, -z
+        Jp[:, 1, 2], Jp[:, 2, 0], Jp[:, 2, 1] = x, y, -x
+        Jp[:, :, 3:] = np.eye(3)
+        ju = (fx / z)[:, None] * (Jp[:, 0] - (x / z)[:, None] * Jp[:, 2]) / 0.7
+        jv = (fy / z)[:, None] * (Jp[:, 1] - (y / z)[:, None] * Jp[:, 2]) / 0.7
+        jd = Jp[ok, 2] / sig[:, None]
+        J = np.vstack([ju, jv, jd])
+        r = np.concatenate([r_img[:, 0], r_img[:, 1], r_dep])
+        w = 1.0 / np.sqrt(1.0 + (r / f_scale) ** 2)  # soft-L1 IRLS weights
+        Jw = J * w[:, None]
+        try:
+            step = np.linalg.solve(Jw.T @ J + 1e-9 * np.eye(6), -(Jw.T @ r))
+        except np.linalg.LinAlgError:
+            return h
+        dR = cv2.Rodrigues(step[:3].reshape(3, 1))[0]
+        R, t = dR @ R, dR @ t + step[3:]
+        if np.linalg.norm(step) < 1e-7:
+            break
+    return _Hyp(cv2.Rodrigues(R)[0], t.reshape(3, 1), h.idx)
 
 
 def _depth_check(h: _Hyp, obj: np.ndarray, img: np.ndarray, depth: np.ndarray) -> float:
@@ -205,67 +229,233 @@ def _depth_check(h: _Hyp, obj: np.ndarray, img: np.ndarray, depth: np.ndarray) -
     return float(np.mean(np.abs(meas[ok] - pc[ok, 2]) < 0.015))
 
 
-def detect_objects(frame: Frame, model: ObjectModel, *, ratio: float = 0.8,
-                   min_inliers: int = 10, bandwidth_px: float = 70.0,
-                   err_px: float = 3.0, max_range: float = 1.6) -> list[ObjectPose] | str:
-    """All instances of ``model`` in the frame (world-frame poses), or a reason string.
+def _workspace_roi(frame: Frame, max_range: float, margin_px: int = 12,
+                   max_height: float = 0.45):
+    """Where objects can be: pixels above the dominant horizontal (table) plane, nearer than
+    ``max_range``.  Returns a list of (r0, r1, c0, c1, mask) -- one per connected blob: its
+    bounding box (+ margin) and its mask inside the box -- empty when nothing is near.  Without
+    a horizontal plane in view, the whole near region is kept."""
+    from skills.perception.cloud import pixel_points, plane_heights, ransac_planes, strided_pixels
 
-    Features are extracted only in the image's bounding box of depth nearer than ``max_range``
-    (the workspace): the far background cannot hold a graspable object and costs SIFT time.
-    """
     with np.errstate(invalid="ignore"):
         near = frame.depth < max_range
-    rows, cols = np.flatnonzero(near.any(axis=1)), np.flatnonzero(near.any(axis=0))
-    if len(rows) < 16 or len(cols) < 16:
+    if near.sum() < 256:
+        return []
+    mask = near
+    sub = strided_pixels(frame, 6)
+    sub = sub[near.reshape(-1)[sub]]
+    if len(sub) >= 200:
+        P = pixel_points(frame, sub)
+        for c, n, _k in ransac_planes(P, 0.0, 0.006, n_planes=2, min_inliers=200, seed=0,
+                                     iterations=80):
+            if abs(n[2]) > 0.95:  # horizontal: the table top (or the floor)
+                n = n if n[2] > 0 else -n
+                with np.errstate(invalid="ignore"):
+                    h = plane_heights(frame, c, n)
+                    above = near & (h > 0.006) & (h < max_height)
+                if above.sum() >= 256:
+                    above = cv2.morphologyEx(above.astype(np.uint8), cv2.MORPH_OPEN,
+                                             np.ones((3, 3), np.uint8))
+                    mask = cv2.dilate(above, np.ones((2 * margin_px + 1,) * 2, np.uint8)) > 0
+                break
+    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    crops = []
+    for k in range(1, n_lab):
+        x, y, w, h_, area = stats[k]
+        if area < 400:
+            continue
+        r0, r1 = max(0, y - margin_px), min(frame.height, y + h_ + margin_px)
+        c0, c1 = max(0, x - margin_px), min(frame.width, x + w + margin_px)
+        crops.append((r0, r1, c0, c1, lab[r0:r1, c0:c1] == k))
+    return crops
+
+
+def _kabsch(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """R, t minimising |R A + t - B| (rows are points)."""
+    ca, cb = A.mean(axis=0), B.mean(axis=0)
+    U, _, Vt = np.linalg.svd((A - ca).T @ (B - cb))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    return R, cb - R @ ca
+
+
+def _inliers(R, t, obj, img, xyz, K, idx, err_px, err_m) -> np.ndarray:
+    """Matches in ``idx`` consistent with the pose in the image (reprojection) and, where depth
+    exists, in 3-D (model point on the measured surface point)."""
+    pc = obj[idx] @ R.T + t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pr = pc[:, :2] / pc[:, 2:3] * [K[0, 0], K[1, 1]] + [K[0, 2], K[1, 2]]
+        ok = (pc[:, 2] > 0) & (np.linalg.norm(pr - img[idx], axis=1) < err_px)
+        d3 = np.linalg.norm(pc - xyz[idx], axis=1)
+    ok &= ~(d3 >= err_m)  # NaN depth: no 3-D evidence either way
+    return idx[ok]
+
+
+def _ransac3d(obj, img, xyz, K, idx, rng, iters, err_px, err_m, min_inliers) -> _Hyp | None:
+    """RANSAC over 3-point model-to-scene correspondences (depth at the keypoints), scored by
+    image + depth consistency; the RGB-D counterpart of RANSAC PnP, immune to the depth/scale
+    ambiguity PnP has on one small flat face."""
+    have = idx[np.all(np.isfinite(xyz[idx]), axis=1)]
+    if len(have) < max(3, min_inliers):
+        return None
+    A_all, B_all = obj[have], xyz[have]
+    picks = rng.integers(0, len(have), (iters, 3))
+    picks = picks[(picks[:, 0] != picks[:, 1]) & (picks[:, 1] != picks[:, 2])
+                  & (picks[:, 0] != picks[:, 2])]
+    A, B = A_all[picks], B_all[picks]  # (iters, 3, 3)
+    # the triangle must be the same size in both (a rigid motion) and not degenerate
+    da = np.linalg.norm(A - A[:, [1, 2, 0]], axis=2)
+    db = np.linalg.norm(B - B[:, [1, 2, 0]], axis=2)
+    good = (da.min(axis=1) >= 0.015) & (np.abs(da - db).max(axis=1) <= 2 * err_m)
+    if not good.any():
+        return None
+    A, B = A[good], B[good]
+    ca, cb = A.mean(axis=1, keepdims=True), B.mean(axis=1, keepdims=True)
+    U, _, Vt = np.linalg.svd(np.swapaxes(A - ca, 1, 2) @ (B - cb))
+    V = np.swapaxes(Vt, 1, 2)
+    sign = np.sign(np.linalg.det(V @ np.swapaxes(U, 1, 2)))
+    V[:, :, 2] *= sign[:, None]
+    Rs = V @ np.swapaxes(U, 1, 2)  # (m, 3, 3)
+    ts = cb[:, 0] - np.einsum("mij,mj->mi", Rs, ca[:, 0])
+    pred = np.einsum("mij,nj->mni", Rs, A_all) + ts[:, None, :]
+    counts = (np.linalg.norm(pred - B_all[None], axis=2) < err_m).sum(axis=1)
+    k = int(np.argmax(counts))
+    if counts[k] < min_inliers:
+        return None
+    best = (Rs[k], ts[k])
+    R, t = best
+    for _ in range(2):  # re-fit on the inliers, then re-collect with the image check too
+        d = np.linalg.norm(A_all @ R.T + t - B_all, axis=1)
+        inl = d < err_m
+        if inl.sum() < 3:
+            return None
+        R, t = _kabsch(A_all[inl], B_all[inl])
+    inl = _inliers(R, t, obj, img, xyz, K, idx, err_px, err_m)
+    if len(inl) < min_inliers:
+        return None
+    return _Hyp(cv2.Rodrigues(R)[0], t.reshape(3, 1), inl)
+
+
+def _refit(h: _Hyp, obj, img, xyz, depth, K, idx, err_px, err_m, min_inliers) -> _Hyp | None:
+    """Joint RGB-D refinement, then the inliers re-collected over ``idx`` and refined again."""
+    h = _refine_rgbd(h, obj, img, depth, K)
+    inl = _inliers(h.R(), h.tvec.ravel(), obj, img, xyz, K, idx, err_px, err_m)
+    if len(inl) < min_inliers:
+        return None
+    return _refine_rgbd(_Hyp(h.rvec, h.tvec, inl), obj, img, depth, K)
+
+
+def detect_objects(frame: Frame, model: ObjectModel, *, ratio: float = 0.8,
+                   min_inliers: int = 10, bandwidth_px: float = 70.0,
+                   err_px: float = 3.0, err_m: float = 0.012, max_range: float = 1.6,
+                   max_instances: int = 6, feature_scale: float = 1.0,
+                   min_texture: float = 0.05, large_blob_px: int = 30000,
+                   large_blob_scale: float = 0.7) -> list[ObjectPose] | str:
+    """All instances of ``model`` in the frame (world-frame poses), or a reason string.
+
+    Features are extracted only where an object can be: above the table plane (depth), nearer
+    than ``max_range`` -- the table top and the background cannot hold one and cost SIFT time.
+    """
+    crops = _workspace_roi(frame, max_range)
+    if not crops:
         return f"nothing within {max_range} m"
-    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    kps, desc = _sift().detectAndCompute(_grey(frame)[r0:r1, c0:c1], None)
-    if desc is None or len(kps) < min_inliers:
+    grey = _grey(frame)
+    sift = _sift()
+    pts_l, desc_l = [], []
+    for r0, r1, c0, c1, mask in crops:  # SIFT per blob: its cost grows with the crop's area
+        g, m8 = grey[r0:r1, c0:c1], mask.astype(np.uint8) * 255
+        lap = np.abs(cv2.Laplacian(g, cv2.CV_16S))
+        if float((lap[mask] > 20).mean()) < min_texture:  # untextured: no keypoints there
+            continue
+        # a large blob (a near object) holds its features at coarser scales: SIFT on a reduced
+        # copy (its 2x-upsampled first octave is what costs) loses little there
+        scale = feature_scale * (large_blob_scale if mask.sum() > large_blob_px else 1.0)
+        if scale != 1.0:
+            size = (max(8, round(g.shape[1] * scale)), max(8, round(g.shape[0] * scale)))
+            g = cv2.resize(g, size, interpolation=cv2.INTER_AREA)
+            m8 = cv2.resize(m8, size, interpolation=cv2.INTER_NEAREST)
+        kps, d = sift.detectAndCompute(g, m8)
+        if d is not None and len(kps):
+            xy = np.array([k.pt for k in kps], np.float64)
+            if scale != 1.0:  # pixel centres: x_full = (x + 0.5) / s - 0.5
+                xy = (xy + 0.5) / scale - 0.5
+            pts_l.append(xy + [c0, r0])
+            desc_l.append(d)
+    if not desc_l or sum(len(d) for d in desc_l) < min_inliers:
         return "no image features in view"
+    desc = np.vstack(desc_l)
+    kp_xy = np.vstack(pts_l)
     pairs = _match(model, desc, ratio)
     if len(pairs) < min_inliers:
         return f"too few feature matches with {model.name!r} ({len(pairs)})"
-    img = np.array([kps[i].pt for i in pairs[:, 0]], np.float64) + [c0, r0]
+    img = kp_xy[pairs[:, 0]]
     obj = model.points[pairs[:, 1]].astype(np.float64)
     K = frame.K
+    # the keypoints' 3-D positions in the camera frame (NaN: no depth return)
+    iu = np.clip(np.round(img[:, 0]).astype(int), 0, frame.width - 1)
+    iv = np.clip(np.round(img[:, 1]).astype(int), 0, frame.height - 1)
+    z = frame.depth[iv, iu].astype(np.float64)
+    xyz = np.column_stack([(img[:, 0] - K[0, 2]) / K[0, 0] * z,
+                           (img[:, 1] - K[1, 2]) / K[1, 1] * z, z])
+    rng = np.random.default_rng(0)
     labels = mean_shift(img, bandwidth_px)
+    everything = np.arange(len(img))
+
+    def hypothesis(idx: np.ndarray, iters: int) -> _Hyp | None:
+        h = _ransac3d(obj, img, xyz, K, idx, rng, iters, err_px, err_m, min_inliers)
+        if h is None:  # too little depth: RANSAC PnP on the image alone
+            h = _pnp(obj, img, K, idx, iters, err_px, min_inliers)
+        if h is None:
+            return None
+        # inliers over all matches: an instance's keypoints may span several clusters
+        inl = _inliers(h.R(), h.tvec.ravel(), obj, img, xyz, K, everything, err_px, err_m)
+        return _Hyp(h.rvec, h.tvec, inl) if len(inl) >= min_inliers else None
+
     hyps: list[_Hyp] = []
     for lab in np.unique(labels):  # 4. one hypothesis per feature cluster
         members = np.flatnonzero(labels == lab)
-        if len(members) < min_inliers:
-            continue
-        h = _pnp(obj, img, K, members, 100, err_px, min_inliers)
-        if h is not None:
-            hyps.append(h)
-    # 5.-6. pose clustering: merge clusters with the same pose, re-estimate on the union
-    merged: list[_Hyp] = []
-    for h in sorted(hyps, key=lambda h: -len(h.idx)):
-        for i, m in enumerate(merged):
-            if _same_pose(h, m):
-                union = np.union1d(m.idx, h.idx)
-                merged[i] = _pnp(obj, img, K, union, 300, err_px, min_inliers) or m
-                break
-        else:
-            merged.append(h)
-    # matches no hypothesis explains may hold another instance: RANSAC once more on the rest
+        if len(members) >= min_inliers:
+            h = hypothesis(members, 150)
+            if h is not None:
+                hyps.append(h)
+    # matches no hypothesis explains may hold another instance: sequential RANSAC on the rest
     used = np.zeros(len(img), bool)
-    for m in merged:
-        used[m.idx] = True
-    extra = _pnp(obj, img, K, np.flatnonzero(~used), 200, err_px, min_inliers)
-    if extra is not None:
-        merged.append(extra)
-    # 7. pose recombination and the depth check
+    for h in hyps:
+        used[h.idx] = True
+    for _ in range(max_instances):
+        rest = np.flatnonzero(~used)
+        if len(rest) < min_inliers:
+            break
+        h = hypothesis(rest, 300)
+        if h is None or not (~used[h.idx]).sum() >= min_inliers:
+            break
+        hyps.append(h)
+        used[h.idx] = True
+    # 5./7. pose clustering and recombination: same pose -> one instance, refit on the union
     final: list[_Hyp] = []
-    for h in sorted(merged, key=lambda h: -len(h.idx)):
-        if any(_same_pose(h, f, 0.05, 30.0) for f in final):
-            continue
-        if _depth_check(h, obj, img, frame.depth) < 0.5:
-            continue
-        final.append(_refine_rgbd(h, obj, img, frame.depth, K))
-    if not final:
+    for h in sorted(hyps, key=lambda h: -len(h.idx)):
+        for f in final:
+            if _same_pose(h, f, 0.04, 25.0):
+                break  # f's inliers were collected over all matches already
+        else:
+            if _depth_check(h, obj, img, frame.depth) >= 0.5:
+                final.append(h)
+    # one keypoint supports one instance: drop instances left with too few of their own
+    final.sort(key=lambda h: -len(h.idx))
+    owned = np.zeros(len(img), bool)
+    kept: list[_Hyp] = []
+    for h in final:
+        own = h.idx[~owned[h.idx]]
+        if len(own) >= min_inliers:
+            kept.append(h)
+            owned[h.idx] = True
+    # 6. refinement: joint reprojection + depth, inliers re-collected over all matches
+    kept = [g for g in (_refit(h, obj, img, xyz, frame.depth, K, everything, err_px, err_m,
+                               min_inliers) for h in kept[:max_instances]) if g is not None]
+    if not kept:
         return f"no consistent pose of {model.name!r} ({len(pairs)} matches)"
     out = []
-    for h in final:
+    for h in kept:
         T_cam_obj = np.eye(4)
         T_cam_obj[:3, :3], T_cam_obj[:3, 3] = h.R(), h.tvec.ravel()
         proj = cv2.projectPoints(obj[h.idx], h.rvec, h.tvec, K, None)[0].reshape(-1, 2)
