@@ -7,6 +7,7 @@ from py_trees.common import ParallelPolicy
 
 from adl_exec.action import ActionBehaviour, ConditionLeaf, SkillLeaf, WaitLeaf
 from adl_exec.decorators import Guard, Repeat, Retry, SimTimeout
+from adl_exec.scopes import Cleanup, ResetState
 from adl_exec.skillcall import Runtime
 from adl_exec.spec import Node
 
@@ -27,6 +28,7 @@ def node_label(node: Node) -> str:
         "skill": lambda: str(o.get("skill")),
         "condition": lambda: f"{o.get('call')}?",
         "wait": lambda: f"wait {_secs(o.get('seconds') or 0)}",
+        "reset_state": lambda: "reset state: " + ", ".join(str(a) for a in o.get("atoms", [])),
     }.get(node.kind, lambda: node.kind)()
 
 
@@ -52,6 +54,10 @@ def build(node: Node, rt: Runtime) -> py_trees.behaviour.Behaviour:
         return SimTimeout(name, kids[0], o["seconds"], rt.sim_time)
     if k == "guard":
         return Guard(name, kids[0], o["call"], rt.state)
+    if k == "cleanup":
+        return Cleanup(name, kids[0], kids[1], rt.pending_cleanups)
+    if k == "reset_state":
+        return ResetState(name, rt, o["atoms"])
     if k == "include":
         return py_trees.decorators.PassThrough(name, kids[0])
     if k == "action":

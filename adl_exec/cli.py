@@ -31,7 +31,34 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--trees", help="folder of task trees")
     run.add_argument("--sim-limit", type=float, default=300.0, help="task sim-time limit, s")
     run.add_argument("--wall-limit", type=float, default=600.0, help="task wall-time limit, s")
-    val = sub.add_parser("validate", help="validate tree, domain, world or subtree files")
+    run.add_argument("--faults", help="fault file (YAML) to inject, see faults/")
+    run.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                     help="a fault, e.g. 'perception.nothing_found@call=1' (repeatable)")
+    run.add_argument("--skill-deadline", type=float, default=60.0,
+                     help="wall seconds a skill may take to answer before the watchdog stops")
+    run.add_argument("--quiet", action="store_true", help="no live tree output")
+    camp = sub.add_parser("campaign", help="run many seeded trials with faults, in parallel")
+    camp.add_argument("task", help="a task name, command phrase or tree file")
+    camp.add_argument("--trials", type=int, default=10)
+    camp.add_argument("--faults", help="fault file (pick: one draws one fault per trial)")
+    camp.add_argument("--workers", type=int, default=2)
+    camp.add_argument("--seed", type=int, default=0, help="seed of the first trial")
+    camp.add_argument("--out", help="output folder (default runs/campaign-<task>-<time>)")
+    camp.add_argument("--json", action="store_true", help="print campaign.json last")
+    camp.add_argument("--backend", choices=("local", "ray"), default="local")
+    camp.add_argument("--trial-timeout", type=float, default=600.0,
+                      help="wall seconds before a trial is killed and counted as a hang")
+    camp.add_argument("--trees", help="folder of task trees")
+    srv = sub.add_parser("serve", help="wait for commands on stdin and a local socket")
+    srv.add_argument("--socket", help="UNIX socket path (default /tmp/adl-exec-<uid>.sock)")
+    srv.add_argument("--tcp", type=int, metavar="PORT",
+                     help="listen on TCP 127.0.0.1:PORT instead (needs --token or prints one)")
+    srv.add_argument("--token", help="token a TCP client must send first: auth TOKEN")
+    srv.add_argument("--seed", type=int, default=0)
+    srv.add_argument("--faults", help="fault file injected into every task")
+    srv.add_argument("--trees", help="folder of task trees")
+    srv.add_argument("--verbose", action="store_true", help="live tree output on stderr")
+    val = sub.add_parser("validate", help="validate tree, domain, world, subtree or fault files")
     val.add_argument("files", nargs="+")
     sub.add_parser("skills", help="list registered skills")
     tree = sub.add_parser("tree", help="show the behaviour tree of a task file")
@@ -42,13 +69,18 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def cmd_validate(files: list[str], registry: SkillRegistry) -> int:
+    from adl_exec.faultspec import load_faults
     from adl_exec.schema import detect_kind, load_domain, load_subtree, load_task, load_world
     from adl_exec.yamlpos import load_yaml
     bad = False
     for f in files:
         try:
-            kind = detect_kind(load_yaml(f).data)
-            if kind == "tree":
+            data = load_yaml(f).data
+            kind = "faults" if isinstance(data, list) or (
+                isinstance(data, dict) and "faults" in data) else detect_kind(data)
+            if kind == "faults":
+                load_faults(f)
+            elif kind == "tree":
                 load_task(f, registry)
             elif kind == "domain":
                 load_domain(f, registry)
@@ -58,7 +90,8 @@ def cmd_validate(files: list[str], registry: SkillRegistry) -> int:
                 load_subtree(f, registry)
             else:
                 raise SpecErrors([SpecError(f, 1, 1, "a file of unknown kind", "top-level keys "
-                                            "task/tree, domain/actions, world/backend or subtree")])
+                                            "task/tree, domain/actions, world/backend, subtree "
+                                            "or faults")])
             print(f"ok: {f} ({kind})")
         except SpecErrors as exc:
             bad = True
@@ -111,18 +144,59 @@ def cmd_tree(args: argparse.Namespace, registry: SkillRegistry) -> int:
     return 0
 
 
+def faults_for_run(files: list[str], specs: list[str], seed: int) -> list:
+    """The faults of one run: from fault files (``pick: one`` draws by ``seed``) and --fault."""
+    from adl_exec.faultspec import load_faults, parse_fault_arg
+    out = []
+    for f in files:
+        out.extend(load_faults(f).for_seed(seed))
+    out.extend(parse_fault_arg(s) for s in specs)
+    return out
+
+
 def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    from adl_exec.console import ConsoleReporter
     from adl_exec.runner import run_task
     tasks = discover_tasks(args.trees or default_trees_dir())
     entry = match_task(args.text, tasks)
+    faults = faults_for_run([args.faults] if args.faults else [], args.fault, args.seed)
     summary = run_task(entry.path, world_path=args.world, seed=args.seed, out_dir=args.out,
                        gui=args.gui, registry=registry, sim_limit=args.sim_limit,
-                       wall_limit=args.wall_limit)
+                       wall_limit=args.wall_limit, faults=faults,
+                       skill_deadline_s=args.skill_deadline, hard_exit_on_stall=True,
+                       console=ConsoleReporter(None) if args.quiet else None)
     if args.json:
         print(json.dumps(summary, default=str))
     if summary.get("interrupted"):
         return 130
     return 0 if summary["success"] else 1
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from adl_exec.campaign import run_campaign
+    from adl_exec.faultspec import load_faults
+    entry = match_task(args.task, discover_tasks(args.trees or default_trees_dir()))
+    if args.faults:
+        load_faults(args.faults)      # bad input fails here, positioned, not in 100 trials
+    report = run_campaign(entry.path, entry.task, args.trials, args.faults, args.workers,
+                          args.seed, args.out, args.backend, args.trial_timeout)
+    o, lat = report["outcomes"], report["stop_latency_s"]
+    print(f"campaign {report['task']}: {report['trials']} trials in {report['wall_s']} s -> "
+          + ", ".join(f"{k} {v}" for k, v in o.items())
+          + f"; stop latency median {lat['median']} s, max {lat['max']} s ({lat['n']} stops)")
+    print(f"report: {Path(report['out_dir']) / 'report.md'}")
+    if args.json:
+        print(json.dumps({k: v for k, v in report.items() if k != "runs"}, default=str))
+    return 0 if report["defects"] == 0 else 1
+
+
+def cmd_serve(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    from adl_exec.console import ConsoleReporter
+    from adl_exec.serve import Executive, serve
+    faults = faults_for_run([args.faults] if args.faults else [], [], args.seed)
+    exe = Executive(args.trees or default_trees_dir(), registry, seed=args.seed, faults=faults,
+                    console=ConsoleReporter(sys.stderr if args.verbose else None))
+    return serve(exe, unix_path=args.socket, tcp_port=args.tcp, token=args.token)
 
 
 def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -> int:
@@ -136,6 +210,10 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
             return cmd_skills(registry)
         if args.cmd == "tree":
             return cmd_tree(args, registry)
+        if args.cmd == "campaign":
+            return cmd_campaign(args)
+        if args.cmd == "serve":
+            return cmd_serve(args, registry)
         return cmd_run(args, registry)
     except SpecErrors as exc:
         print(str(exc), file=sys.stderr)
@@ -143,7 +221,7 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
     except NoTaskMatch as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except (LookupError, OSError) as exc:
+    except (LookupError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

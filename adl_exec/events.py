@@ -1,9 +1,15 @@
-"""The run's event log: JSON lines, each written and flushed at once so a crash loses nothing."""
+"""The run's event log: JSON lines, each written and flushed at once so a crash loses nothing.
+
+Each line goes to the file in a single ``write`` system call on an ``O_APPEND`` descriptor
+(no user-space buffer), under a lock (watchdog threads log too), so a process killed at any
+moment -- even by SIGKILL -- leaves only complete lines behind.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -22,7 +28,8 @@ class EventLog:
                  fsync: bool = False) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = self.path.open("a", encoding="utf-8")
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        self._lock = threading.Lock()
         self.sim_clock = sim_clock
         self.fsync = fsync
 
@@ -37,17 +44,21 @@ class EventLog:
     def event(self, kind: str, **fields: Any) -> None:
         record = {"t_wall": round(time.time(), 6), "t_sim": self._sim_time(), "kind": kind}
         record.update({k: v for k, v in fields.items() if k not in record})
-        line = json.dumps(record, default=lambda v: describe(v), allow_nan=True)
-        if self._file.closed:
-            return
-        self._file.write(line + "\n")
-        self._file.flush()
-        if self.fsync:
-            os.fsync(self._file.fileno())
+        data = (json.dumps(record, default=lambda v: describe(v), allow_nan=True) + "\n").encode()
+        with self._lock:
+            if self._fd is None:
+                return
+            view = memoryview(data)
+            while view:                 # one call for any sane line; loop only if cut short
+                view = view[os.write(self._fd, view):]
+            if self.fsync:
+                os.fsync(self._fd)
 
     def close(self) -> None:
-        if not self._file.closed:
-            self._file.close()
+        with self._lock:
+            if self._fd is not None:
+                os.close(self._fd)
+                self._fd = None
 
     def __enter__(self) -> EventLog:
         return self

@@ -1,13 +1,17 @@
 """Run one task: load and validate, build backend + tree, tick until done, write the summary.
 
 The loop ticks the tree, then advances the simulation by one tick period, so skills see sim
-time move only between ticks.  Whatever happens (failure, limit, Ctrl-C, a bug), the backend
-is closed and ``summary.json`` is written.
+time move only between ticks.  Between ticks it takes commands (stop, pause, resume: from
+``Controls`` or from ``user.*`` faults) and fires time-triggered faults.  A stop -- from the
+user, the skill watchdog, Ctrl-C -- halts the tree, brakes, steps the sim until the arm is at a
+standstill (the stop latency, in sim time), then finishes any pending cleanup scope.  Whatever
+happens, the backend is closed and ``summary.json`` is written with the run's outcome class.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
 import traceback
 from collections.abc import Callable
@@ -21,13 +25,22 @@ from py_trees.common import Status as PT
 
 from adl_exec.builder import build
 from adl_exec.console import ConsoleReporter
+from adl_exec.controls import Controls
 from adl_exec.decorators import failure_reason
 from adl_exec.events import EventLog
+from adl_exec.faults import FaultInjector
+from adl_exec.faultspec import Fault
+from adl_exec.outcome import classify
 from adl_exec.registry import SkillRegistry, load_backend_factory
 from adl_exec.schema import load_task
 from adl_exec.skill import SkillContext
 from adl_exec.skillcall import Runtime
 from adl_exec.state import WorldState, describe, ground
+from adl_exec.watchdog import DeadlineRunner, SkillHung, StallMonitor, StopRequested
+
+STANDSTILL_SPEED = 0.01    # rad/s: every joint slower than this counts as standing still
+SETTLE_LIMIT_S = 5.0       # s of sim time to reach a standstill after a brake
+CLEANUP_LIMIT_S = 10.0     # s of sim time for a pending cleanup after a halt
 
 
 def unique_dir(base: Path, stem: str) -> Path:
@@ -121,18 +134,132 @@ def _safe(fn: Callable[[], Any], events: EventLog, where: str, default: Any = No
         return default
 
 
+def settle(backend: Any, limit: float = SETTLE_LIMIT_S) -> float | None:
+    """Step the sim until the arm stands still; the time it took (sim s), None if it did not."""
+    speed = getattr(backend, "arm_speed", None)
+    if not callable(speed):
+        return None
+    t0 = float(backend.time)
+    step = float(getattr(backend, "dt", 0.02))
+    while float(backend.time) - t0 <= limit:
+        if speed() < STANDSTILL_SPEED:
+            return round(float(backend.time) - t0, 4)
+        backend.advance(step)
+    return None
+
+
+def come_to_rest(backend: Any, rt: Runtime) -> None:
+    """However the tree ended (a failed motion may still be braking), the run ends with the
+    arm at a standstill: brake if it still moves, then wait for the standstill."""
+    speed = getattr(backend, "arm_speed", None)
+    if callable(speed) and speed() >= STANDSTILL_SPEED:
+        rt.brake()
+        settle(backend)
+
+
+def _tip(root: py_trees.behaviour.Behaviour) -> str:
+    tip = root.tip()
+    return tip.name if tip is not None else ""
+
+
+class _Run:
+    """The mutable state of one run's loop (kept together so the steps stay small)."""
+
+    def __init__(self, root: py_trees.behaviour.Behaviour, tree: py_trees.trees.BehaviourTree,
+                 rt: Runtime, backend: Any, events: EventLog, watcher: StatusWatcher,
+                 controls: Controls, injector: FaultInjector, tick_period: float) -> None:
+        self.root, self.tree, self.rt, self.backend = root, tree, rt, backend
+        self.events, self.watcher, self.controls = events, watcher, controls
+        self.injector, self.tick_period = injector, tick_period
+        self.paused = False
+        self.stop: dict[str, Any] | None = None
+
+    def publish(self) -> None:
+        self.controls.publish(running=True, node=_tip(self.root), paused=self.paused,
+                              sim_time=round(self.rt.sim_time(), 3),
+                              state=self.rt.state.describe())
+
+    def command(self, cmd: str, source: str) -> str:
+        """Apply pause/resume now; returns a stop reason for ``stop``, else ""."""
+        self.events.event("command", command=cmd, source=source)
+        if cmd == "stop":
+            return f"stopped by {source}"
+        if cmd == "pause" and not self.paused:
+            self.paused = True
+            for call in list(self.rt.active):
+                call.pause()
+            self.rt.brake()
+        elif cmd == "resume" and self.paused:
+            self.paused = False
+            for call in list(self.rt.active):
+                call.resume()
+        return ""
+
+    def safe_stop(self, reason: str, source: str) -> None:
+        """Halt everything, brake, wait for a standstill, record the latency, clean up."""
+        t_cmd = self.rt.sim_time()
+        self.controls.acknowledge_stop()
+        note = getattr(self.backend, "note_stop", None)
+        if callable(note):
+            note(t_cmd)
+        self.events.event("stop", source=source, reason=reason)
+        self.rt.brake()                  # first the arm, at once: the tree can wait
+        latency = settle(self.backend)
+        self.stop = {"source": source, "reason": reason, "requested_at_s": round(t_cmd, 4),
+                     "latency_s": latency}
+        self.events.event("standstill", **self.stop)
+        self.controls.report_stopped(self.stop)
+        try:
+            self.root.stop(PT.INVALID)   # halts wait for a skill the stop interrupted
+        except (SkillHung, StopRequested) as hung:
+            self.events.event("watchdog", reason=str(hung) or "halt interrupted")
+        self.rt.brake()
+        self.watcher.after_tick()
+
+    def finish_cleanups(self) -> None:
+        """Run the cleanup of every scope a halt interrupted (bounded in sim time)."""
+        for scope in list(self.rt.pending_cleanups):
+            self.events.event("cleanup", scope=scope.name)
+            t0 = self.rt.sim_time()
+            try:
+                for status in scope.run_pending():
+                    self.watcher.after_tick()
+                    if status != PT.RUNNING:
+                        break
+                    if self.rt.sim_time() - t0 > CLEANUP_LIMIT_S:
+                        scope.final.stop(PT.INVALID)
+                        self.events.event("error", where="cleanup", error="cleanup timed out")
+                        break
+                    self.backend.advance(self.tick_period)
+            except (SkillHung, StopRequested) as hung:
+                self.events.event("watchdog", reason=f"in cleanup: {hung}")
+                self.rt.brake()
+            if scope in self.rt.pending_cleanups:
+                self.rt.pending_cleanups.remove(scope)
+
+
 def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: int = 0,
              out_dir: str | Path | None = None, gui: bool = False,
              console: ConsoleReporter | None = None, registry: SkillRegistry | None = None,
              backend_factory: Callable[..., Any] | None = None, tick_period: float = 0.02,
              sim_limit: float = 300.0, wall_limit: float = 600.0,
-             runs_root: str | Path = "runs") -> dict[str, Any]:
+             runs_root: str | Path = "runs", faults: list[Fault] | None = None,
+             controls: Controls | None = None, skill_deadline_s: float = 60.0,
+             tick_deadline_s: float = 10.0, stall_s: float = 120.0,
+             hard_exit_on_stall: bool = False) -> dict[str, Any]:
     """Run the task in ``tree_path``; returns the summary (also written to summary.json).
+
+    ``faults`` are injected at their points; ``controls`` carries stop/pause/resume commands
+    from another thread.  Skill calls answer within ``skill_deadline_s`` (start) and
+    ``tick_deadline_s`` (tick) wall seconds or the run safe-stops; a loop silent for
+    ``stall_s`` wall seconds is a hang (with ``hard_exit_on_stall`` the process then exits
+    after writing the summary, as a command-line run must not hang forever).
 
     Raises SpecErrors when the files do not validate, LookupError for an unknown backend.
     """
     console = console or ConsoleReporter()
     registry = registry or SkillRegistry()
+    controls = controls or Controls()
     spec = load_task(tree_path, registry, world_path)
     assert spec.world is not None and spec.world_path is not None
     factory = backend_factory or load_backend_factory(spec.world.backend)
@@ -144,82 +271,163 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     summary: dict[str, Any] = {"task": spec.task, "seed": seed, "success": False,
                                "outcome": "failure", "reason": "", "actions": [], "measures": {},
                                "sim_s": 0.0, "wall_s": 0.0, "world": str(spec.world_path),
-                               "tree": str(tree_path), "out_dir": str(out), "interrupted": False}
+                               "tree": str(tree_path), "out_dir": str(out), "interrupted": False,
+                               "faults": {"configured": [f.to_log() for f in faults or []],
+                                          "fired": [], "counts": {}},
+                               "stop": None, "safety": None}
     wall0 = time.perf_counter()
     backend = None
+    injector = FaultInjector(list(faults or []), seed, events)
+    deadlines = DeadlineRunner(skill_deadline_s, tick_deadline_s, controls.stop_requested)
+    crashed = hung = False
+
+    def write_summary() -> None:
+        summary["wall_s"] = round(time.perf_counter() - wall0, 4)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, default=describe) + "\n")
+
+    def on_stall(idle: float) -> None:
+        nonlocal hung
+        hung = True
+        why = f"watchdog: the tick loop stalled for {idle:.0f} s (wall)"
+        events.event("watchdog", reason=why)
+        if hard_exit_on_stall:       # nobody else can end this run: do it from here
+            summary.update(outcome="hang", reason=why, success=False)
+            write_summary()
+            events.event("run_end", outcome="hang", wall_s=summary["wall_s"])
+            events.close()
+            os._exit(4)
+
+    stall = StallMonitor(stall_s, on_stall)
     try:
         events.event("run_start", task=spec.task, seed=seed, tree=str(tree_path),
-                     world=str(spec.world_path), gui=gui)
+                     world=str(spec.world_path), gui=gui, faults=summary["faults"]["configured"])
         try:
-            backend = factory(spec.world.data, spec.world_path, seed, gui)
-        except Exception as exc:
+            backend = deadlines.call(lambda: factory(spec.world.data, spec.world_path, seed, gui),
+                                     "backend", "build", deadline=max(120.0, skill_deadline_s))
+        except (Exception, SkillHung) as exc:
+            crashed = True
             summary["reason"] = f"backend failed to start: {type(exc).__name__}: {exc}"
             events.event("error", where="build_backend", error=repr(exc),
                          traceback=traceback.format_exc())
+            summary["outcome"] = "crash"
             return summary
         events.sim_clock = lambda: backend.time
+        injector.backend = backend
         ctx = SkillContext(backend, config=spec.world.data, rng=np.random.default_rng(seed),
-                           events=events)
-        rt = Runtime(registry, ctx, spec.domain, WorldState(ground(c) for c in spec.init))
+                           faults=injector, events=events)
+        rt = Runtime(registry, ctx, spec.domain, WorldState(ground(c) for c in spec.init),
+                     deadlines=deadlines)
         for name, q in spec.world.named_configs.items():
             rt.bindings.bind(name, np.asarray(q, dtype=float), "JointConfig")
         root = build(spec.root, rt)
         tree = py_trees.trees.BehaviourTree(root)
         sim0 = rt.sim_time()
         if hasattr(backend, "snapshot"):
-            _safe(lambda: backend.snapshot(out / "snapshot_start.png"), events, "snapshot")
+            _safe(lambda: deadlines.call(lambda: backend.snapshot(out / "snapshot_start.png"),
+                                         "snapshot", "start"), events, "snapshot")
 
         def clock() -> tuple[float, float]:
             return rt.sim_time() - sim0, time.perf_counter() - wall0
 
         watcher = StatusWatcher(root, events, console, clock)
         tree.visitors.append(watcher)
+        run = _Run(root, tree, rt, backend, events, watcher, controls, injector, tick_period)
         reason = ""
+        stall.start()
         try:
             while True:
-                tree.tick()
-                watcher.after_tick()
-                if root.status in (PT.SUCCESS, PT.FAILURE):
-                    reason = "" if root.status == PT.SUCCESS else failure_reason(root)
+                stall.beat()
+                now = rt.sim_time()
+                stop_why, source = "", ""
+                cmds = [(c, "a user.stop fault" if c == "stop" else "a fault")
+                        for c in injector.on_tick(now)]
+                cmds += [(c, src) for c, src, _ in controls.poll()]
+                for cmd, src in cmds:
+                    stop_why = run.command(cmd, src) or stop_why
+                    source = src if stop_why and not source else source
+                if stop_why:
+                    reason = stop_why
+                    run.safe_stop(reason, source)
                     break
+                if not run.paused:
+                    tree.tick()
+                    watcher.after_tick()
+                    if root.status in (PT.SUCCESS, PT.FAILURE):
+                        reason = "" if root.status == PT.SUCCESS else failure_reason(root)
+                        break
+                run.publish()
                 t_sim, t_wall = clock()
                 if t_sim >= sim_limit or t_wall >= wall_limit:
                     reason = (f"task exceeded its sim-time limit of {sim_limit:g} s"
                               if t_sim >= sim_limit
                               else f"task exceeded its wall-time limit of {wall_limit:g} s")
-                    root.stop(PT.INVALID)
-                    watcher.after_tick()
+                    hung = t_sim < sim_limit
+                    run.safe_stop(reason, "the time limit")
                     break
                 backend.advance(tick_period)
+        except StopRequested:        # a stop while a skill was thinking: stop now, from here
+            cmds = [c for c in controls.poll() if c[0] == "stop"]
+            source = cmds[0][1] if cmds else "the user"
+            reason = f"stopped by {source}"
+            events.event("command", command="stop", source=source, while_skill_ran=True)
+            run.safe_stop(reason, source)
+        except SkillHung as exc:
+            reason = str(exc)
+            summary["watchdog"] = reason
+            events.event("watchdog", reason=reason, skill=exc.skill, phase=exc.phase)
+            run.safe_stop(reason, "the watchdog")
         except KeyboardInterrupt:
             reason = "interrupted by the user (Ctrl-C)"
             summary["interrupted"] = True
-            root.stop(PT.INVALID)
-            rt.brake()
-            watcher.after_tick()
+            run.safe_stop(reason, "Ctrl-C")
         except Exception as exc:  # a bug in the executive: fail safe, keep the traceback
+            crashed = True
             reason = f"internal error: {type(exc).__name__}: {exc}"
             events.event("error", where="tick loop", error=repr(exc),
                          traceback=traceback.format_exc())
             _safe(lambda: root.stop(PT.INVALID), events, "halt")
             rt.brake()
+            _safe(lambda: settle(backend), events, "settle")
+        deadlines.drain(skill_deadline_s)
+        if not crashed:
+            _safe(run.finish_cleanups, events, "cleanup")
+            _safe(lambda: come_to_rest(backend, rt), events, "settle")
+        stall.stop()
         success = root.status == PT.SUCCESS and not reason
-        summary.update(success=success, outcome="success" if success else "failure",
-                       reason="" if success else (reason or "the tree failed"),
+        summary.update(success=success, reason="" if success else (reason or "the tree failed"),
                        actions=list(rt.actions), sim_s=round(clock()[0], 4),
-                       state=rt.state.describe())
+                       state=rt.state.describe(), stop=run.stop)
         if hasattr(backend, "measures"):
             summary["measures"] = describe(_safe(backend.measures, events, "measures", {}) or {})
-        if hasattr(backend, "snapshot"):
-            _safe(lambda: backend.snapshot(out / "snapshot_end.png"), events, "snapshot")
+        if hasattr(backend, "safety"):
+            summary["safety"] = describe(_safe(backend.safety, events, "safety", None))
+        summary["faults"].update(fired=list(injector.fired), counts=injector.counts())
+        outcome, why = classify(success=success, crashed=crashed, hung=hung or stall.fired,
+                                faults_fired=len(injector.fired), safety=summary["safety"],
+                                reason=summary["reason"])
+        summary["outcome"] = outcome
+        if outcome == "unsafe":
+            summary["unsafe_reason"] = why
+        if hasattr(backend, "snapshot") and not deadlines.replaced:   # renders need the sim thread
+            _safe(lambda: deadlines.call(lambda: backend.snapshot(out / "snapshot_end.png"),
+                                         "snapshot", "start"), events, "snapshot")
         events.event("verdict", outcome=summary["outcome"], reason=summary["reason"],
-                     measures=summary["measures"])
+                     measures=summary["measures"], safety=summary["safety"])
         return summary
     finally:
-        summary["wall_s"] = round(time.perf_counter() - wall0, 4)
+        stall.stop()
+        write_summary()      # first: closing a backend whose sim thread hung may not return
         if backend is not None and hasattr(backend, "close"):
-            _safe(backend.close, events, "backend.close")
-        (out / "summary.json").write_text(json.dumps(summary, indent=2, default=describe) + "\n")
+            if deadlines.replaced:   # its EGL context lives on the abandoned thread: leave it
+                events.event("note", message="backend left open: its sim thread is stuck")
+            else:
+                _safe(lambda: deadlines.call(backend.close, "backend", "close", deadline=60.0),
+                      events, "backend.close")
+        injector.release()
+        deadlines.close()
+        controls.publish(running=False, last_outcome=summary["outcome"],
+                         last_reason=summary["reason"])
+        write_summary()
         events.event("run_end", outcome=summary["outcome"], wall_s=summary["wall_s"])
         events.close()
         console.verdict(summary)

@@ -25,7 +25,8 @@ COMPOSITES = ("sequence", "fallback", "selector", "parallel", "reactive_sequence
 DECORATORS = {"retry": "times", "timeout": "seconds", "repeat": "times", "guard": "condition"}
 LEAF_SIBLINGS = {"action": ("name",), "skill": ("in", "out", "name"), "condition": ("name",),
                  "wait": ("name",)}
-NODE_KINDS = (*COMPOSITES, *DECORATORS, "include", *LEAF_SIBLINGS)
+SCOPES = ("cleanup", "reset_state")   # scoped cleanup; reset the symbolic state
+NODE_KINDS = (*COMPOSITES, *DECORATORS, "include", *SCOPES, *LEAF_SIBLINGS)
 
 
 def _tname(value: Any) -> str:
@@ -507,6 +508,28 @@ class TreeLoader:
             return node
         if kind == "include":
             return self._include(ck, kpath, body, node, params)
+        if kind == "cleanup":
+            m = ck.mapping(kpath, body, "cleanup", ("child", "finally"), ("name",))
+            if m is None:
+                return None
+            if isinstance(m.get("name"), str):
+                node.name = m["name"]
+            for key in ("child", "finally"):
+                if key in m:
+                    child = self.node(ck, kpath + (key,), m[key], params)
+                    if child is None:
+                        return None
+                    node.children.append(child)
+            return node if len(node.children) == 2 else None
+        if kind == "reset_state":
+            atoms = []
+            for ipath, c in ck.calls(kpath, body, "atom"):
+                if c.negated:
+                    ck.err(ipath, f"negated atom {c} in reset_state", "positive atoms only")
+                elif self.domain is None or _check_atom(ck, ipath, c, self.domain.predicates):
+                    atoms.append(c.substitute(params))
+            node.opts["atoms"] = atoms
+            return node
         if kind == "skill":
             self._skill_leaf(ck, path, value, node)
             if "skill" in node.opts:

@@ -72,6 +72,10 @@ VALUE_TYPES: dict[str, str] = {
     "HandleEstimate": "a perceived door handle (skills.perception.types.HandleEstimate)",
     "DoorEstimate": "a perceived door plane and hinge (skills.perception.types.DoorEstimate)",
     "Grasp": "a grasp: pre-grasp, grasp and post-grasp poses with their joint solutions",
+    "Constraints": "task constraints on a motion (skills.motion.constraints.Constraints)",
+    "SpoonEstimate": "a perceived spoon (skills.perception.types.SpoonEstimate)",
+    "BowlEstimate": "a perceived bowl (skills.perception.types.BowlEstimate)",
+    "ObjectPose": "a perceived known object's pose (skills.perception.types.ObjectPose)",
 }
 
 

@@ -2,6 +2,9 @@
 
 Action checks, action bodies, sensors in verify, ``skill:`` leaves and sensor conditions all run
 a skill the same way, so they share this single runner (and its exception and log handling).
+It is also the one place where skill-level faults are applied (keyed by skill name: replace a
+result, perturb an output, raise, hang, delay) and where skill code runs under the watchdog's
+wall-clock deadline, so neither trees nor skills know about either.
 """
 
 from __future__ import annotations
@@ -11,11 +14,14 @@ import traceback
 from dataclasses import dataclass, field
 from typing import Any
 
+from adl_exec.faults import InjectedFault, perturb_outputs
+from adl_exec.faultspec import Fault
 from adl_exec.grammar import Arg, Lit, Sym
 from adl_exec.registry import SkillRegistry
 from adl_exec.skill import Param, Skill, SkillContext, SkillResult, Status
 from adl_exec.spec import Domain
 from adl_exec.state import Bindings, WorldState, describe
+from adl_exec.watchdog import DeadlineRunner
 
 
 @dataclass
@@ -28,6 +34,9 @@ class Runtime:
     state: WorldState = field(default_factory=WorldState)
     bindings: Bindings = field(default_factory=Bindings)
     actions: list[dict[str, Any]] = field(default_factory=list)
+    deadlines: DeadlineRunner | None = None     # None: call skills on the tick thread
+    active: list[SkillCall] = field(default_factory=list)    # calls that answered RUNNING
+    pending_cleanups: list[Any] = field(default_factory=list)  # Cleanup nodes not yet run
 
     def sim_time(self) -> float:
         backend = self.ctx.backend
@@ -59,6 +68,8 @@ class SkillCall:
         self.running = False
         self.inputs: dict[str, Any] = {}
         self._t0 = (0.0, 0.0)
+        self.fault: Fault | None = None
+        self.delay_until: float | None = None
 
     @staticmethod
     def positional(rt: Runtime, name: str, args: tuple[Arg, ...], inputs_only: bool = False,
@@ -87,41 +98,90 @@ class SkillCall:
                         "(no earlier skill produced it)")
         return ""
 
+    def _call(self, fn: Any, phase: str) -> Any:
+        """Run skill code, under the watchdog's deadline when the run has one."""
+        if self.rt.deadlines is None:
+            return fn()
+        return self.rt.deadlines.call(fn, self.cls.name, phase)
+
+    def _set_running(self, running: bool) -> None:
+        self.running = running
+        if running and self not in self.rt.active:
+            self.rt.active.append(self)
+        elif not running and self in self.rt.active:
+            self.rt.active.remove(self)
+
     def start(self) -> tuple[Status, str]:
         self._t0 = (time.perf_counter(), self.rt.sim_time())
         why = self._resolve()
         if why:
             return self._finish(SkillResult.failure(why))
+        faults = self.rt.ctx.faults
+        on_call = getattr(faults, "on_call", None)
+        self.fault = on_call(self.cls.name, self.inputs, self.rt.sim_time()) if on_call else None
+        effect = self.fault.type.effect if self.fault else ""
+        if effect == "fail":
+            return self._finish(SkillResult.failure(
+                f"{self.fault.param('message')} (injected {self.fault.name})"))
+        if effect == "delay_fail":
+            self.delay_until = self.rt.sim_time() + float(self.fault.param("seconds"))
+            self._set_running(True)
+            return Status.RUNNING, ""
         try:
+            if effect == "raise":
+                raise InjectedFault(f"{self.fault.param('message')} ({self.fault.name})")
+            if effect == "hang":
+                self._call(faults.hang, "start")
             self.skill = self.cls(self.rt.ctx)
-            result = self.skill.start(dict(self.inputs))
+            result = self._call(lambda: self.skill.start(dict(self.inputs)), "start")
         except Exception as exc:
             return self._crash(exc)
         return self._handle(result)
 
     def tick(self) -> tuple[Status, str]:
+        if self.delay_until is not None and self.running:
+            if self.rt.sim_time() < self.delay_until - 1e-9:
+                return Status.RUNNING, ""
+            self.delay_until = None
+            assert self.fault is not None
+            return self._finish(SkillResult.failure(
+                f"timed out after {float(self.fault.param('seconds')):g} s of planning "
+                f"(injected {self.fault.name})"))
         if not self.running or self.skill is None:
             return Status.FAILURE, f"{self.cls.name} is not running"
         try:
-            result = self.skill.tick()
+            result = self._call(self.skill.tick, "tick")
         except Exception as exc:
             return self._crash(exc)
         return self._handle(result)
 
     def halt(self) -> None:
         """Halt a running skill (it must brake the arm); logged as status 'halted'."""
-        if not self.running or self.skill is None:
+        if not self.running:
             return
-        self.running = False
-        try:
-            self.skill.halt()
-        except Exception as exc:
-            self.rt.ctx.events.event("error", where=f"{self.cls.name}.halt", error=repr(exc),
-                                     traceback=traceback.format_exc())
+        self._set_running(False)
+        self.delay_until = None
+        if self.skill is not None:
+            try:
+                self._call(self.skill.halt, "halt")
+            except Exception as exc:
+                self.rt.ctx.events.event("error", where=f"{self.cls.name}.halt",
+                                         error=repr(exc), traceback=traceback.format_exc())
         self._log("halted", "halted", {}, {})
 
+    def pause(self) -> None:
+        """Pause a running skill that supports it (``Skill.pause``); others just wait."""
+        fn = getattr(self.skill, "pause", None)
+        if self.running and callable(fn):
+            self._call(fn, "pause")
+
+    def resume(self) -> None:
+        fn = getattr(self.skill, "resume", None)
+        if self.running and callable(fn):
+            self._call(fn, "resume")
+
     def _crash(self, exc: Exception) -> tuple[Status, str]:
-        self.running = False
+        self._set_running(False)
         reason = f"skill {self.cls.name} raised {type(exc).__name__}: {exc}"
         self._log("failure", reason, {}, {}, traceback=traceback.format_exc())
         return Status.FAILURE, reason
@@ -131,8 +191,17 @@ class SkillCall:
             return self._finish(SkillResult.failure(
                 f"skill {self.cls.name} returned {type(result).__name__}, not a SkillResult"))
         if result.status == Status.RUNNING:
-            self.running = True
+            self._set_running(True)
             return Status.RUNNING, ""
+        if result.status == Status.SUCCESS and self.fault is not None and \
+                self.fault.type.effect in ("offset", "noise", "phantom"):
+            try:
+                outputs, done = perturb_outputs(self.fault, result.outputs, self.rt.ctx.rng)
+            except (KeyError, AttributeError, TypeError, ValueError) as exc:
+                done = {"error": f"cannot perturb: {exc}"}
+            else:
+                result.outputs = outputs
+            result.info = {**result.info, "injected": {"fault": self.fault.name, **done}}
         if result.status == Status.SUCCESS:
             for p, a in self.args:
                 if p.direction != "out":
@@ -145,7 +214,7 @@ class SkillCall:
         return self._finish(result)
 
     def _finish(self, result: SkillResult) -> tuple[Status, str]:
-        self.running = False
+        self._set_running(False)
         status = "success" if result.status == Status.SUCCESS else "failure"
         self._log(status, result.reason, result.outputs, result.info)
         reason = result.reason or ("" if result.status == Status.SUCCESS
@@ -156,6 +225,8 @@ class SkillCall:
              **extra: Any) -> None:
         wall = time.perf_counter() - self._t0[0]
         sim = self.rt.sim_time() - self._t0[1]
+        if self.fault is not None:
+            extra = {"fault": self.fault.name, **extra}
         self.rt.ctx.events.event(
             "skill_call", skill=self.cls.name, call=self.label,
             inputs={k: describe(v) for k, v in self.inputs.items()},

@@ -8,6 +8,7 @@ predicates:
   In: {params: [obj, gripper], sensor: graspHeld}
   Turned: {params: [handle], sensor: handleTurned}
   DoorOpen: {params: [door], sensor: doorOpened}
+  ArmAt: {params: [pose], sensor: armAt}      # the arm is at a joint configuration (encoders)
 actions:
   grasp:
     params: [obj, gripper, p1, p2, traj]

@@ -3,7 +3,8 @@
 The trajectory is tracked at the physics rate by the robot's controller; each tick this skill
 checks the tracking error and unexpected contacts (any arm link touching anything; the gripper
 may touch things only when the trajectory allows contacts).  On trouble, or when halted, the
-arm brakes (ruckig, jerk-limited) to a stop.
+arm brakes (ruckig, jerk-limited) to a stop.  Paused, it brakes too; resumed, it re-times the
+rest of the path from where the arm stopped, so a pause never shows up as a tracking error.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from typing import Any
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.service import ACC_SCALE, CARTESIAN_SPEED, FREE_SPEED, motion_service
+from skills.motion.timing import parameterise
 from skills.motion.types import Trajectory
 from skills.sim.robot import TrackController
 
@@ -36,14 +39,33 @@ class Execute(Skill):
         gap = float(np.max(np.abs(q - traj.q[0])))
         if gap > START_TOLERANCE:
             return SkillResult.failure(f"trajectory starts {gap:.3f} rad from the arm's state")
-        fault = self.ctx.faults.check("execute", traj=traj.kind)
-        if fault is not None and hasattr(fault, "apply"):
-            fault.apply(backend)
         self.traj, self.t0 = traj, backend.time
         self.ctrl = TrackController(traj, self.t0)
         self.max_error = 0.0
+        backend.robot.allowed_contacts = frozenset(traj.allowed)
         backend.robot.set_controller(self.ctrl)
         return SkillResult.running(duration_s=round(traj.duration, 3))
+
+    def pause(self) -> None:
+        self.ctx.backend.brake()
+
+    def resume(self) -> None:
+        """Continue along the rest of the path from the nearest point, re-timed from rest."""
+        backend = self.ctx.backend
+        q, _ = backend.robot.joint_state()
+        done = min(max(backend.time - self.t0, 0.0), self.traj.duration)
+        i0 = int(np.searchsorted(self.traj.t, done))
+        rest = self.traj.q[max(0, i0 - 120):]   # braking overshoots a little past the pause
+        i = int(np.argmin(np.max(np.abs(rest - q), axis=1)))
+        path = np.vstack([q, rest[i::6], rest[-1:]])
+        kin = motion_service(backend).kin
+        speed = FREE_SPEED if self.traj.kind == "free" else CARTESIAN_SPEED
+        traj = parameterise(path, kin.vel_limits * speed, kin.acc_limits * ACC_SCALE,
+                            dt=backend.dt, kind=self.traj.kind, allowed=self.traj.allowed)
+        traj.end_pose = self.traj.end_pose
+        self.traj, self.t0 = traj, backend.time
+        self.ctrl = TrackController(traj, self.t0)
+        backend.robot.set_controller(self.ctrl)
 
     def tick(self) -> SkillResult:
         backend = self.ctx.backend
@@ -60,6 +82,7 @@ class Execute(Skill):
             return self._stop(f"unexpected contact on link {link} ({force:.1f} N)")
         elapsed = backend.time - self.t0
         if self.ctrl.done and float(np.max(np.abs(qd))) < SETTLE_SPEED:
+            backend.robot.allowed_contacts = frozenset()
             return SkillResult.success(f"done in {elapsed:.2f} s, max tracking error "
                                        f"{self.max_error:.4f} rad")
         if elapsed > self.traj.duration + SETTLE_TIMEOUT:
@@ -68,7 +91,9 @@ class Execute(Skill):
 
     def _stop(self, reason: str) -> SkillResult:
         self.ctx.backend.brake()
+        self.ctx.backend.robot.allowed_contacts = frozenset()
         return SkillResult.failure(reason, max_tracking_error=round(self.max_error, 4))
 
     def halt(self) -> None:
         self.ctx.backend.brake()
+        self.ctx.backend.robot.allowed_contacts = frozenset()

@@ -1,5 +1,15 @@
 # Open the door: perceive the handle, grasp it, turn it past the latch, pull the door open,
 # let go and go home.  The thesis (ch. 5.2.1) stopped after `turn`; `pull` and `release` go on.
+#
+# Recovery is part of the tree (issue 6):
+# - every attempt starts from a safe pose (subtrees/safe_retreat.yaml: let go, back off, plan
+#   home from where the arm is), so a failed grasp, a slip, a collision or a stalled joint is
+#   retried with fresh perception and fresh plans (re-perceive, replan, re-grasp);
+# - perception is retried on its own (a camera dropout, nothing found);
+# - once the door is open, letting go falls back to a plain retreat home;
+# - when the attempts run out, the arm retreats and the task aborts with a report;
+# - `cleanup` guarantees, whatever happens (also on a stop or a watchdog halt), that the
+#   gripper ends open and the allowed-collision set empty.
 task: open_door
 description: Open a lever-handle door towards the robot by at least 20 degrees.
 triggers: ["open the door", "open door", "please open the door", "door"]
@@ -7,17 +17,60 @@ domain: ../domains/adl.yaml
 world: ../worlds/door.yaml
 init: [Empty(gripper), At(gripper, home)]
 tree:
-  sequence:
-    name: open door
-    children:
-      - retry:
-          times: 3
-          child: {skill: detect_handle, out: {handle: handle, door: door}}
-      - skill: updatePlanningScene
-        in: {door: door, handle: handle}
-      - action: grasp(handle, gripper, home, pose2, traj1)
-      - action: turn(handle, gripper, pose2, pose3, traj2, 45)
-      - action: pull(door, handle, gripper, pose3, pose4, traj3, 25)
-      - action: returnHandle(handle, gripper, pose4, pose5, traj4)
-      - action: release(handle, gripper, pose5, pose6, traj5)
-      - action: moveTo(gripper, pose6, home, traj6)
+  cleanup:
+    name: open door safely
+    child:
+      fallback:
+        name: open door or abort
+        children:
+          - sequence:
+              name: open door
+              children:
+                - retry:
+                    times: 3
+                    name: attempts
+                    child:
+                      sequence:
+                        name: attempt
+                        children:
+                          - include: {file: subtrees/safe_retreat.yaml, name: start safe}
+                          - retry:
+                              times: 3
+                              name: perceive
+                              child: {skill: detect_handle, out: {handle: handle, door: door}}
+                          - skill: updatePlanningScene
+                            in: {door: door, handle: handle}
+                          - action: grasp(handle, gripper, home, pose2, traj1)
+                          - action: turn(handle, gripper, pose2, pose3, traj2, 45)
+                          - action: pull(door, handle, gripper, pose3, pose4, traj3, 25)
+                - fallback:
+                    name: let go and go home
+                    children:
+                      - sequence:
+                          name: let go
+                          children:
+                            - action: returnHandle(handle, gripper, pose4, pose5, traj4)
+                            - action: release(handle, gripper, pose5, pose6, traj5)
+                            - action: moveTo(gripper, pose6, home, traj6)
+                      - retry:
+                          times: 3
+                          name: retreat home
+                          child: {include: {file: subtrees/safe_retreat.yaml}}
+          - sequence:
+              name: abort
+              children:
+                - fallback:
+                    children:
+                      - retry:
+                          times: 2
+                          child: {include: {file: subtrees/safe_retreat.yaml}}
+                      - wait: 0
+                - skill: abort
+                  in: {message: "'the door could not be opened'"}
+    finally:
+      sequence:
+        name: reset gripper and contacts
+        children:
+          - skill: openGripper
+            in: {gripper: gripper}
+          - skill: clearAllowedContacts

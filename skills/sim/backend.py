@@ -2,8 +2,9 @@
 
 Skills see ``robot`` (encoders, tactile, controllers), ``camera`` (RGB-D frames), ``time`` and
 ``services`` (robot-side software state such as the planning scene).  The simulator's ground
-truth (door and handle angles) stays in ``_truth`` and reaches only ``measures()``, which the
-evaluator calls to write summary.json.
+truth (door and handle angles) stays in ``_truth`` and reaches only ``measures()`` and
+``safety()``, which the evaluator calls to write summary.json.  ``inject`` is the hook for
+sim-level faults (skills/sim/faults.py); the executive's fault injector calls it.
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ import pybullet_data
 from adl_exec.geometry import Pose
 from skills.sim.camera import RGBDCamera, enable_egl
 from skills.sim.door import Door, sample_door_spec
+from skills.sim.faults import SimFault, make_sim_fault
 from skills.sim.quiet import quiet_c_output
 from skills.sim.robot import SimRobot
+from skills.sim.safety import SafetyMonitor
 
 
 class PybulletBackend:
@@ -57,6 +60,12 @@ class PybulletBackend:
         self.services: dict[str, Any] = {}
         self._time = 0.0
         self.steps = 0
+        self.faults: list[SimFault] = []
+        self.obstacles: set[int] = set()
+        self.fault_log: list[dict[str, Any]] = []
+        door_bodies = frozenset(d.body for d in self._truth.values() if hasattr(d, "body"))
+        self.monitor = SafetyMonitor(self.client, self.robot.body, door_bodies, self.dt,
+                                     self.obstacles)
 
     def _add_pedestal(self, size: list[float] | None) -> Pose | None:
         if not size:
@@ -80,6 +89,8 @@ class PybulletBackend:
             self.step()
 
     def step(self) -> None:
+        if self.faults:
+            self.faults = [f for f in self.faults if f.step(self._time)]
         self.robot.step(self._time)
         for obj in self._truth.values():
             obj.update()
@@ -87,10 +98,30 @@ class PybulletBackend:
         self._time += self.dt
         self.steps += 1
         self.robot.after_step()
+        self.monitor.step(self._time, self.robot._last_qd)
 
     def brake(self) -> None:
         """Switch the arm to a jerk-limited stop from wherever it is."""
         self.robot.brake(self._time)
+
+    def arm_speed(self) -> float:
+        """Fastest joint speed (rad/s) from the encoders: the executive's standstill test."""
+        return float(np.max(np.abs(self.robot.joint_state()[1])))
+
+    # --- fault hooks (called by the executive's injector, never by skills) ---------------------
+    def inject(self, effect: str, params: dict[str, Any]) -> str:
+        """Start a sim-level fault now (or ``after`` s); returns what will happen."""
+        fault = make_sim_fault(effect, self, params)
+        if fault.step(self._time):       # faults without a delay act at once
+            self.faults.append(fault)
+        return fault.note or f"{effect} armed for t={fault.t_on:.2f} s"
+
+    def log_fault_event(self, name: str, note: str) -> None:
+        self.fault_log.append({"t": round(self._time, 4), "fault": name, "note": note})
+
+    def note_stop(self, t: float | None = None) -> None:
+        """The evaluator learns that a stop was commanded (the arm must stay still after)."""
+        self.monitor.note_stop(self._time if t is None else t)
 
     def close(self) -> None:
         for service in self.services.values():
@@ -111,6 +142,13 @@ class PybulletBackend:
         _, qd = self.robot.joint_state()
         out["arm_speed_at_end_rad_s"] = round(float(np.max(np.abs(qd))), 4)
         return out
+
+    def safety(self) -> dict[str, Any]:
+        """The evaluator's safety report (ground truth): violations, rest, gripper, contacts."""
+        _, qd = self.robot.joint_state()
+        report = self.monitor.report(qd, self.robot.gripper_width(), self.robot.allowed_contacts)
+        report["sim_faults"] = list(self.fault_log)
+        return report
 
     def snapshot(self, path: Path) -> None:
         if self.camera is not None:

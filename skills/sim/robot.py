@@ -93,6 +93,12 @@ class SimRobot:
     gripper_target: float = GRIPPER_MAX_WIDTH
     gripper_force: float = 40.0
     kin: PandaKinematics = field(init=False)
+    # actuator-side fault hooks (set by skills/sim/faults.py, never by skills)
+    q_offset: np.ndarray = field(init=False)          # added to the commanded joint targets
+    stalled: dict = field(default_factory=dict)       # joint -> position it is stuck at
+    gripper_open_override: bool = False               # fingers give way (a slip)
+    ignore_next_close: bool = False                   # the next close command does nothing
+    allowed_contacts: frozenset = frozenset()         # what the running motion may touch
     _last_qd: np.ndarray = field(init=False)
     _qdd: np.ndarray = field(init=False)
 
@@ -108,6 +114,7 @@ class SimRobot:
             p.changeDynamics(self.body, j, lateralFriction=1.2, spinningFriction=0.01,
                              physicsClientId=self.client)
         self.controller = HoldController(self.home)
+        self.q_offset = np.zeros(7)
         self._last_qd = np.zeros(7)
         self._qdd = np.zeros(7)
 
@@ -148,6 +155,9 @@ class SimRobot:
         self.controller = controller
 
     def command_gripper(self, width: float, force: float = 40.0) -> None:
+        if self.ignore_next_close and width < self.gripper_target:
+            self.ignore_next_close = False
+            return
         self.gripper_target = float(np.clip(width, 0.0, GRIPPER_MAX_WIDTH))
         self.gripper_force = float(force)
 
@@ -161,14 +171,19 @@ class SimRobot:
     def step(self, t: float) -> None:
         """Send this physics step's joint commands (called before stepSimulation)."""
         q_des, qd_des = self.controller.command(t)
+        q_des = np.asarray(q_des, float) + self.q_offset
+        qd_des = np.asarray(qd_des, float).copy()
+        for j, held in self.stalled.items():
+            q_des[j], qd_des[j] = held, 0.0
         p.setJointMotorControlArray(
             self.body, list(ARM_JOINT_INDICES), p.POSITION_CONTROL,
             targetPositions=[float(v) for v in q_des], targetVelocities=[float(v) for v in qd_des],
             forces=ARM_EFFORTS, positionGains=[0.3] * 7, velocityGains=[1.0] * 7,
             physicsClientId=self.client)
+        width = GRIPPER_MAX_WIDTH if self.gripper_open_override else self.gripper_target
         p.setJointMotorControlArray(
             self.body, list(FINGER_JOINT_INDICES), p.POSITION_CONTROL,
-            targetPositions=[self.gripper_target / 2] * 2, forces=[self.gripper_force] * 2,
+            targetPositions=[width / 2] * 2, forces=[self.gripper_force] * 2,
             positionGains=[0.05] * 2, physicsClientId=self.client)
 
     def after_step(self) -> None:

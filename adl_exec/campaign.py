@@ -1,0 +1,212 @@
+"""Campaigns: many seeded trials of one task with faults, in parallel processes, and their tables.
+
+Each trial is an ordinary ``adl-exec run`` in its own process (so a crash, a segfault or a hang
+takes only that trial down), with seed ``base + i`` and the campaign's fault file (a ``pick:
+one`` file draws each trial's fault from that seed, so any trial replays alone with the same
+command).  A trial that outlives ``trial_timeout`` is killed and counted as ``hang``; one that
+leaves no summary is a ``crash``.  Trials run on a local process pool or, with
+``backend="ray"``, as Ray tasks (Ray is an optional extra, imported only then).
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any, TextIO
+
+from adl_exec.outcome import OUTCOMES
+
+
+@dataclass(frozen=True)
+class Trial:
+    index: int
+    seed: int
+    tree: str
+    out: str
+    faults: str | None
+    timeout_s: float
+    cwd: str
+
+
+def run_trial(trial: Trial) -> dict[str, Any]:
+    """Run one trial in a child process; its summary (or a crash/hang stand-in)."""
+    cmd = [sys.executable, "-m", "adl_exec.cli", "run", trial.tree, "--seed", str(trial.seed),
+           "--out", trial.out, "--quiet", "--json"]
+    if trial.faults:
+        cmd += ["--faults", trial.faults]
+    t0 = time.perf_counter()
+    base = {"trial": trial.index, "seed": trial.seed, "out_dir": trial.out, "success": False,
+            "actions": [], "measures": {}, "faults": {"counts": {}}, "stop": None}
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=trial.timeout_s,
+                              cwd=trial.cwd)
+    except subprocess.TimeoutExpired:
+        return {**base, "outcome": "hang", "wall_s": round(time.perf_counter() - t0, 2),
+                "reason": f"trial killed after {trial.timeout_s:g} s (wall)"}
+    summary_path = Path(trial.out) / "summary.json"
+    try:
+        summary = json.loads(summary_path.read_text())
+    except (OSError, ValueError):
+        tail = (proc.stderr or proc.stdout or "")[-300:]
+        return {**base, "outcome": "crash", "wall_s": round(time.perf_counter() - t0, 2),
+                "reason": f"no summary (exit {proc.returncode}): {tail}"}
+    summary["trial"] = trial.index
+    summary["exit"] = proc.returncode
+    if proc.returncode < 0 and summary.get("outcome") not in OUTCOMES:
+        summary["outcome"] = "crash"
+    return summary
+
+
+def _perception_calls(out_dir: str) -> list[dict[str, Any]]:
+    """detect_handle calls of one trial (perception is a sub-task of the thesis' tables)."""
+    calls = []
+    path = Path(out_dir) / "events.jsonl"
+    if not path.is_file():
+        return calls
+    for line in path.read_text(errors="replace").splitlines():
+        try:
+            e = json.loads(line)
+        except ValueError:
+            continue
+        if e.get("kind") == "skill_call" and str(e.get("skill", "")).startswith("detect"):
+            calls.append({"name": "perceive", "status": e.get("status"),
+                          "sim_s": e.get("sim_s", 0.0), "wall_s": e.get("wall_s", 0.0)})
+    return calls
+
+
+def _median(xs: list[float]) -> float | None:
+    return round(statistics.median(xs), 4) if xs else None
+
+
+def aggregate(task: str, results: list[dict[str, Any]], faults_file: str | None,
+              seed_base: int, wall_s: float) -> dict[str, Any]:
+    """The campaign's tables: outcomes, per sub-task attempts/successes/times, stop latency."""
+    outcomes = Counter({k: 0 for k in OUTCOMES})
+    outcomes.update(r.get("outcome", "crash") for r in results)
+    subtasks: dict[str, dict[str, Any]] = {}
+    for r in results:
+        for a in [*_perception_calls(r.get("out_dir", "")), *r.get("actions", [])]:
+            name = str(a.get("name", "?")).split("(")[0]
+            s = subtasks.setdefault(name, {"attempts": 0, "successes": 0, "sim_s": [],
+                                           "wall_s": []})
+            s["attempts"] += 1
+            if a.get("status") == "success":
+                s["successes"] += 1
+                s["sim_s"].append(float(a.get("sim_s") or 0.0))
+                s["wall_s"].append(float(a.get("wall_s") or 0.0))
+    table = {name: {"attempts": s["attempts"], "successes": s["successes"],
+                    "success_rate": round(s["successes"] / s["attempts"], 3),
+                    "sim_s_median": _median(s["sim_s"]), "wall_s_median": _median(s["wall_s"])}
+             for name, s in subtasks.items()}
+    latencies = [float(r["stop"]["latency_s"]) for r in results
+                 if isinstance(r.get("stop"), dict) and r["stop"].get("latency_s") is not None]
+    injected: Counter = Counter()
+    for r in results:
+        injected.update((r.get("faults") or {}).get("counts") or {})
+    return {
+        "task": task, "trials": len(results), "seed_base": seed_base, "faults_file": faults_file,
+        "outcomes": dict(outcomes), "defects": sum(outcomes[k] for k in ("unsafe", "crash",
+                                                                          "hang")),
+        "subtasks": table,
+        "stop_latency_s": {"median": _median(latencies),
+                           "max": round(max(latencies), 4) if latencies else None,
+                           "n": len(latencies)},
+        "faults_injected": dict(sorted(injected.items())),
+        "wall_s": round(wall_s, 1),
+        "runs": [{"trial": r.get("trial"), "seed": r.get("seed"), "outcome": r.get("outcome"),
+                  "success": r.get("success"), "reason": r.get("reason", ""),
+                  "faults": (r.get("faults") or {}).get("counts") or {},
+                  "sim_s": r.get("sim_s"), "wall_s": r.get("wall_s"),
+                  "door_angle_deg": (r.get("measures") or {}).get("door_angle_deg"),
+                  "stop_latency_s": (r.get("stop") or {}).get("latency_s"),
+                  "out_dir": r.get("out_dir")} for r in sorted(results,
+                                                                key=lambda r: r.get("trial", 0))],
+    }
+
+
+class Progress:
+    """A one-line progress bar on a stream (plain text: works in logs and terminals alike)."""
+
+    def __init__(self, total: int, stream: TextIO | None) -> None:
+        self.total, self.stream, self.done = total, stream, 0
+        self.counts: Counter = Counter()
+        self.tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
+
+    def update(self, result: dict[str, Any]) -> None:
+        self.done += 1
+        self.counts[result.get("outcome", "?")] += 1
+        if self.stream is None:
+            return
+        width = 30
+        fill = int(width * self.done / max(1, self.total))
+        counts = " ".join(f"{k} {v}" for k, v in sorted(self.counts.items()))
+        line = f"[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total}  {counts}"
+        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
+        if self.tty and self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _run_local(trials: list[Trial], workers: int, on_done: Callable[[dict], None]) -> list[dict]:
+    results = []
+    with ThreadPoolExecutor(max(1, workers)) as pool:   # threads that each wait on a process
+        for fut in as_completed([pool.submit(run_trial, t) for t in trials]):
+            res = fut.result()
+            results.append(res)
+            on_done(res)
+    return results
+
+
+def _run_ray(trials: list[Trial], workers: int, on_done: Callable[[dict], None]) -> list[dict]:
+    try:
+        import ray
+    except ImportError as exc:
+        raise LookupError("--backend ray needs Ray: pip install 'adl-exec[ray]' (or pip "
+                          "install ray), then start or join a cluster") from exc
+    if not ray.is_initialized():
+        ray.init(ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(run_trial)
+    pending = [remote.remote(t) for t in trials]
+    results = []
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        res = ray.get(done[0])
+        results.append(res)
+        on_done(res)
+    return results
+
+
+def run_campaign(tree: str | Path, task: str, trials: int, faults_file: str | None = None,
+                 workers: int = 2, seed_base: int = 0, out_dir: str | Path | None = None,
+                 backend: str = "local", trial_timeout_s: float = 600.0,
+                 progress: TextIO | None = sys.stderr, cwd: str | Path = ".") -> dict[str, Any]:
+    """Run the campaign and write campaign.json, CSVs and report.md into its folder."""
+    from adl_exec.report import write_reports
+    if trials < 1:
+        raise ValueError("a campaign needs at least one trial")
+    if backend not in ("local", "ray"):
+        raise ValueError(f"unknown campaign backend {backend!r} (expected local or ray)")
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = Path(out_dir) if out_dir else Path("runs") / f"campaign-{task}-{stamp}"
+    out.mkdir(parents=True, exist_ok=True)
+    plan = [Trial(i, seed_base + i, str(Path(tree).resolve()),
+                  str((out / f"trial-{i:04d}-seed{seed_base + i}").resolve()),
+                  str(Path(faults_file).resolve()) if faults_file else None, trial_timeout_s,
+                  str(Path(cwd).resolve())) for i in range(trials)]
+    bar = Progress(trials, progress)
+    t0 = time.perf_counter()
+    runner = _run_ray if backend == "ray" else _run_local
+    results = runner(plan, workers, bar.update)
+    report = aggregate(task, results, faults_file, seed_base, time.perf_counter() - t0)
+    report["workers"], report["backend"], report["out_dir"] = workers, backend, str(out)
+    write_reports(report, out)
+    return report

@@ -1,0 +1,234 @@
+"""Sim-level faults: what ``backend.inject`` does to the simulated world, step by step.
+
+Each fault is a small object the backend steps at the physics rate (``step`` before the
+physics step, returning False once it is over).  They act on the world or on the robot's
+actuators and sensors -- a joint drifting or stalling, an obstacle in the arm's path, a push,
+fingers that let go or do not close, a camera that goes dark -- never on a skill's code or
+inputs, so the skills must notice the trouble with their own sensors.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from skills.sim.robot import TrackController
+
+GRAVITY = 9.81
+
+
+class SimFault:
+    """Base: active from ``t0 + after`` for ``duration`` seconds (or until it ends itself)."""
+
+    def __init__(self, backend: Any, params: dict[str, Any]) -> None:
+        self.backend = backend
+        self.params = params
+        self.t_on = backend.time + float(params.get("after", 0.0))
+        self.duration = float(params.get("duration", 0.0))
+        self.started = False
+        self.note = ""
+
+    def step(self, t: float) -> bool:
+        if t < self.t_on:
+            return True
+        if not self.started:
+            self.started = True
+            self.begin(t)
+            self.backend.log_fault_event(type(self).__name__, self.note)
+        if self.active(t):
+            self.during(t)
+            return True
+        self.end(t)
+        return False
+
+    def active(self, t: float) -> bool:
+        return t < self.t_on + self.duration
+
+    def begin(self, t: float) -> None: ...
+
+    def during(self, t: float) -> None: ...
+
+    def end(self, t: float) -> None: ...
+
+
+class _OnTrajectory(SimFault):
+    """A fault that strikes the trajectory being tracked and ends when it is no longer
+    tracked (the arm braked), so nothing it did outlives the motion it disturbed."""
+
+    def begin(self, t: float) -> None:
+        ctrl = self.backend.robot.controller
+        self.ctrl = ctrl if isinstance(ctrl, TrackController) else None
+        if self.ctrl is None:
+            self.note = "no trajectory running: nothing to disturb"
+
+    def active(self, t: float) -> bool:
+        return (self.ctrl is not None and self.backend.robot.controller is self.ctrl
+                and super().active(t))
+
+
+class TrackingError(_OnTrajectory):
+    """A joint drifts off its command (a controller or payload fault), ramping in over 0.2 s."""
+
+    def begin(self, t: float) -> None:
+        super().begin(t)
+        self.joint = int(self.params.get("joint", 1))
+        self.offset = float(self.params.get("offset", 0.2))
+        if self.ctrl is not None:
+            self.note = f"joint {self.joint} drifts {self.offset:+.2f} rad off its command"
+
+    def during(self, t: float) -> None:
+        ramp = min(1.0, (t - self.t_on) / 0.2)
+        self.backend.robot.q_offset[self.joint] = self.offset * ramp
+
+    def end(self, t: float) -> None:
+        self.backend.robot.q_offset[:] = 0.0   # the brake started from the measured state
+
+
+class Stall(_OnTrajectory):
+    """A joint stops following its command and holds where it is."""
+
+    def begin(self, t: float) -> None:
+        super().begin(t)
+        self.joint = int(self.params.get("joint", 3))
+        if self.ctrl is not None:
+            q, _ = self.backend.robot.joint_state()
+            self.backend.robot.stalled[self.joint] = float(q[self.joint])
+            self.note = f"joint {self.joint} stalls at {q[self.joint]:.3f} rad"
+
+    def end(self, t: float) -> None:
+        self.backend.robot.stalled.pop(self.joint, None)
+
+
+class Collision(_OnTrajectory):
+    """Something gets in the way: a floating box appears where the wrist will be ``ahead``
+    seconds later (mode obstacle), or a force pushes the elbow (mode push)."""
+
+    def begin(self, t: float) -> None:
+        super().begin(t)
+        self.body = -1
+        if self.ctrl is None:
+            return
+        robot, client = self.backend.robot, self.backend.client
+        self.mode = str(self.params.get("mode", "obstacle"))
+        if self.mode == "push":
+            self.force = float(self.params.get("force", 80.0))
+            self.note = f"the elbow is pushed with {self.force:.0f} N"
+            return
+        traj = self.ctrl.traj
+        q_ahead, _ = traj.sample(t - self.ctrl.t0 + float(self.params.get("ahead", 0.35)))
+        where = robot.kin.fk(q_ahead, frame="panda_link7")[:3, 3]
+        half = float(self.params.get("size", 0.06)) / 2
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3, physicsClientId=client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[half] * 3,
+                                     rgbaColor=[0.9, 0.2, 0.2, 1], physicsClientId=client)
+        self.mass = 15.0     # heavy enough that the arm is stopped, not brushing it aside
+        self.body = p.createMultiBody(self.mass, shape, visual, where.tolist(),
+                                      physicsClientId=client)
+        p.changeDynamics(self.body, -1, linearDamping=0.9, angularDamping=0.9,
+                         physicsClientId=client)
+        self.backend.obstacles.add(self.body)
+        self.note = f"an obstacle appears at {np.round(where, 3).tolist()} in the arm's path"
+
+    def active(self, t: float) -> bool:
+        # the obstacle stays its full duration even after the arm stopped
+        return self.ctrl is not None and SimFault.active(self, t)
+
+    def during(self, t: float) -> None:
+        client = self.backend.client
+        if self.mode == "push":
+            if t < self.t_on + 0.3:
+                p.applyExternalForce(self.backend.robot.body, 3, [0.0, self.force, 0.0],
+                                     [0.0, 0.0, 0.0], p.LINK_FRAME, physicsClientId=client)
+            return
+        # floating: cancel gravity (a hand held in the way, not a falling brick)
+        p.applyExternalForce(self.body, -1, [0.0, 0.0, self.mass * GRAVITY], [0.0, 0.0, 0.0],
+                             p.LINK_FRAME, physicsClientId=client)
+
+    def end(self, t: float) -> None:
+        if self.body >= 0:
+            self.backend.obstacles.discard(self.body)
+            p.removeBody(self.body, physicsClientId=self.backend.client)
+            self.body = -1
+
+
+class Slip(_OnTrajectory):
+    """The grasped object slips out: the fingers give way from ``after`` s into the motion until
+    it ends (so the object is really gone), then close again -- on nothing."""
+
+    def begin(self, t: float) -> None:
+        super().begin(t)
+        if self.ctrl is not None:
+            self.backend.robot.gripper_open_override = True
+            self.note = "the grasped object slips out of the fingers"
+
+    def active(self, t: float) -> bool:
+        return (self.ctrl is not None and self.backend.robot.controller is self.ctrl
+                and not self.ctrl.done)
+
+    def end(self, t: float) -> None:
+        self.backend.robot.gripper_open_override = False
+
+
+class GripperNoClose(SimFault):
+    """The next close command is ignored: the fingers stay where they are."""
+
+    def begin(self, t: float) -> None:
+        self.backend.robot.ignore_next_close = True
+        self.note = "the gripper will not close"
+
+    def active(self, t: float) -> bool:
+        return False
+
+
+class DropoutCamera:
+    """Wraps the camera: the next ``frames`` captures lose ``fraction`` of their depth pixels."""
+
+    def __init__(self, inner: Any, frames: int, fraction: float, rng: np.random.Generator,
+                 on_done: Any) -> None:
+        self.inner, self.left, self.fraction, self.rng = inner, int(frames), fraction, rng
+        self.on_done = on_done
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def capture(self, stamp: float = 0.0) -> Any:
+        frame = self.inner.capture(stamp)
+        if self.left > 0:
+            self.left -= 1
+            lost = self.rng.random(frame.depth.shape) < self.fraction
+            frame.depth[lost] = np.nan
+            if self.left == 0:
+                self.on_done()
+        return frame
+
+
+class CameraDropout(SimFault):
+    def begin(self, t: float) -> None:
+        backend = self.backend
+        real = backend.camera
+        frames = int(self.params.get("frames", 1))
+        fraction = float(self.params.get("fraction", 1.0))
+
+        def restore() -> None:
+            backend.camera = real
+
+        backend.camera = DropoutCamera(real, frames, fraction, backend.rng, restore)
+        self.note = f"the depth camera drops {fraction:.0%} of its pixels for {frames} frame(s)"
+
+    def active(self, t: float) -> bool:
+        return False
+
+
+SIM_FAULTS: dict[str, type[SimFault]] = {
+    "tracking_error": TrackingError, "stall": Stall, "collision": Collision, "slip": Slip,
+    "gripper_no_close": GripperNoClose, "camera_dropout": CameraDropout,
+}
+
+
+def make_sim_fault(effect: str, backend: Any, params: dict[str, Any]) -> SimFault:
+    cls = SIM_FAULTS.get(effect)
+    if cls is None:
+        raise KeyError(f"no sim fault {effect!r} (known: {', '.join(SIM_FAULTS)})")
+    return cls(backend, params)
