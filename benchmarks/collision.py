@@ -31,7 +31,8 @@ from skills.motion.kinematics import ARM_JOINTS, PANDA_URDF  # noqa: E402
 from skills.motion.scene import PlanningScene  # noqa: E402
 
 BASE = Pose(np.array([0.0, 0.0, 0.6]), np.array([0.0, 0.0, 0.0, 1.0]))
-BOXES = {"door": ([0.6, 0.0, 1.05], [0.02, 0.4, 1.05]), "table": ([0.5, 0.3, 0.35], [0.2, 0.2, 0.35])}
+BOXES = {"door": ([0.6, 0.0, 1.05], [0.02, 0.4, 1.05]),
+         "table": ([0.5, 0.3, 0.35], [0.2, 0.2, 0.35])}
 
 
 def coal_checker():

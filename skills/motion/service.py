@@ -28,7 +28,7 @@ FREE_SPEED = 0.45        # fraction of the joint velocity limits for free motion
 CARTESIAN_SPEED = 0.12   # fraction for motions in contact (approach, turn, pull, retreat)
 ACC_SCALE = 0.25
 FREE_MARGIN = 0.01       # m: free motions keep this far from everything they may not touch
-MAX_JOINT_STEP = 0.05    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
+MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 
 class MotionError(Exception):
