@@ -90,15 +90,23 @@ def servo_move(q0: np.ndarray, q1: np.ndarray, vmax: np.ndarray, amax: np.ndarra
     inp.max_velocity = [float(v) for v in vmax]
     inp.max_acceleration = [float(v) for v in amax]
     inp.max_jerk = [float(v) for v in jmax]
-    qs, vs = [np.asarray(q0, float)], [np.zeros(dof)]
+    q, qd, result = ruckig_rollout(otg, inp, out, np.asarray(q0, float), np.zeros(dof), 100_000)
+    if result != Result.Finished:
+        raise RuntimeError(f"ruckig could not compute the move ({result})")
+    t = np.arange(len(q)) * dt
+    return Trajectory(t, q, qd, kind, allowed,
+                      stats={"ruckig_duration_s": round(float(t[-1]), 3)})
+
+
+def ruckig_rollout(otg: Ruckig, inp: InputParameter, out: OutputParameter, q0: np.ndarray,
+                   qd0: np.ndarray, max_steps: int) -> tuple[np.ndarray, np.ndarray, Result]:
+    """Step ruckig's online generator to the end of its profile: positions and velocities at
+    every control cycle, starting with (q0, qd0), and ruckig's final result."""
+    qs, vs = [q0], [qd0]
     result = Result.Working
-    while result == Result.Working and len(qs) < 100_000:
+    while result == Result.Working and len(qs) < max_steps:
         result = otg.update(inp, out)
         qs.append(np.array(out.new_position))
         vs.append(np.array(out.new_velocity))
         out.pass_to_input(inp)
-    if result != Result.Finished:
-        raise RuntimeError(f"ruckig could not compute the move ({result})")
-    t = np.arange(len(qs)) * dt
-    return Trajectory(t, np.array(qs), np.array(vs), kind, allowed,
-                      stats={"ruckig_duration_s": round(float(t[-1]), 3)})
+    return np.array(qs), np.array(vs), result

@@ -11,11 +11,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
-from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
+from ruckig import ControlInterface, InputParameter, OutputParameter, Ruckig
 
 from adl_exec.geometry import Pose
 from skills.motion.kinematics import PANDA_URDF, PandaKinematics
 from skills.motion.scene import ARM_JOINT_INDICES, FINGER_JOINT_INDICES, GRIPPER_LINKS
+from skills.motion.timing import ruckig_rollout
 from skills.motion.types import Trajectory
 
 ARM_EFFORTS = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
@@ -62,16 +63,10 @@ class BrakeController:
         inp.target_acceleration = [0.0] * dof
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
             [float(v) for v in vmax], [float(v) for v in amax], [float(v) for v in jmax])
-        qs, vs = [np.asarray(q, float)], [np.asarray(qd, float)]
-        result = Result.Working
-        while result == Result.Working and len(qs) < 10_000:
-            result = otg.update(inp, out)
-            qs.append(np.array(out.new_position))
-            vs.append(np.array(out.new_velocity))
-            out.pass_to_input(inp)
+        self.q, self.qd, _ = ruckig_rollout(otg, inp, out, np.asarray(q, float),
+                                            np.asarray(qd, float), 10_000)
         self.t0, self.dt = t0, dt
-        self.q, self.qd = np.array(qs), np.array(vs)
-        self.duration = (len(qs) - 1) * dt
+        self.duration = (len(self.q) - 1) * dt
         self.done = False
 
     def command(self, t: float) -> tuple[np.ndarray, np.ndarray]:
