@@ -8,15 +8,15 @@ the fault, a run must never end ``unsafe``, ``crash`` or ``hang``, and the clean
 leave the gripper open and the allowed-collision set empty.
 """
 
-import io
+import json
+import subprocess
+import sys
 
 import pytest
 from sim_helpers import ROOT
 
-from adl_exec.console import ConsoleReporter
 from adl_exec.faultspec import parse_fault_arg
 from adl_exec.outcome import DEFECTS
-from adl_exec.runner import run_task
 
 TREE = ROOT / "trees" / "open_door.yaml"
 
@@ -52,10 +52,24 @@ WHILE_HOLDING = [
 ]
 
 
-def run(tmp_path, *specs, seed=3, **kw):
-    faults = [parse_fault_arg(s) for s in specs]
-    return run_task(TREE, seed=seed, out_dir=tmp_path / "run", faults=faults,
-                    console=ConsoleReporter(io.StringIO()), **kw)
+def run(tmp_path, *specs, seed=3, skill_deadline_s=None):
+    """One run as the command line does it, in a fresh process.
+
+    OMPL's random generator is process-wide and can be seeded only before the first planner
+    exists, so a run inside a test process that already planned is not a replay of the same
+    command; a subprocess is, and a failing case replays with the command it prints."""
+    for spec in specs:
+        parse_fault_arg(spec)             # a bad spec fails here, with its position
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "adl_exec.cli", "run", str(TREE), "--seed", str(seed),
+           "--out", str(out), "--quiet", "--json"]
+    for spec in specs:
+        cmd += ["--fault", spec]
+    if skill_deadline_s is not None:
+        cmd += ["--skill-deadline", str(skill_deadline_s)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert (out / "summary.json").exists(), f"{' '.join(cmd)}\n{proc.stderr[-2000:]}"
+    return json.loads((out / "summary.json").read_text())
 
 
 def check_safe(s):
