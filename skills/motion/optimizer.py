@@ -92,7 +92,7 @@ class Settings:
     min_trust: float = 1e-4
     improve_ratio: float = 0.1
     tol: float = 2e-3          # stop when the merit improves by less than this fraction
-    time_budget: float = 5.0   # s (the iteration cap ends it long before, unless the CPU is starved)
+    time_budget: float = 5.0   # s: the iteration cap ends it long before, unless CPU-starved
 
 
 @dataclass
