@@ -8,7 +8,9 @@ Halting it halts the running skill and brakes the arm.
 from __future__ import annotations
 
 import time
+import traceback
 from collections.abc import Callable
+from typing import Any
 
 import py_trees
 from py_trees.common import Status as PT
@@ -75,6 +77,19 @@ class ActionBehaviour(_SkillDriver):
         self.current = None
         self.t0 = (time.perf_counter(), self.rt.sim_time())
         self.feedback_message = ""
+        self._note("start")
+
+    def _note(self, status: str, **info: Any) -> None:
+        """Tell the backend's evaluator (``note_action``, if it keeps per-action books) that
+        the domain action started or ended; its bugs are logged, never break the tree."""
+        note = getattr(self.rt.ctx.backend, "note_action", None)
+        if not callable(note):
+            return
+        try:
+            note(self.action.name, status, **info)
+        except Exception as exc:
+            self.rt.ctx.events.event("error", where="note_action", action=self.action.name,
+                                     error=repr(exc), traceback=traceback.format_exc())
 
     def _record(self, status: str, reason: str) -> None:
         rec = {"name": self.name, "status": status,
@@ -82,6 +97,7 @@ class ActionBehaviour(_SkillDriver):
                "wall_s": round(time.perf_counter() - self.t0[0], 4), "reason": reason}
         self.rt.actions.append(rec)
         self.rt.ctx.events.event("action", **rec)
+        self._note(status, sim_s=rec["sim_s"])
 
     def _fail(self, reason: str) -> PT:
         self.feedback_message = reason

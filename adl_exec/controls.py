@@ -1,9 +1,10 @@
 """The command channel between a running task and whoever may stop it (a user, a front end).
 
-Any thread may ``send`` ``stop``, ``pause`` or ``resume``; the run loop ``poll``s between
-ticks -- it never blocks on a command -- and ``publish``es its status (running node, symbolic
-state, sim time) for ``status`` queries.  ``wait_stopped`` lets the sender learn the measured
-stop latency once the arm is at a standstill.
+Any thread may ``send`` ``stop``, ``pause`` or ``resume`` -- or ``done``, a user event ("the
+bite is taken") that never stops the task but lands in the skills' user-event inbox; the run
+loop ``poll``s between ticks -- it never blocks on a command -- and ``publish``es its status
+(running node, symbolic state, sim time) for ``status`` queries.  ``wait_stopped`` lets the
+sender learn the measured stop latency once the arm is at a standstill.
 """
 
 from __future__ import annotations
@@ -11,13 +12,17 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from typing import Any
+from typing import Any, ClassVar
 
-COMMANDS = ("stop", "pause", "resume")
+CONTROL_COMMANDS = ("stop", "pause", "resume")   # act on the run itself
+USER_EVENTS = ("done",)                          # only reported to the skills
+COMMANDS = CONTROL_COMMANDS + USER_EVENTS
 
 
 class Controls:
     """Thread-safe commands in, status out, for one task at a time."""
+
+    COMMANDS: ClassVar[tuple[str, ...]] = COMMANDS
 
     def __init__(self) -> None:
         self._q: queue.SimpleQueue = queue.SimpleQueue()

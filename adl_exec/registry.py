@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any
 
-from adl_exec.skill import VALUE_TYPES, Skill
+from adl_exec.skill import Skill, known_type
 
 SKILL_GROUP = "adl_exec.skills"
 BACKEND_GROUP = "adl_exec.backends"
@@ -36,7 +36,7 @@ def _check_class(name: str, obj: Any) -> str:
     if obj.name != name:
         return f"entry point name {name!r} differs from the class's name {obj.name!r}"
     for p in obj.params:
-        if p.type not in VALUE_TYPES:
+        if not known_type(p.type):
             return f"parameter {p.name!r} has unknown type {p.type!r}"
         if p.direction not in ("in", "out"):
             return f"parameter {p.name!r} has direction {p.direction!r} (expected in/out)"

@@ -1,11 +1,12 @@
 """Run one task: load and validate, build backend + tree, tick until done, write the summary.
 
 The loop ticks the tree, then advances the simulation by one tick period, so skills see sim
-time move only between ticks.  Between ticks it takes commands (stop, pause, resume: from
-``Controls`` or from ``user.*`` faults) and fires time-triggered faults.  A stop -- from the
-user, the skill watchdog, Ctrl-C -- halts the tree, brakes, steps the sim until the arm is at a
-standstill (the stop latency, in sim time), then finishes any pending cleanup scope.  Whatever
-happens, the backend is closed and ``summary.json`` is written with the run's outcome class.
+time move only between ticks.  Between ticks it takes commands (stop, pause, resume, and user
+events such as done: from ``Controls``, ``user.*`` faults or a user the backend simulates) and
+fires time-triggered faults.  A stop -- from the user, the skill watchdog, Ctrl-C -- halts the
+tree, brakes, steps the sim until the arm is at a standstill (the stop latency, in sim time),
+then finishes any pending cleanup scope.  Whatever happens, the backend is closed and
+``summary.json`` is written with the run's outcome class.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from py_trees.common import Status as PT
 
 from adl_exec.builder import build
 from adl_exec.console import ConsoleReporter
-from adl_exec.controls import Controls
+from adl_exec.controls import CONTROL_COMMANDS, Controls
 from adl_exec.decorators import failure_reason
 from adl_exec.events import EventLog
 from adl_exec.faults import FaultInjector
@@ -41,6 +42,7 @@ from adl_exec.watchdog import DeadlineRunner, SkillHung, StallMonitor, StopReque
 STANDSTILL_SPEED = 0.01    # rad/s: every joint slower than this counts as standing still
 SETTLE_LIMIT_S = 5.0       # s of sim time to reach a standstill after a brake
 CLEANUP_LIMIT_S = 10.0     # s of sim time for a pending cleanup after a halt
+SIMULATED_USER = "the user (simulated)"
 
 
 def unique_dir(base: Path, stem: str) -> Path:
@@ -157,6 +159,15 @@ def come_to_rest(backend: Any, rt: Runtime) -> None:
         settle(backend)
 
 
+def simulated_user_commands(backend: Any, events: EventLog) -> list[str]:
+    """What a simulated person said since the last tick (``backend.user_commands()``, when the
+    backend models one); a broken hook is logged and heard as silence."""
+    said = getattr(backend, "user_commands", None)
+    if not callable(said):
+        return []
+    return [str(c) for c in _safe(said, events, "user_commands", []) or []]
+
+
 def _tip(root: py_trees.behaviour.Behaviour) -> str:
     tip = root.tip()
     return tip.name if tip is not None else ""
@@ -180,8 +191,16 @@ class _Run:
                               state=self.rt.state.describe())
 
     def command(self, cmd: str, source: str) -> str:
-        """Apply pause/resume now; returns a stop reason for ``stop``, else ""."""
+        """Apply pause/resume now; returns a stop reason for ``stop``, else "".
+
+        Anything else (``done``...) is a user event, not a control: it goes to the skills'
+        inbox and never stops the task.
+        """
         self.events.event("command", command=cmd, source=source)
+        if cmd not in CONTROL_COMMANDS:
+            self.rt.ctx.user_events.append({"event": cmd, "t": round(self.rt.sim_time(), 4),
+                                            "source": source})
+            return ""
         if cmd == "stop":
             return f"stopped by {source}"
         if cmd == "pause" and not self.paused:
@@ -342,6 +361,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
                 cmds = [(c, "a user.stop fault" if c == "stop" else "a fault")
                         for c in injector.on_tick(now)]
                 cmds += [(c, src) for c, src, _ in controls.poll()]
+                cmds += [(c, SIMULATED_USER) for c in simulated_user_commands(backend, events)]
                 for cmd, src in cmds:
                     stop_why = run.command(cmd, src) or stop_why
                     source = src if stop_why and not source else source

@@ -15,7 +15,7 @@ from typing import Any
 from adl_exec.errors import SpecError, SpecErrors, did_you_mean
 from adl_exec.grammar import Arg, Call, GrammarError, Lit, Sym, parse_arg, parse_call
 from adl_exec.registry import SkillRegistry
-from adl_exec.skill import Param, Skill, types_compatible
+from adl_exec.skill import Param, Skill, alternatives, types_compatible
 from adl_exec.spec import ActionDef, Domain, Loc, Node, Predicate, TaskSpec, WorldSpec
 from adl_exec.yamlpos import Doc, PathKey, load_yaml
 
@@ -628,24 +628,35 @@ def _literal_type(value: Any) -> str:
     return {bool: "bool", int: "int", float: "float", str: "str"}.get(type(value), "Any")
 
 
+def _literal_fits(have: str, want: str) -> bool:
+    return want in ("Any", have) or (want == "float" and have == "int") or \
+        (want == "Symbol" and have == "str")
+
+
+def _either(type_name: str) -> str:
+    """A union type for messages: "A|B|C" -> "A, B or C"."""
+    alts = alternatives(type_name)
+    return alts[0] if len(alts) == 1 else f"{', '.join(alts[:-1])} or {alts[-1]}"
+
+
 def arg_problem(arg: Arg, param: Param, types: dict[str, str]) -> tuple[str, str] | None:
     """(found, expected) when ``arg`` cannot feed input ``param`` given the symbol types."""
     want = param.type
     if isinstance(arg, Lit):
         have = _literal_type(arg.value)
-        if want in ("Any", have) or (want == "float" and have == "int") or \
-                (want == "Symbol" and have == "str"):
+        if any(_literal_fits(have, w) for w in alternatives(want)):
             return None
-        return f"literal {arg} ({have})", f"{want} for input '{param.name}'"
+        return f"literal {arg} ({have})", f"{_either(want)} for input '{param.name}'"
     if want == "Symbol":
         return None
     have = types.get(arg.name)
     if have is None:
         return (f"symbol {arg.name!r} that nothing has bound yet",
-                f"a {want} value for input '{param.name}' (bind it with an earlier skill "
-                "output)")
+                f"a {_either(want)} value for input '{param.name}' (bind it with an earlier "
+                "skill output)")
     if not types_compatible(have, want):
-        return f"symbol {arg.name!r} of type {have}", f"{want} for input '{param.name}'"
+        return (f"symbol {arg.name!r} of type {_either(have)}",
+                f"{_either(want)} for input '{param.name}'")
     return None
 
 

@@ -8,7 +8,9 @@ Commands arrive as text lines on standard input and on a local socket -- a UNIX 
   is refused; an unknown phrase gets the closest known phrases as suggestions;
 * ``stop`` brakes and safe-stops whatever runs, at once, and answers with the stop latency
   (stop command to arm at standstill, sim seconds) once the arm stands still;
-* ``pause`` / ``resume``; ``status`` (running node, symbolic state, sim time, last outcome);
+* ``pause`` / ``resume``; ``done`` (the user signals "the bite is taken": passed on to the
+  running task's skills, it never stops the task);
+* ``status`` (running node, symbolic state, sim time, last outcome);
 * ``help``; ``quit`` (stops a running task first).
 """
 
@@ -25,11 +27,12 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from adl_exec.console import ConsoleReporter
-from adl_exec.controls import Controls
+from adl_exec.controls import COMMANDS, Controls
 from adl_exec.registry import SkillRegistry
 from adl_exec.triggers import NoTaskMatch, discover_tasks, match_task
 
-HELP = "commands: a task phrase (e.g. 'open the door'), stop, pause, resume, status, help, quit"
+HELP = ("commands: a task phrase (e.g. 'open the door'), stop, pause, resume, "
+        "done (the bite is taken), status, help, quit")
 
 
 class Executive:
@@ -65,7 +68,7 @@ class Executive:
                     "tasks": {t.task: t.triggers for t in tasks}}
         if word == "status":
             return self.status()
-        if word in ("stop", "pause", "resume"):
+        if word in COMMANDS:
             return self.command(word)
         if word in ("quit", "exit"):
             reply = self.command("stop") if self.running() else {"ok": True}

@@ -59,6 +59,7 @@ class SkillResult:
 
 # Value types that ports may carry.  A tree that wires an output of one type into an input of
 # another fails at validation.  "Any" matches everything; "Symbol" is a bare name from the tree.
+# A parameter may accept alternatives, written "A|B" (each one a name from this table).
 VALUE_TYPES: dict[str, str] = {
     "Any": "anything",
     "Symbol": "a symbolic object name from the tree (e.g. gripper, handle)",
@@ -76,12 +77,33 @@ VALUE_TYPES: dict[str, str] = {
     "SpoonEstimate": "a perceived spoon (skills.perception.types.SpoonEstimate)",
     "BowlEstimate": "a perceived bowl (skills.perception.types.BowlEstimate)",
     "ObjectPose": "a perceived known object's pose (skills.perception.types.ObjectPose)",
+    "MouthEstimate": "a perceived mouth target of the user (skills.perception.types.MouthEstimate)",
+    "FoodCheck": "what the camera saw on the spoon (skills.perception.types.FoodCheck)",
+    "HeldObject": "an object held in the gripper and its pose in the hand "
+                  "(skills.motion.values.HeldObject)",
 }
 
 
+def alternatives(type_name: str) -> tuple[str, ...]:
+    """The types a (possibly union) type name stands for: ``"A|B"`` -> ("A", "B")."""
+    return tuple(t.strip() for t in type_name.split("|"))
+
+
+def known_type(type_name: str) -> bool:
+    """True when every alternative of ``type_name`` is a value type of VALUE_TYPES."""
+    return all(t in VALUE_TYPES for t in alternatives(type_name))
+
+
 def types_compatible(produced: str, expected: str) -> bool:
-    """True when a value of type ``produced`` may feed a parameter of type ``expected``."""
-    return produced == expected or "Any" in (produced, expected)
+    """True when a value of type ``produced`` may feed a parameter of type ``expected``.
+
+    ``expected`` may be a union "A|B": any alternative will do.  A union ``produced`` fits only
+    when each of its alternatives does, since the value may turn out to be any of them.
+    """
+    wanted = alternatives(expected)
+    if produced == expected or "Any" in wanted:
+        return True
+    return all(p == "Any" or p in wanted for p in alternatives(produced))
 
 
 @runtime_checkable
@@ -124,13 +146,19 @@ class NoFaults:
 
 @dataclass
 class SkillContext:
-    """Everything a skill may use.  ``backend`` is the sim (or robot) interface."""
+    """Everything a skill may use.  ``backend`` is the sim (or robot) interface.
+
+    ``user_events`` is the inbox of what the user said that is not a control command (e.g.
+    ``{"event": "done", "t": 12.3, "source": "the user (serve)"}``, ``t`` in sim seconds): the
+    runner appends, skills only read -- so several skills may wait on the same event.
+    """
 
     backend: Any
     config: dict[str, Any] = field(default_factory=dict)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     faults: Any = field(default_factory=NoFaults)
     events: EventSink = field(default_factory=NullEvents)
+    user_events: list[dict[str, Any]] = field(default_factory=list)
 
 
 class Skill:
