@@ -34,6 +34,9 @@ from skills.perception.types import BowlEstimate, SpoonEstimate
 from skills.sim.camera import Frame
 
 CELL = 0.0025  # m, top-down height image resolution
+MAX_RIM = 0.15  # m, the tallest bowl rim (the height image's range)
+PARTIAL_COVERAGE = 0.3  # a partly visible rim: at least this fraction of its circumference
+SPLIT_COLOUR = 0.06  # colour-feature distance that tells two objects apart (as bowl vs. rest)
 
 
 def _table(pts: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray] | None:
@@ -60,13 +63,29 @@ def _height_image(ab: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return np.clip(img / 0.15 * 255, 0, 255).astype(np.uint8), lo
 
 
-def _find_bowl(ab: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, float, float] | None:
-    """Hough circles on the height image; the bowl = the circle with the most rim support."""
+def _find_bowl(ab: np.ndarray, h: np.ndarray, partial: bool = False,
+               ) -> tuple[np.ndarray, float, float] | None:
+    """Hough circles on the height image; the bowl = the circle with the most rim support.
+
+    ``partial``: the fallback for a bowl only partly in view (e.g. half of it in a projector
+    shadow cast by the arm): the classic, more tolerant Hough transform on the points below
+    MAX_RIM (taller things, like a hovering gripper, are no bowl), and a rim seen over at least
+    PARTIAL_COVERAGE of its circumference.
+    """
+    if partial:
+        low = h < MAX_RIM
+        ab, h = ab[low], h[low]
     img, lo = _height_image(ab, h)
     img = cv2.medianBlur(img, 5)
-    circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT_ALT, dp=1.5, minDist=0.05 / CELL,
-                               param1=60, param2=0.7, minRadius=int(0.03 / CELL),
-                               maxRadius=int(0.15 / CELL))
+    if partial:
+        circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT, dp=1.0, minDist=0.05 / CELL,
+                                   param1=60, param2=10, minRadius=int(0.03 / CELL),
+                                   maxRadius=int(0.15 / CELL))
+    else:
+        circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT_ALT, dp=1.5, minDist=0.05 / CELL,
+                                   param1=60, param2=0.7, minRadius=int(0.03 / CELL),
+                                   maxRadius=int(0.15 / CELL))
+    min_cov = PARTIAL_COVERAGE if partial else 0.6
     if circles is None:
         return None
     best, best_score = None, 0.0
@@ -82,7 +101,7 @@ def _find_bowl(ab: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, float, float]
         # a bowl: a raised rim all round (angular coverage) enclosing lower points
         ang = np.arctan2(*(ab[ring] - c).T[::-1])
         coverage = len(np.unique(np.floor((ang + np.pi) / (np.pi / 18)))) / 36.0
-        if rim_h < 0.02 or coverage < 0.6 or inside.sum() < 50:
+        if rim_h < 0.02 or rim_h > MAX_RIM or coverage < min_cov or inside.sum() < 50:
             continue
         score = coverage * ring.sum()
         if score > best_score:
@@ -136,6 +155,39 @@ def _rod_fit(pts: np.ndarray, view: np.ndarray) -> dict | None:
             "thickness": float(np.sqrt(evals[1]))}
 
 
+def _rod_candidate(pts: np.ndarray, rng: np.random.Generator,
+                   cam: np.ndarray) -> tuple[dict | None, np.ndarray]:
+    """The line-RANSAC rod fit of one cluster: (fit or None, its inlier points)."""
+    inl = _line_ransac(pts, rng, tol=0.006)
+    if inl.sum() < 12:
+        return None, pts[inl]
+    rp = pts[inl]
+    return _rod_fit(rp, unit(rp.mean(axis=0) - cam)), rp
+
+
+def _colour_split(pts: np.ndarray, feat: np.ndarray, seed: int) -> list[np.ndarray] | None:
+    """Split a cluster into its colour groups (2-means on the chromaticity -- shading divided
+    out, brightness ignored -- when the two means are SPLIT_COLOUR apart), each re-clustered
+    in space; None when it is one colour."""
+    if len(pts) < 30:
+        return None
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 1e-4)
+    cv2.setRNGSeed(seed)
+    _, lab, centres = cv2.kmeans(feat[:, :3].astype(np.float32), 2, None, crit, 3,
+                                 cv2.KMEANS_PP_CENTERS)
+    lab = lab.ravel()
+    if np.linalg.norm(centres[0] - centres[1]) < SPLIT_COLOUR or min(np.bincount(lab,
+                                                                             minlength=2)) < 8:
+        return None
+    parts = []
+    for k in (0, 1):
+        sel = np.flatnonzero(lab == k)
+        sub = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[sel]))
+        sl = np.asarray(sub.cluster_dbscan(eps=0.012, min_points=4))
+        parts.extend(sel[sl == j] for j in range(sl.max() + 1 if len(sl) else 0))
+    return parts
+
+
 def detect_spoon_in_bowl(
     frame: Frame, *, rod_length=(0.06, 0.30), max_radius: float = 0.015, seed: int = 0,
 ) -> tuple[SpoonEstimate, BowlEstimate] | str:
@@ -159,6 +211,8 @@ def detect_spoon_in_bowl(
     ab = np.column_stack([(opts - p0) @ e1, (opts - p0) @ e2])
     bowl = _find_bowl(ab, oh)
     if bowl is None:
+        bowl = _find_bowl(ab, oh, partial=True)
+    if bowl is None:
         return "no bowl (no rim circle) on the table"
     c_ab, rad, rim_h = bowl
     bowl_centre = p0 + c_ab[0] * e1 + c_ab[1] * e2 + rim_h * n
@@ -174,24 +228,31 @@ def detect_spoon_in_bowl(
         return "no spoon: nothing but the bowl on the table"
     cpts = opts[cand]
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cpts))
+    pcd.colors = o3d.utility.Vector3dVector(rgb[cand].astype(np.float64) / 255.0)
     down, _, idx = pcd.voxel_down_sample_and_trace(0.004, pcd.get_min_bound() - 0.01,
                                                    pcd.get_max_bound() + 0.01)
     dpts = np.asarray(down.points)
+    dfeat = _rgb_feature(np.asarray(down.colors) * 255.0)
     labels = np.asarray(down.cluster_dbscan(eps=0.012, min_points=4))
     cam = frame.T_world_cam[:3, 3]
     rods, rejected = [], 0
-    for lab in range(labels.max() + 1 if len(labels) else 0):
-        m = labels == lab
-        if m.sum() < 15:
+    clusters = [np.flatnonzero(labels == lab)
+                for lab in range(labels.max() + 1 if len(labels) else 0)]
+    while clusters:
+        m = clusters.pop(0)
+        if len(m) < 15:
             continue
-        inl = _line_ransac(dpts[m], rng, tol=0.006)
-        if inl.sum() < 12:
-            continue
-        rp = dpts[m][inl]
-        view = unit(rp.mean(axis=0) - cam)
-        fit = _rod_fit(rp, view)
-        length = fit["s_hi"] - fit["s_lo"]
-        if not (rod_length[0] <= length <= rod_length[1]) or fit["radius"] > max_radius:
+        fit, rp = _rod_candidate(dpts[m], rng, cam)
+        rod_like = fit is not None and (rod_length[0] <= fit["s_hi"] - fit["s_lo"]
+                                        <= rod_length[1]) and fit["radius"] <= max_radius
+        if not rod_like or len(rp) < 0.6 * len(m):
+            # not (only) a rod: a rod touching things of another colour (a spoon on food)
+            # -- split by colour, and try each part on its own
+            parts = _colour_split(dpts[m], dfeat[m], seed)
+            if parts is not None:
+                clusters.extend(m[q] for q in parts)
+                continue
+        if not rod_like:
             continue
         # enclosure by the bowl (seen from above): some of the rod inside the rim circle
         rab = np.column_stack([(rp - p0) @ e1, (rp - p0) @ e2])

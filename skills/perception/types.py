@@ -127,3 +127,36 @@ class ObjectPose:
                 "confidence": round(float(self.confidence), 3),
                 "n_inliers": int(self.n_inliers),
                 "reprojection_px": round(float(self.reprojection_px), 2)}
+
+
+@dataclass
+class MouthEstimate:
+    """The user's mouth: ``position`` = the lips' centre, ``face_dir`` = the horizontal unit
+    vector out of the face (head centre -> lips), and the fitted head sphere."""
+
+    position: np.ndarray
+    face_dir: np.ndarray
+    head_centre: np.ndarray
+    head_radius: float
+    confidence: float
+    n_points: int
+
+    def to_log(self) -> dict:
+        return {"position": _r(self.position), "face_dir": _r(self.face_dir),
+                "head_centre": _r(self.head_centre),
+                "head_radius": round(float(self.head_radius), 4),
+                "confidence": round(float(self.confidence), 3), "n_points": int(self.n_points)}
+
+
+@dataclass
+class FoodCheck:
+    """Food on the held spoon: depth points above the scoop's floor, inside its rim."""
+
+    has_food: bool
+    n_points: int
+    est_pieces: int
+    height_mm: float  # the food's top above the scoop floor (95th percentile of the points)
+
+    def to_log(self) -> dict:
+        return {"has_food": bool(self.has_food), "n_points": int(self.n_points),
+                "est_pieces": int(self.est_pieces), "height_mm": round(float(self.height_mm), 1)}

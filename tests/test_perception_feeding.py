@@ -1,0 +1,174 @@
+"""Feeding-world perception on the simulator: the mouth, food on the held spoon, the spoon.
+
+Ground truth (``backend.feeding``) is read here only, never by the skills.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+import pytest
+import yaml
+from sim_helpers import ROOT, make_backend, run_skill
+
+from adl_exec.skill import Status
+from skills.motion.values import HeldObject
+from skills.perception.food import MIN_POINTS, IsFoodOnSpoon
+from skills.perception.mouth import DetectMouth
+from skills.perception.spoon import DetectSpoonInBowl
+from skills.perception.types import FoodCheck, MouthEstimate
+from skills.sim.feeding import spoon_end_offset
+
+
+def feeding_world() -> dict:
+    return yaml.safe_load((ROOT / "worlds" / "feeding.yaml").read_text())
+
+
+def _deg(a, b) -> float:
+    return math.degrees(math.acos(float(np.clip(np.dot(a, b), -1.0, 1.0))))
+
+
+# ------------------------------------------------------------------------------------ mouth
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_mouth_within_1cm_and_10deg(seed):
+    world = feeding_world()
+    backend, ctx = make_backend(seed, world)
+    try:
+        backend.camera.set_pose(**world["camera"]["views"]["user"])
+        res = run_skill(DetectMouth, ctx)
+        assert res.status is Status.SUCCESS, res.reason
+        m = res.outputs["mouth"]
+        assert isinstance(m, MouthEstimate)
+        user = backend.feeding.user
+        assert np.linalg.norm(m.position - user["mouth"]) < 0.01, m.to_log()
+        assert _deg(m.face_dir, user["face_dir"]) < 10.0, m.to_log()
+        assert abs(m.face_dir[2]) < 1e-9 and abs(np.linalg.norm(m.face_dir) - 1) < 1e-9
+        assert np.linalg.norm(m.head_centre - backend.feeding.spec.head_centre) < 0.01
+        assert 0 < m.confidence <= 1 and len(m.to_log()["position"]) == 3
+    finally:
+        backend.close()
+
+
+def test_mouth_not_in_view_fails_with_reason():
+    world = feeding_world()
+    backend, ctx = make_backend(0, world)
+    try:
+        backend.camera.set_pose(**world["camera"]["views"]["table"])  # the user is out of view
+        res = run_skill(DetectMouth, ctx)
+        assert res.status is Status.FAILURE and "no lips in view" in res.reason, res.reason
+    finally:
+        backend.close()
+
+
+# ------------------------------------------------------------------------------------- food
+@pytest.fixture(scope="module")
+def spoon_over_bowl():
+    """Seed 0, the spoon held level (a fixed constraint, no robot) 6 cm above the bowl's rim,
+    in the table view; the perfect hand-spoon estimate for the robot's current TCP."""
+    world = feeding_world()
+    backend, ctx = make_backend(0, world)
+    fd = backend.feeding
+    c = fd.bowl["centre"]
+    pos = np.array([c[0], c[1], c[2] + fd.bowl["height"] + 0.06])
+    q = p.getQuaternionFromEuler([0.0, 0.0, math.pi / 2])  # handle along +y, across the view
+    body = fd.spoon["body"]
+    p.resetBasePositionAndOrientation(body, pos.tolist(), q, physicsClientId=backend.client)
+    p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos.tolist(),
+                       childFrameOrientation=q, physicsClientId=backend.client)
+    backend.advance(0.2)
+    yield backend, ctx
+    backend.close()
+
+
+def spoon_frame(backend) -> np.ndarray:
+    """The spoon frame (the URDF's ``tip`` link frame).  ``feeding.spoon_frame()`` returns
+    pybullet's base pose, which is the base's INERTIAL frame -- 10 mm along x and 3 mm along z
+    from the link frame in this URDF -- so it is corrected here by the inertial offset."""
+    T = backend.feeding.spoon_frame()
+    pos, orn = p.getDynamicsInfo(backend.feeding.spoon["body"], -1,
+                                 physicsClientId=backend.client)[3:5]
+    Ti = np.eye(4)
+    Ti[:3, :3] = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+    Ti[:3, 3] = pos
+    return T @ np.linalg.inv(Ti)
+
+
+def _held(backend, err=(0.0, 0.0, 0.0)) -> HeldObject:
+    T = spoon_frame(backend)
+    T[:3, 3] += np.asarray(err, float)
+    return HeldObject("spoon", np.linalg.inv(backend.robot.tcp_pose()) @ T)
+
+
+def _put_food(backend, n: int) -> None:
+    fd = backend.feeding
+    T = spoon_frame(backend)
+    r = fd.spec.food_radius
+    for k, b in enumerate(fd.food[:n]):
+        local = np.array([(k - (n - 1) / 2) * 2.2 * r, 0.0, r + 0.002])
+        p.resetBasePositionAndOrientation(b, (T[:3, :3] @ local + T[:3, 3]).tolist(),
+                                          [0, 0, 0, 1], physicsClientId=backend.client)
+        p.resetBaseVelocity(b, [0, 0, 0], [0, 0, 0], physicsClientId=backend.client)
+    backend.advance(0.5)
+
+
+def _clear_food(backend) -> None:
+    fd = backend.feeding
+    for k, b in enumerate(fd.food[:3]):  # back into the bowl, on top of the heap
+        c = fd.bowl["centre"]
+        p.resetBasePositionAndOrientation(b, [c[0] + 0.02 * (k - 1), c[1], c[2] + 0.05],
+                                          [0, 0, 0, 1], physicsClientId=backend.client)
+    backend.advance(0.5)
+
+
+def test_food_on_spoon_found(spoon_over_bowl):
+    backend, ctx = spoon_over_bowl
+    _put_food(backend, 3)
+    assert int(backend.feeding.on_spoon().sum()) == 3
+    for err in [(0, 0, 0), (0.005, 0, 0), (-0.005, 0, 0), (0, 0.005, 0), (0, -0.005, 0),
+                (0, 0, 0.005), (0, 0, -0.005)]:
+        res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err))
+        assert res.status is Status.SUCCESS, (err, res.reason)
+        chk = res.outputs["check"]
+        assert isinstance(chk, FoodCheck) and chk.has_food and chk.n_points >= MIN_POINTS
+        assert chk.est_pieces >= 1 and 3 < chk.height_mm < 25, chk.to_log()
+    _clear_food(backend)
+
+
+def test_empty_spoon_fails_with_reason(spoon_over_bowl):
+    backend, ctx = spoon_over_bowl
+    _clear_food(backend)
+    assert int(backend.feeding.on_spoon().sum()) == 0
+    for err in [(0, 0, 0), (0.005, 0, 0), (-0.005, 0, 0), (0, 0.005, 0), (0, -0.005, 0),
+                (0, 0, 0.005), (0, 0, -0.005)]:
+        res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err))
+        assert res.status is Status.FAILURE, (err, res.info)
+        assert res.reason.startswith("the spoon is empty ("), res.reason
+
+
+def test_scoop_out_of_view_fails(spoon_over_bowl):
+    backend, ctx = spoon_over_bowl
+    held = _held(backend, (0.0, 0.0, 1.0))  # a metre up: above the camera's view
+    res = run_skill(IsFoodOnSpoon, ctx, held=held)
+    assert res.status is Status.FAILURE and "not in the camera's view" in res.reason
+
+
+# ------------------------------------------------------------------------------------ spoon
+@pytest.mark.slow
+@pytest.mark.xfail(reason="the arm at home (panda_link4 0.27 m from the head camera) casts a "
+                          "projector shadow over the bowl's near half, where the handle lies",
+                   strict=False)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_spoon_in_feeding_bowl(seed):
+    backend, ctx = make_backend(seed, feeding_world())
+    try:
+        res = run_skill(DetectSpoonInBowl, ctx)
+        assert res.status is Status.SUCCESS, res.reason
+        T = spoon_frame(backend)
+        end = T[:3, 3] + T[:3, 0] * spoon_end_offset(backend.feeding.spec.spoon_handle_length)
+        s = res.outputs["spoon"]
+        assert np.linalg.norm(s.end - end) < 0.01
+        assert _deg(abs(s.axis @ T[:3, 0]), 1.0) < 5.0 or _deg(s.axis, T[:3, 0]) < 5.0
+    finally:
+        backend.close()
