@@ -9,6 +9,7 @@ predicates:
   Turned: {params: [handle], sensor: handleTurned}
   DoorOpen: {params: [door], sensor: doorOpened}
   ArmAt: {params: [pose], sensor: armAt}      # the arm is at a joint configuration (encoders)
+  FoodOnSpoon: {params: [held], sensor: isFoodOnSpoon}   # seen by the camera
 actions:
   grasp:
     params: [obj, gripper, p1, p2, traj]
@@ -50,3 +51,26 @@ actions:
     checks: [isMotionPossible(traj, p1, p2)]
     run: [execute(traj)]
     effects: [At(gripper, p2), not At(gripper, p1)]
+  # --- self-feeding (thesis ch. 4, 5.2.2).  `held` is the spoon in the hand (its pose in the
+  # hand, estimated at the grasp); `bowl` and `mouth` are what perception reported.
+  grabFood:
+    params: [spoon, held, gripper, p2, p3, traj, bowl]
+    pre: [In(spoon, gripper), At(gripper, p2)]
+    checks: [isScoopPossible(traj, p3, p2, held, bowl)]
+    run: [execute(traj)]
+    verify: [In(spoon, gripper), FoodOnSpoon(held)]
+    effects: [FoodOnSpoon(held), At(gripper, p3), not At(gripper, p2)]
+  feedUser:
+    params: [spoon, held, gripper, p3, p4, traj, mouth]
+    pre: [In(spoon, gripper), FoodOnSpoon(held), At(gripper, p3)]
+    checks: [isFeedPossible(traj, p4, p3, held, mouth)]
+    run: [execute(traj)]
+    verify: [In(spoon, gripper)]
+    effects: [At(gripper, p4), not At(gripper, p3)]
+  traceBack:
+    params: [spoon, held, gripper, p4, p2, p3, p5, traj]
+    pre: [In(spoon, gripper), At(gripper, p4)]
+    checks: [isTraceBackPossible(traj, p5, p4, p3, p2)]
+    run: [execute(traj)]
+    verify: [In(spoon, gripper)]
+    effects: [not FoodOnSpoon(held), At(gripper, p2), not At(gripper, p4)]

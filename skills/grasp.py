@@ -14,6 +14,7 @@ import numpy as np
 
 from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.feeding import spoon_grasp
 from skills.motion.service import (
     MotionError,
     MotionService,
@@ -23,6 +24,7 @@ from skills.motion.service import (
 )
 from skills.motion.skills import pull_path, retreat_pose, returned_handle_line, turn_axis
 from skills.motion.values import ArmPose, Grasp
+from skills.perception.types import SpoonEstimate
 
 PRE_GRASP_DISTANCE = 0.10
 ALLOWED = frozenset({"handle"})
@@ -87,10 +89,12 @@ class IsGraspPossible(Skill):
     name = "isGraspPossible"
     description = "Find a reachable, collision-free grasp (and pre-grasp) on a perceived handle."
     params = (Param("grasp", "Grasp", "out", "the grasp, with joint solutions"),
-              Param("obj", "HandleEstimate", "in", "the handle to grasp"))
+              Param("obj", "HandleEstimate|SpoonEstimate", "in", "the handle or spoon to grasp"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         handle = inputs["obj"]
+        if isinstance(handle, SpoonEstimate):
+            return spoon_grasp(self.ctx, handle)
         motion = motion_service(self.ctx.backend)
         q_now, _ = self.ctx.backend.robot.joint_state()
         candidates = handle_grasp_candidates(handle)

@@ -28,6 +28,7 @@ class Constraints:
     tolerance: float                     # rad
     tool_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    free_yaw: bool = True                # a level goal may spin about the vertical
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -36,7 +37,7 @@ class Constraints:
     @property
     def goal_free_axis(self) -> np.ndarray | None:
         """A level goal may spin about the vertical: yaw is not constrained."""
-        return np.array([0.0, 0.0, 1.0]) if self.kind == "level" else None
+        return np.array([0.0, 0.0, 1.0]) if self.kind == "level" and self.free_yaw else None
 
     def path_constraints(self, kin: PandaKinematics, q_start: np.ndarray,
                          tighten: float = 1.0) -> list[PathConstraint]:

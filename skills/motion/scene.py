@@ -18,6 +18,7 @@ from skills.motion.kinematics import PANDA_URDF
 ARM_JOINT_INDICES = tuple(range(7))
 FINGER_JOINT_INDICES = (9, 10)
 GRIPPER_LINKS = frozenset({8, 9, 10, 11})   # panda_hand, fingers, grasp target
+TCP_LINK = 11                                # panda_grasptarget: the TCP frame
 # Link pairs of the Panda whose meshes touch in every configuration (neighbours through fixed
 # joints); their contacts are not collisions.
 _ALWAYS_TOUCHING = {(6, 8), (7, 8), (6, 7), (8, 9), (8, 10), (9, 10), (7, 9), (7, 10), (5, 7)}
@@ -50,6 +51,8 @@ class PlanningScene:
     checks: int = 0
     _shapes: dict[str, tuple[int, list[float], Pose]] = field(default_factory=dict)
     _compounds: dict[frozenset[str], int] = field(default_factory=dict)
+    # objects held in the hand: part name -> (body, T_tcp_part); they move with the TCP
+    attached: dict[str, tuple[int, np.ndarray]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.client = p.connect(p.DIRECT)
@@ -86,6 +89,69 @@ class PlanningScene:
         self._shapes[name] = (p.GEOM_CYLINDER, [float(radius), float(length)], pose)
         self._stale()
 
+    def add_sphere(self, name: str, centre: np.ndarray, radius: float) -> None:
+        self.remove(name)
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=float(radius),
+                                       physicsClientId=self.client)
+        pose = Pose(np.asarray(centre, float), np.array([0, 0, 0, 1.0]))
+        self.obstacles[name] = p.createMultiBody(0, shape, -1, pose.position.tolist(),
+                                                 physicsClientId=self.client)
+        self._shapes[name] = (p.GEOM_SPHERE, [float(radius), 0.0], pose)
+        self._stale()
+
+    # --- objects in the hand -----------------------------------------------------------------
+    def attach(self, name: str, kind: int, dims: list[float], T_tcp_part: np.ndarray) -> None:
+        """A part of a held object (``spoon:tip``): a box (half extents) or a cylinder
+        (radius, length along the part's z) fixed in the TCP frame.  It is checked against
+        every obstacle it is not allowed to touch, never against the robot holding it."""
+        self.detach(name)
+        if kind == p.GEOM_BOX:
+            shape = p.createCollisionShape(kind, halfExtents=dims, physicsClientId=self.client)
+        else:
+            shape = p.createCollisionShape(kind, radius=dims[0], height=dims[1],
+                                           physicsClientId=self.client)
+        body = p.createMultiBody(0, shape, -1, [0, 0, -5], physicsClientId=self.client)
+        for link in range(-1, p.getNumJoints(self.robot, physicsClientId=self.client)):
+            p.setCollisionFilterPair(body, self.robot, -1, link, 0, physicsClientId=self.client)
+        for other, _ in self.attached.values():
+            p.setCollisionFilterPair(body, other, -1, -1, 0, physicsClientId=self.client)
+        self.attached[name] = (body, np.asarray(T_tcp_part, float))
+
+    def detach(self, prefix: str = "") -> None:
+        """Let go of the held parts whose names start with ``prefix`` (all by default)."""
+        for name in [n for n in self.attached if n.startswith(prefix)]:
+            body, _ = self.attached.pop(name)
+            p.removeBody(body, physicsClientId=self.client)
+
+    def _place_attached(self) -> None:
+        if not self.attached:
+            return
+        pos, quat = p.getLinkState(self.robot, TCP_LINK, computeForwardKinematics=True,
+                                   physicsClientId=self.client)[4:6]
+        T = Pose(np.array(pos), np.array(quat)).matrix()
+        for body, T_part in self.attached.values():
+            W = Pose.from_matrix(T @ T_part)
+            p.resetBasePositionAndOrientation(body, W.position.tolist(), W.quat.tolist(),
+                                              physicsClientId=self.client)
+
+    def _attached_hits(self, names: dict[int, str], allowed: frozenset[str],
+                       margin: float) -> list[Collision]:
+        found = []
+        for part, (body, _) in self.attached.items():
+            obj = part.split(":", 1)[0]
+            for c in p.getContactPoints(bodyA=body, physicsClientId=self.client):
+                other = names.get(c[2])
+                if other is None or c[8] > margin:
+                    continue
+                base = other.split(":", 1)[0]
+                if {f"{part}~{other}", f"{obj}~{other}", f"{part}~{base}",
+                        f"{obj}~{base}"} & allowed:
+                    continue
+                found.append(Collision(-1, other, c[4], float(c[8])))
+                found[-1].link = -1
+                found[-1].other = f"{other} (touched by the held {part})"
+        return found
+
     def move(self, name: str, pose: Pose) -> None:
         p.resetBasePositionAndOrientation(self.obstacles[name], pose.position.tolist(),
                                           pose.quat.tolist(), physicsClientId=self.client)
@@ -121,7 +187,7 @@ class PlanningScene:
                 kind, dims, pose = self._shapes[name]
                 kinds.append(kind)
                 halves.append(dims if kind == p.GEOM_BOX else [0.0, 0.0, 0.0])
-                radii.append(dims[0] if kind == p.GEOM_CYLINDER else 0.0)
+                radii.append(dims[0] if kind in (p.GEOM_CYLINDER, p.GEOM_SPHERE) else 0.0)
                 lengths.append(dims[1] if kind == p.GEOM_CYLINDER else 0.0)
                 pos.append(pose.position.tolist())
                 orn.append(pose.quat.tolist())
@@ -149,9 +215,10 @@ class PlanningScene:
         """Contacts of the robot at ``q`` closer than ``margin`` (m), minus the allowed ones."""
         self.checks += 1
         self.set_arm(q)
+        self._place_attached()
         p.performCollisionDetection(physicsClientId=self.client)
         names = {body: name for name, body in self.obstacles.items()}
-        found: list[Collision] = []
+        found: list[Collision] = self._attached_hits(names, allowed, margin)
         for c in p.getContactPoints(bodyA=self.robot, physicsClientId=self.client):
             body_b, link_a, link_b, dist = c[2], c[3], c[4], c[8]
             if dist > margin:

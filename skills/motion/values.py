@@ -43,6 +43,22 @@ class Grasp:
                 "approach": np.round(self.approach, 3).tolist(), "width": round(self.width, 4)}
 
 
+@dataclass
+class HeldObject:
+    """An object in the hand: ``T_tcp_obj`` places its frame (the spoon frame of
+    skills/spoon_model.py for the spoon) in the TCP frame, as estimated at the grasp."""
+
+    name: str
+    T_tcp_obj: np.ndarray
+
+    def frame_at(self, T_tcp: np.ndarray) -> np.ndarray:
+        """The object's world frame when the TCP is at ``T_tcp``."""
+        return np.asarray(T_tcp, float) @ self.T_tcp_obj
+
+    def to_log(self) -> dict:
+        return {"name": self.name, "T_tcp_obj": np.round(self.T_tcp_obj, 4).tolist()}
+
+
 def config_of(value: object) -> np.ndarray:
     """The joint configuration a pose-like value stands for (JointConfig, ArmPose or Grasp)."""
     q = getattr(value, "q", value)

@@ -20,6 +20,7 @@ from adl_exec.geometry import Pose
 from skills.sim.camera import RGBDCamera, enable_egl
 from skills.sim.door import Door, sample_door_spec
 from skills.sim.faults import SimFault, make_sim_fault
+from skills.sim.feeding import FeedingScene, SoftGrip, sample_feeding_spec
 from skills.sim.quiet import quiet_c_output
 from skills.sim.robot import SimRobot
 from skills.sim.safety import SafetyMonitor
@@ -41,6 +42,9 @@ class PybulletBackend:
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
         p.setGravity(0, 0, float(physics.get("gravity", -9.81)), physicsClientId=self.client)
         p.setTimeStep(self.dt, physicsClientId=self.client)
+        if "solver_iterations" in physics:   # many resting contacts (food) cost per iteration
+            p.setPhysicsEngineParameter(numSolverIterations=int(physics["solver_iterations"]),
+                                        physicsClientId=self.client)
         p.loadURDF("plane.urdf", physicsClientId=self.client)
         robot_cfg = world["robot"]
         base_cfg = robot_cfg.get("base", {})
@@ -55,6 +59,15 @@ class PybulletBackend:
         self._truth: dict[str, Any] = {}
         if "door" in world:
             self._truth["door"] = Door(self.client, sample_door_spec(world["door"], self.rng))
+        self.feeding: FeedingScene | None = None
+        if "feeding" in world:
+            self.feeding = FeedingScene(self.client, sample_feeding_spec(world["feeding"],
+                                                                         self.rng))
+            self.feeding.settle(1.5, self.dt)
+            self.feeding.scorer.robot = self.robot.body
+            self.feeding.grip = SoftGrip(self.client, self.robot.body,
+                                         self.feeding.spoon["body"],
+                                         self.feeding.spoon["handle_link"])
         self.camera = RGBDCamera(self.client, world["camera"], self.rng) if "camera" in world \
             else None
         self.services: dict[str, Any] = {}
@@ -99,6 +112,8 @@ class PybulletBackend:
         self.steps += 1
         self.robot.after_step()
         self.monitor.step(self._time, self.robot._last_qd)
+        if self.feeding is not None:
+            self.feeding.update(self._time, float(np.max(np.abs(self.robot._last_qd))))
 
     def brake(self) -> None:
         """Switch the arm to a jerk-limited stop from wherever it is."""
@@ -139,9 +154,20 @@ class PybulletBackend:
         out: dict[str, Any] = {}
         if "door" in self._truth:
             out.update(self._truth["door"].measure())
+        if self.feeding is not None:
+            out.update(self.feeding.measure())
         _, qd = self.robot.joint_state()
         out["arm_speed_at_end_rad_s"] = round(float(np.max(np.abs(qd))), 4)
         return out
+
+    def note_action(self, name: str, status: str, sim_s: float | None = None) -> None:
+        """The evaluator learns of action starts and ends (it segments the bites)."""
+        if self.feeding is not None:
+            self.feeding.scorer.note_action(name, status, self._time, sim_s)
+
+    def user_commands(self) -> list[str]:
+        """What the simulated user said since the last call (e.g. "done" after a bite)."""
+        return self.feeding.user_commands() if self.feeding is not None else []
 
     def safety(self) -> dict[str, Any]:
         """The evaluator's safety report (ground truth): violations, rest, gripper, contacts."""

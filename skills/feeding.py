@@ -1,0 +1,459 @@
+"""Self-feeding skills (thesis ch. 4, 5.2.2): grasp the spoon, scoop, feed, trace back.
+
+Everything here plans from what the robot perceived and knows: the spoon estimate (its handle),
+the spoon's known model (skills/spoon_model.py), the bowl's rim circle, the table plane and the
+user's mouth.  The held spoon is attached to the planning scene in two parts -- ``spoon:tip``
+(scoop and neck) and ``spoon:handle`` -- so free and constrained motions keep it clear of the
+table, the bowl and the user; only the tip may enter the user's clearance zone, and only on the
+final, slow approach to the mouth.
+
+Frames: the spoon frame of skills/spoon_model.py (origin scoop centre on its floor, x toward the
+handle's end, z the scoop's normal).  A level spoon has z vertical.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from adl_exec.geometry import Pose, angle_between_rotations, rotation_about, unit
+from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.constraints import Constraints
+from skills.motion.service import MotionError, MotionService, line_poses, motion_service
+from skills.motion.skills import concatenate
+from skills.motion.timing import servo_move
+from skills.motion.types import Trajectory
+from skills.motion.values import ArmPose, Grasp, HeldObject, config_of
+from skills.perception.cloud import pixel_points, ransac_planes, strided_pixels
+from skills.spoon_model import (
+    HANDLE_RISE,
+    NECK_LEN,
+    NOMINAL_HANDLE_LENGTH,
+    SCOOP_LEN,
+    SCOOP_PLATE,
+    SCOOP_RIM,
+    SCOOP_W,
+    SCOOP_WALL,
+    spoon_frame_from_handle,
+)
+
+PRE_GRASP = 0.10            # m: stand-off before closing on the handle
+GRASP_TILTS_DEG = (0.0, 30.0, -30.0, 50.0, -50.0)
+SCOOP_PITCH = np.radians(30.0)  # tip down while dipping and dragging
+DIP_DEPTH = 0.018           # m: how far the scoop goes below where it rested on the food
+DIP_IN = 0.015              # m: and toward the bowl's centre
+LIFT_HEIGHT = 0.10          # m: above the rim, level, at the end of the scoop
+BOWL_BOTTOM = 0.006         # m: prior, a bowl's floor is this far above the table
+FLOOR_CLEARANCE = 0.016     # m: the tilted scoop's centre above the bowl's floor at the dip
+MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
+APPROACH = 0.10             # m: the slow final approach to the mouth
+APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
+USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
+LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
+IN_BOWL = frozenset({"spoon~bowl"})
+AT_MOUTH = frozenset({"spoon:tip~user_zone"})
+
+
+# ---------------------------------------------------------------------------------- geometry
+def level_frame(centre: np.ndarray, x_dir: np.ndarray) -> np.ndarray:
+    """A level spoon frame at ``centre`` whose x axis is ``x_dir`` made horizontal."""
+    x = np.asarray(x_dir, float).copy()
+    x[2] = 0.0
+    x = unit(x)
+    z = np.array([0.0, 0.0, 1.0])
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = centre
+    return T
+
+
+def tcp_for(T_spoon: np.ndarray, held: HeldObject) -> np.ndarray:
+    """The TCP pose that puts the held spoon's frame at ``T_spoon``."""
+    return T_spoon @ np.linalg.inv(held.T_tcp_obj)
+
+
+def spoon_poses(S0: np.ndarray, S1: np.ndarray, step: float = 0.004,
+                step_deg: float = 1.5) -> list[np.ndarray]:
+    """Spoon frames along a straight line from S0 to S1 (orientation slerped), at most
+    ``step`` m and ``step_deg`` degrees apart."""
+    turn = float(np.degrees(angle_between_rotations(S0[:3, :3], S1[:3, :3])))
+    dist = float(np.linalg.norm(S1[:3, 3] - S0[:3, 3]))
+    n = max(2, int(np.ceil(max(dist / step, turn / step_deg))))
+    return line_poses(S0, S1, max(dist / n, 1e-6)) if dist > 1e-6 else \
+        line_poses_rot(S0, S1, n)
+
+
+def line_poses_rot(S0: np.ndarray, S1: np.ndarray, n: int) -> list[np.ndarray]:
+    from scipy.spatial.transform import Rotation, Slerp
+
+    slerp = Slerp([0, 1], Rotation.from_matrix([S0[:3, :3], S1[:3, :3]]))
+    out = []
+    for k in range(1, n + 1):
+        T = S0.copy()
+        T[:3, :3] = slerp(k / n).as_matrix()
+        out.append(T)
+    return out
+
+
+def attach_spoon(motion: MotionService, held: HeldObject) -> None:
+    """The held spoon becomes part of the robot in the planning scene (tip and handle)."""
+    scene = motion.scene
+    tip = np.eye(4)
+    tip[:3, 3] = [SCOOP_WALL / 2 + NECK_LEN / 2 - SCOOP_WALL, 0.0, SCOOP_RIM / 2]
+    scene.attach("spoon:tip", p.GEOM_BOX,
+                 [SCOOP_LEN / 2 + SCOOP_WALL + NECK_LEN / 2, SCOOP_W / 2 + SCOOP_WALL,
+                  SCOOP_RIM / 2 + 0.001],
+                 held.T_tcp_obj @ tip)
+    handle_len = NOMINAL_HANDLE_LENGTH - NECK_LEN
+    h = np.eye(4)
+    h[:3, :3] = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], float)   # cylinder z -> spoon x
+    h[:3, 3] = [SCOOP_LEN / 2 + SCOOP_WALL + NECK_LEN + handle_len / 2, 0.0, HANDLE_RISE]
+    scene.attach("spoon:handle", p.GEOM_CYLINDER, [0.008, handle_len], held.T_tcp_obj @ h)
+
+
+def spoon_grasp_candidates(spoon: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(TCP grasp pose, approach) on the handle (sec. 4.4): approach normal to the vertical plane
+    through the axis, fingers closing across the handle; also pitched about the axis."""
+    d = unit(spoon.axis)
+    out = []
+    for tilt in GRASP_TILTS_DEG:
+        ang = np.radians(tilt)
+        Rt = rotation_about(d, ang)
+        a = Rt @ unit(spoon.approach)
+        for y0 in (unit(spoon.closing), -unit(spoon.closing)):
+            y = Rt @ y0
+            T = np.eye(4)
+            T[:3, :3] = np.column_stack([np.cross(y, a), y, a])
+            T[:3, 3] = spoon.point
+            out.append((T, a))
+    return out
+
+
+def pitched_frame(centre: np.ndarray, u: np.ndarray, pitch: float) -> np.ndarray:
+    """A spoon frame with x along horizontal ``u`` raised by ``pitch`` rad (tip down)."""
+    T = level_frame(centre, u)
+    R = rotation_about(T[:3, 1], -pitch)
+    T[:3, :3] = R @ T[:3, :3]
+    return T
+
+
+def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any,
+                       floor_z: float | None = None) -> tuple[list[np.ndarray], np.ndarray]:
+    """The scoop (dip, drag, roll, lift) as spoon frames from where the spoon rests in the bowl.
+
+    Dip: tip down (SCOOP_PITCH), the front lip just above the bowl's floor on the handle's
+    side of the centre.  Drag: tip first toward the centre, so pieces ride over the low front
+    lip onto the scoop.  Roll: level, rising.  Lift: level, straight up above the rim.
+    Returns the frames and the lifted (end) frame.
+    """
+    c = np.asarray(bowl.centre, float)
+    R = float(bowl.radius)
+    x = S_rest[:3, 0]
+    u = unit(np.array([x[0], x[1], 0.0]))
+    floor = floor_z if floor_z is not None else c[2] - 0.05
+    lip = SCOOP_LEN / 2 + SCOOP_WALL
+    z_dip = floor + 0.008 + lip * np.sin(SCOOP_PITCH) + SCOOP_PLATE
+    above = pitched_frame(np.array([c[0], c[1], floor + 0.05]) + u * 0.20 * R, u, SCOOP_PITCH)
+    dip = pitched_frame(np.array([c[0], c[1], z_dip]) + u * 0.20 * R, u, SCOOP_PITCH)
+    dragged = pitched_frame(np.array([c[0], c[1], z_dip]), u, SCOOP_PITCH)
+    rolled = level_frame(np.array([c[0], c[1], floor + 0.024]), u)
+    lifted = level_frame(np.array([c[0], c[1], c[2] + LIFT_HEIGHT]), u)
+    frames = (spoon_poses(S_rest, above) + spoon_poses(above, dip) + spoon_poses(dip, dragged)
+              + spoon_poses(dragged, rolled) + spoon_poses(rolled, lifted))
+    return frames, lifted
+
+
+def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
+               bowl: Any) -> np.ndarray:
+    S_rest = held.frame_at(motion.kin.fk(q0))
+    table_z = motion.notes.get("table_z")
+    floor = None if table_z is None else float(table_z) + BOWL_BOTTOM
+    frames, _ = scoop_spoon_frames(S_rest, bowl, floor)
+    return motion.cartesian_path(q0, [tcp_for(S, held) for S in frames], kind="scoop",
+                                 allowed=IN_BOWL)
+
+
+def feed_goal(mouth: Any, standoff: float) -> np.ndarray:
+    """The level spoon frame ``standoff`` in front of the lips, pointing at the mouth."""
+    f = unit(np.array([mouth.face_dir[0], mouth.face_dir[1], 0.0]))
+    return level_frame(np.asarray(mouth.position, float) + f * standoff, f)
+
+
+def _start_q(ctx: Any, value: Any) -> np.ndarray:
+    q = config_of(value)
+    q_now, _ = ctx.backend.robot.joint_state()
+    return q_now if np.max(np.abs(q_now - q)) < 0.05 else q
+
+
+# ---------------------------------------------------------------------------------- grasp
+def spoon_grasp(ctx: Any, spoon: Any, bowl: Any | None = None) -> SkillResult:
+    """isGraspPossible for a spoon: a reachable grasp on the handle from which the scoop is
+    feasible (look-ahead), with the spoon-in-hand estimate."""
+    motion = motion_service(ctx.backend)
+    q_now, _ = ctx.backend.robot.joint_state()
+    S = spoon_frame_from_handle(spoon.end, spoon.axis)
+    bowl = bowl if bowl is not None else motion.notes.get("bowl")
+    cands = spoon_grasp_candidates(spoon)
+    options = []
+    for T, a in cands:
+        T_pre = T.copy()
+        T_pre[:3, 3] -= a * PRE_GRASP
+        for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, ctx.rng), max_solutions=2):
+            q_pre = motion.solve_ik(T_pre, [q], margin=0.01)
+            if q_pre is None or np.max(np.abs(q_pre - q)) > 1.0:
+                continue
+            cost = float(np.linalg.norm(q - q_now)) + 4.0 * float(
+                np.sum(np.clip(0.5 - motion.kin.limit_margin(q), 0, None)))
+            options.append((cost, T, T_pre, q, q_pre, a))
+    options.sort(key=lambda o: o[0])
+    why = "no reachable posture"
+    for rank, (_, T, T_pre, q, q_pre, a) in enumerate(options, start=1):
+        held = HeldObject("spoon", np.linalg.inv(T) @ S)
+        if bowl is not None:
+            attach_spoon(motion, held)
+            try:
+                scoop_path(motion, q, held, bowl)
+            except MotionError as err:
+                why = str(err)
+                continue
+            finally:
+                motion.scene.detach("spoon")
+        grasp = Grasp("spoon", ArmPose(T_pre, q_pre), ArmPose(T, q), a,
+                      width=2 * float(spoon.radius))
+        grasp.held = held   # type: ignore[attr-defined]
+        return SkillResult.success(f"spoon grasp posture {rank} of {len(options)} "
+                                   f"({len(cands)} grasp poses)", grasp=grasp)
+    return SkillResult.failure(
+        f"no grasp on the spoon's handle at {np.round(spoon.point, 3).tolist()} lets the arm "
+        f"scoop: {len(options)} reachable postures of {len(cands)} grasp poses (last: {why})")
+
+
+class HoldObject(Skill):
+    name = "holdObject"
+    description = "After a verified grasp: the object in the hand, attached to the planning scene."
+    params = (Param("held", "HeldObject", "out", "the spoon and its pose in the hand"),
+              Param("grasp", "Grasp", "in", "the grasp that was executed"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        held = getattr(inputs["grasp"], "held", None)
+        if held is None:
+            return SkillResult.failure("this grasp carries no object model (not a spoon grasp)")
+        attach_spoon(motion_service(self.ctx.backend), held)
+        return SkillResult.success("spoon attached to the planning scene", held=held)
+
+
+class ReleaseObject(Skill):
+    name = "releaseObject"
+    description = "The hand is empty again: the held object leaves the planning scene."
+    params = ()
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion_service(self.ctx.backend).scene.detach("spoon")
+        return SkillResult.success("spoon detached from the planning scene")
+
+
+# ---------------------------------------------------------------------------------- checks
+class _FeedingSkill(Skill):
+    def motion(self) -> MotionService:
+        return motion_service(self.ctx.backend)
+
+
+class IsScoopPossible(_FeedingSkill):
+    name = "isScoopPossible"
+    description = "Plan the scoop: dip into the food, roll level, lift above the rim."
+    params = (Param("traj", "Trajectory", "out", "the scooping trajectory"),
+              Param("end", "Pose", "out", "the arm pose with the spoon lifted, level"),
+              Param("start", "Any", "in", "the pose the spoon rests in the bowl at"),
+              Param("held", "HeldObject", "in", "the spoon in the hand"),
+              Param("bowl", "BowlEstimate", "in", "the perceived bowl"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = self.motion()
+        q0 = _start_q(self.ctx, inputs["start"])
+        try:
+            path = scoop_path(motion, q0, inputs["held"], inputs["bowl"])
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        traj = motion.timed(path, kind="scoop", allowed=IN_BOWL, speed=0.10)
+        end = ArmPose(motion.kin.fk(path[-1]), path[-1])
+        return SkillResult.success(f"scoop {traj.duration:.1f} s", traj=traj, end=end)
+
+
+def _check_level(motion: MotionService, traj: Trajectory, held: HeldObject,
+                 tol_deg: float) -> float:
+    axis = held.T_tcp_obj[:3, 2]
+    worst = 0.0
+    for q in traj.q[::3]:
+        z = motion.kin.fk(q)[:3, :3] @ axis
+        worst = max(worst, float(np.degrees(np.arccos(np.clip(z[2], -1.0, 1.0)))))
+    if worst > tol_deg:
+        raise MotionError(f"the spoon would tilt {worst:.1f} deg > {tol_deg:.1f}")
+    return worst
+
+
+def _servo(motion: MotionService, q0: np.ndarray, T_goal: np.ndarray, allowed: frozenset[str],
+           kind: str) -> Trajectory:
+    """Slow, jerk-limited (ruckig) straight-ish move; collision checked with the held spoon."""
+    path = motion.cartesian_path(q0, line_poses(motion.kin.fk(q0), T_goal, 0.01), kind=kind,
+                                 allowed=allowed)
+    kin = motion.kin
+    traj = servo_move(q0, path[-1], kin.vel_limits * APPROACH_SPEED, kin.acc_limits * 0.1,
+                      kin.jerk_limits * 0.05, dt=motion.dt, kind=kind, allowed=allowed)
+    for k in range(0, len(traj.q), 6):
+        hits = motion.scene.collisions(traj.q[k], allowed)
+        if hits:
+            raise MotionError(f"{kind}: collision at t={traj.t[k]:.2f} s: {hits[0]}")
+    traj.end_pose = kin.fk(path[-1])
+    return traj
+
+
+class IsFeedPossible(_FeedingSkill):
+    name = "isFeedPossible"
+    description = ("Plan feeding: a level transport (OMPL + optimiser, hard tilt tolerance) to "
+                   "in front of the mouth, then a slow jerk-limited approach.")
+    params = (Param("traj", "Trajectory", "out", "transport + approach"),
+              Param("end", "Pose", "out", "the arm pose with the spoon at the mouth"),
+              Param("start", "Any", "in", "the arm pose with the spoon lifted above the bowl"),
+              Param("held", "HeldObject", "in", "the spoon in the hand"),
+              Param("mouth", "MouthEstimate", "in", "the perceived mouth"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion, held, mouth = self.motion(), inputs["held"], inputs["mouth"]
+        q0 = _start_q(self.ctx, inputs["start"])
+        T_pre = tcp_for(feed_goal(mouth, MOUTH_STANDOFF + APPROACH), held)
+        T_at = tcp_for(feed_goal(mouth, MOUTH_STANDOFF), held)
+        level = Constraints("level", float(np.radians(LEVEL_TOL_DEG)),
+                            tool_axis=held.T_tcp_obj[:3, 2], free_yaw=False)
+        try:
+            transport, _ = motion.plan_constrained(q0, T_pre, level)
+            approach = _servo(motion, transport.q[-1], T_at, AT_MOUTH, "approach")
+            traj = concatenate(transport, approach)
+            worst = _check_level(motion, traj, held, LEVEL_TOL_DEG)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        end = ArmPose(T_at, traj.q[-1])
+        return SkillResult.success(f"transport {transport.duration:.1f} s + approach "
+                                   f"{approach.duration:.1f} s, spoon tilt <= {worst:.1f} deg",
+                                   traj=traj, end=end)
+
+
+class IsTraceBackPossible(_FeedingSkill):
+    name = "isTraceBackPossible"
+    description = "Plan the way back: out of the mouth slowly, above the bowl, into the food."
+    params = (Param("traj", "Trajectory", "out", "retreat + transport + descent"),
+              Param("end", "Pose", "out", "the arm pose with the spoon back in the bowl"),
+              Param("start", "Any", "in", "the arm pose at the mouth"),
+              Param("above", "Any", "in", "the arm pose above the bowl (end of the scoop)"),
+              Param("goal", "Any", "in", "the pose the spoon rests in the bowl at"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = self.motion()
+        q0 = _start_q(self.ctx, inputs["start"])
+        try:
+            back = _retreat_level(motion, q0, APPROACH)
+            q_above = config_of(inputs["above"])
+            transport, _ = motion.plan_free(back.q[-1], q_above)
+            q_goal = config_of(inputs["goal"])
+            descent = motion.cartesian(q_above, line_poses(motion.kin.fk(q_above),
+                                                           motion.kin.fk(q_goal), 0.004),
+                                       kind="descend", allowed=IN_BOWL, speed=0.10)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        traj = concatenate(concatenate(back, transport), descent)
+        out = ArmPose(motion.kin.fk(traj.q[-1]), traj.q[-1])
+        return SkillResult.success(f"trace back {traj.duration:.1f} s", traj=traj, end=out)
+
+
+class IsDescentPossible(_FeedingSkill):
+    name = "isDescentPossible"
+    description = "Lower the spoon straight back into the bowl, to where it rested (slowly)."
+    params = (Param("traj", "Trajectory", "out", "the descent"),
+              Param("start", "Any", "in", "the arm pose above the bowl"),
+              Param("goal", "Any", "in", "the pose the spoon rests in the bowl at"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = self.motion()
+        q0 = _start_q(self.ctx, inputs["start"])
+        q_goal = config_of(inputs["goal"])
+        try:
+            traj = motion.cartesian(q0, line_poses(motion.kin.fk(q0), motion.kin.fk(q_goal),
+                                                   0.004), kind="descend", allowed=IN_BOWL,
+                                    speed=0.10)
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"descent {traj.duration:.1f} s", traj=traj)
+
+
+def _retreat_level(motion: MotionService, q0: np.ndarray, distance: float) -> Trajectory:
+    """Back the spoon out along its own axis (away from the mouth), level, slowly."""
+    held_axis = None
+    for name, (_, T_part) in motion.scene.attached.items():
+        if name == "spoon:tip":
+            held_axis = T_part[:3, 0]
+    T0 = motion.kin.fk(q0)
+    x = T0[:3, :3] @ held_axis if held_axis is not None else -T0[:3, 2]
+    x = unit(np.array([x[0], x[1], 0.0]))
+    goal = T0.copy()
+    goal[:3, 3] += x * distance + np.array([0, 0, 0.02])
+    return _servo(motion, q0, goal, AT_MOUTH | IN_BOWL, "retreat")
+
+
+class IsLevelRetreatPossible(_FeedingSkill):
+    name = "isLevelRetreatPossible"
+    description = "Back the held spoon away along its axis, level and slow (after a stop)."
+    params = (Param("traj", "Trajectory", "out", "the retreat"),
+              Param("start", "Any", "in", "the arm pose now"),
+              Param("distance", "float", "in", "metres"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        try:
+            traj = _retreat_level(self.motion(), _start_q(self.ctx, inputs["start"]),
+                                  float(inputs["distance"]))
+        except MotionError as err:
+            return SkillResult.failure(str(err))
+        return SkillResult.success(f"level retreat {traj.duration:.1f} s", traj=traj)
+
+
+# ---------------------------------------------------------------------------------- scene
+def _table_height(backend: Any, bowl_centre: np.ndarray) -> float | None:
+    """Height of the horizontal plane the bowl stands on, from a depth frame (RANSAC)."""
+    frame = backend.camera.capture(backend.time)
+    pts = pixel_points(frame, strided_pixels(frame, 4))
+    best = None
+    for c, n, _k in ransac_planes(pts, 0.0, 0.008, n_planes=3, min_inliers=300, seed=0):
+        if abs(n[2]) < 0.99 or c[2] > bowl_centre[2]:
+            continue
+        if best is None or c[2] > best:
+            best = float(c[2])
+    return best
+
+
+class UpdateFeedingScene(Skill):
+    name = "updateFeedingScene"
+    description = "Put the perceived table, bowl and user (with a clearance zone) in the scene."
+    params = (Param("bowl", "BowlEstimate", "in", "the perceived bowl"),
+              Param("mouth", "MouthEstimate", "in", "the perceived mouth and head"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx.backend)
+        bowl, mouth = inputs["bowl"], inputs["mouth"]
+        scene = motion.scene
+        c = np.asarray(bowl.centre, float)
+        table_z = _table_height(self.ctx.backend, c)
+        if table_z is None:
+            return SkillResult.failure("no table plane under the bowl in the camera's view")
+        top = np.array([c[0] + 0.10, c[1], table_z - 0.02])
+        scene.add_box("table", Pose(top, np.array([0, 0, 0, 1.0])), np.array([0.28, 0.45, 0.02]))
+        wall = Pose(np.array([c[0], c[1], (table_z + c[2]) / 2]), np.array([0, 0, 0, 1.0]))
+        scene.add_cylinder("bowl", wall, float(bowl.radius) + 0.006, c[2] - table_z)
+        head = np.asarray(mouth.head_centre, float)
+        r = float(mouth.head_radius)
+        scene.add_sphere("user_zone", head, r + USER_CLEARANCE)
+        torso = Pose(np.array([head[0], head[1], (head[2] - r) / 2]), np.array([0, 0, 0, 1.0]))
+        scene.add_cylinder("user_zone:body", torso, 0.20 + USER_CLEARANCE, head[2] - r)
+        motion.notes["bowl"] = bowl
+        motion.notes["table_z"] = table_z
+        return SkillResult.success(f"table at z={table_z:.3f}, bowl r={bowl.radius:.3f}, user "
+                                   f"zone r={r + USER_CLEARANCE:.2f} m")

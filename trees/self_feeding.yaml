@@ -1,0 +1,93 @@
+# Self-feeding (thesis ch. 4 and 5.2.2): perceive the bowl, the spoon and the user's mouth,
+# grasp the spoon, then for each bite: grabFood (dip, drag, roll, lift), check with the camera
+# that food is on the spoon (scoop again if not), feedUser (a level transport with a hard tilt
+# tolerance, then a slow jerk-limited approach to the mouth), wait for the user's "done" (or
+# 10 s of sim time), traceBack into the bowl.  Finally the spoon is put back and the arm goes
+# home.  The number of bites is the `times` of the `bites` repeat (default 3).
+#
+# A stop at any moment brakes the arm (the executive); the cleanup then backs the spoon away
+# from the user, level and slowly, if the hand still holds it.
+task: self_feeding
+description: Feed the user three bites with a spoon, keeping the spoon level on the way.
+triggers: ["feed me", "i am hungry", "i'm hungry", "help me eat", "feeding", "let me eat"]
+domain: ../domains/adl.yaml
+world: ../worlds/feeding.yaml
+init: [Empty(gripper), At(gripper, home)]
+tree:
+  cleanup:
+    name: feed safely
+    child:
+      sequence:
+        name: feed me
+        children:
+          - skill: lookAt
+            in: {view: "'user'"}
+          - retry:
+              times: 3
+              name: find the mouth
+              child: {skill: detect_mouth, out: {mouth: mouth}}
+          - skill: lookAt
+            in: {view: "'table'"}
+          - retry:
+              times: 3
+              name: estimate spoon pose
+              child: {skill: detect_spoon_in_bowl, out: {spoon: spoon, bowl: bowl}}
+          - skill: updateFeedingScene
+            in: {bowl: bowl, mouth: mouth}
+          - action: grasp(spoon, gripper, home, pose2, traj1)
+          - skill: holdObject
+            in: {grasp: pose2}
+            out: {held: held}
+          - repeat:
+              times: 3
+              name: bites
+              child:
+                sequence:
+                  name: bite
+                  children:
+                    - retry:
+                        times: 3
+                        name: grab food
+                        child:
+                          fallback:
+                            name: scoop, or put the spoon back and scoop again
+                            children:
+                              - action: grabFood(spoon, held, gripper, pose2, pose3, traj2, bowl)
+                              - sequence:
+                                  name: spoon empty
+                                  children:
+                                    - skill: currentPose
+                                      out: {pose: here}
+                                    - skill: isDescentPossible
+                                      in: {start: here, goal: pose2}
+                                      out: {traj: back_in}
+                                    - skill: execute
+                                      in: {traj: back_in}
+                                    - condition: FoodOnSpoon(held)
+                    - action: feedUser(spoon, held, gripper, pose3, pose4, traj3, mouth)
+                    - skill: waitForUser
+                      in: {event: "'done'", timeout: 10.0}
+                      out: {said: bite_taken}
+                    - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose5, traj4)
+          - action: release(spoon, gripper, pose2, pose6, traj5)
+          - skill: releaseObject
+          - action: moveTo(gripper, pose6, home, traj6)
+    finally:
+      sequence:
+        name: leave the user safe
+        children:
+          - fallback:
+              children:
+                - sequence:
+                    name: back the spoon away, level
+                    children:
+                      - condition: In(spoon, gripper)
+                      - skill: currentPose
+                        out: {pose: here}
+                      - skill: isLevelRetreatPossible
+                        in: {start: here, distance: 0.10}
+                        out: {traj: away}
+                      - skill: execute
+                        in: {traj: away}
+                - wait: 0
+          - skill: clearAllowedContacts
