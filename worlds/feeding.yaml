@@ -51,7 +51,7 @@ camera:
   far: 4.0
   views:
     table: {position: [0.10, -0.60, 1.40], look_at: [0.52, -0.10, 0.75]}
-    user: {position: [0.10, -0.60, 1.40], look_at: [0.40, 0.50, 1.12]}
+    user: {position: [-0.30, -0.05, 1.45], look_at: [0.40, 0.50, 1.12]}
   noise:
     depth_sigma_at_1m: 0.0015
     depth_quantum_at_1m: 0.001
