@@ -77,6 +77,8 @@ class PybulletBackend:
         self.obstacles: set[int] = set()
         self.fault_log: list[dict[str, Any]] = []
         door_bodies = frozenset(d.body for d in self._truth.values() if hasattr(d, "body"))
+        if self.feeding is not None:   # the gripper may squeeze the spoon it holds
+            door_bodies = door_bodies | {self.feeding.spoon["body"]}
         self.monitor = SafetyMonitor(self.client, self.robot.body, door_bodies, self.dt,
                                      self.obstacles)
 
