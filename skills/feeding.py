@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pybullet as p
+from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
@@ -42,11 +43,8 @@ from skills.spoon_model import (
 PRE_GRASP = 0.10            # m: stand-off before closing on the handle
 GRASP_TILTS_DEG = (0.0, 30.0, -30.0, 50.0, -50.0)
 SCOOP_PITCH = np.radians(30.0)  # tip down while dipping and dragging
-DIP_DEPTH = 0.018           # m: how far the scoop goes below where it rested on the food
-DIP_IN = 0.015              # m: and toward the bowl's centre
 LIFT_HEIGHT = 0.10          # m: above the rim, level, at the end of the scoop
 BOWL_BOTTOM = 0.006         # m: prior, a bowl's floor is this far above the table
-FLOOR_CLEARANCE = 0.016     # m: the tilted scoop's centre above the bowl's floor at the dip
 MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
@@ -86,8 +84,7 @@ def spoon_poses(S0: np.ndarray, S1: np.ndarray, step: float = 0.004,
 
 
 def line_poses_rot(S0: np.ndarray, S1: np.ndarray, n: int) -> list[np.ndarray]:
-    from scipy.spatial.transform import Rotation, Slerp
-
+    """``n`` frames turning in place from S0 to S1."""
     slerp = Slerp([0, 1], Rotation.from_matrix([S0[:3, :3], S1[:3, :3]]))
     out = []
     for k in range(1, n + 1):
@@ -339,6 +336,13 @@ class IsFeedPossible(_FeedingSkill):
                                    traj=traj, end=end)
 
 
+def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
+                      q_rest: np.ndarray) -> Trajectory:
+    """A slow straight line from above the bowl to where the spoon rests in it."""
+    poses = line_poses(motion.kin.fk(q_above), motion.kin.fk(q_rest), 0.004)
+    return motion.cartesian(q_above, poses, kind="descend", allowed=IN_BOWL, speed=0.10)
+
+
 class IsTraceBackPossible(_FeedingSkill):
     name = "isTraceBackPossible"
     description = "Plan the way back: out of the mouth slowly, above the bowl, into the food."
@@ -355,10 +359,7 @@ class IsTraceBackPossible(_FeedingSkill):
             back = _retreat_level(motion, q0, APPROACH)
             q_above = config_of(inputs["above"])
             transport, _ = motion.plan_free(back.q[-1], q_above)
-            q_goal = config_of(inputs["goal"])
-            descent = motion.cartesian(q_above, line_poses(motion.kin.fk(q_above),
-                                                           motion.kin.fk(q_goal), 0.004),
-                                       kind="descend", allowed=IN_BOWL, speed=0.10)
+            descent = descend_into_bowl(motion, q_above, config_of(inputs["goal"]))
         except MotionError as err:
             return SkillResult.failure(str(err))
         traj = concatenate(concatenate(back, transport), descent)
@@ -376,11 +377,8 @@ class IsDescentPossible(_FeedingSkill):
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion = self.motion()
         q0 = _start_q(self.ctx, inputs["start"])
-        q_goal = config_of(inputs["goal"])
         try:
-            traj = motion.cartesian(q0, line_poses(motion.kin.fk(q0), motion.kin.fk(q_goal),
-                                                   0.004), kind="descend", allowed=IN_BOWL,
-                                    speed=0.10)
+            traj = descend_into_bowl(motion, q0, config_of(inputs["goal"]))
         except MotionError as err:
             return SkillResult.failure(str(err))
         return SkillResult.success(f"descent {traj.duration:.1f} s", traj=traj)

@@ -147,9 +147,8 @@ class PlanningScene:
                 if {f"{part}~{other}", f"{obj}~{other}", f"{part}~{base}",
                         f"{obj}~{base}"} & allowed:
                     continue
-                found.append(Collision(-1, other, c[4], float(c[8])))
-                found[-1].link = -1
-                found[-1].other = f"{other} (touched by the held {part})"
+                found.append(Collision(-1, f"{other} (touched by the held {part})", c[4],
+                                       float(c[8])))
         return found
 
     def move(self, name: str, pose: Pose) -> None:
