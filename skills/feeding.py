@@ -42,7 +42,18 @@ from skills.spoon_model import (
 
 PRE_GRASP = 0.10            # m: stand-off before closing on the handle
 GRASP_TILTS_DEG = (0.0, 30.0, -30.0, 50.0, -50.0)
-SCOOP_PITCH = np.radians(30.0)  # tip down while dipping and dragging
+SCOOP_PITCH = np.radians(25.0)  # tip down while dipping and dragging
+DIP_EDGE = 0.009            # m: the front edge above the bowl's floor while dragging
+DRAG_START = 0.60           # of the rim radius: scoop centre on the handle's side at the dip
+WALL_MARGIN = 0.012         # m: the front edge stops this short of the (prior) wall
+ROLL_BACK = np.radians(-6.0)  # the roll ends tilted back: food rests against the back rim
+ROLL_RISE = 0.03            # m: the front edge rises this much while rolling
+ROLL_STEPS = 8
+SPOON_AXIAL_UNCERTAINTY = 0.012  # m: the spoon may sit this far off along its axis in the hand
+HANDLE_HALF_THICKNESS = 0.004  # m: the handle's underside below its axis
+HANDLE_MARGIN = 0.006       # m: neck and handle clear the bowl's wall and rim by this
+BOWL_WALL = 0.006           # m: prior wall thickness
+BOWL_FLOOR_FRACTION = 0.45  # prior: a cereal bowl's flat floor spans this much of its rim
 LIFT_HEIGHT = 0.10          # m: above the rim, level, at the end of the scoop
 BOWL_BOTTOM = 0.006         # m: prior, a bowl's floor is this far above the table
 MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
@@ -51,6 +62,7 @@ APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that appr
 USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
 LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
 IN_BOWL = frozenset({"spoon~bowl"})
+CLEAR = frozenset()   # nothing may touch: the planning bowl is hollow, the tray stays off it
 AT_MOUTH = frozenset({"spoon:tip~user_zone"})
 
 
@@ -136,14 +148,66 @@ def pitched_frame(centre: np.ndarray, u: np.ndarray, pitch: float) -> np.ndarray
     return T
 
 
+def bowl_wall_radius(R: float, depth: float, height: float) -> float:
+    """Prior on a bowl's inside (a round-bottomed cereal bowl of rim radius ``R`` and inner
+    ``depth``): the flat floor spans BOWL_FLOOR_FRACTION of the rim radius and the wall widens
+    toward the rim; linear in height here, which is inside any convex (bulging) profile."""
+    f = float(np.clip(height / max(depth, 1e-3), 0.0, 1.0))
+    return R * (BOWL_FLOOR_FRACTION + (1.0 - BOWL_FLOOR_FRACTION) * f)
+
+
+def _centre_for_edge(xy: np.ndarray, u: np.ndarray, pitch: float, edge_z: float) -> np.ndarray:
+    """Scoop centre such that the front edge of a spoon pitched ``pitch`` (tip down) is at
+    height ``edge_z``; ``xy`` is the centre's horizontal position."""
+    lip = SCOOP_LEN / 2 + SCOOP_WALL
+    return np.array([xy[0], xy[1], edge_z + lip * np.sin(pitch) + SCOOP_PLATE * np.cos(pitch)])
+
+
+def _handle_points(handle_length: float = NOMINAL_HANDLE_LENGTH) -> np.ndarray:
+    """Spoon-frame points on the underside of the tray, neck and handle: what must stay above
+    the bowl's floor, wall and rim while the tray is inside the bowl."""
+    x0 = SCOOP_LEN / 2 + SCOOP_WALL
+    xs = np.linspace(x0, x0 + handle_length, 24)
+    handle = np.column_stack([xs, np.zeros_like(xs), np.full_like(xs, HANDLE_RISE -
+                                                                   HANDLE_HALF_THICKNESS)])
+    xt = np.linspace(-x0, x0, 12)       # the tray's underside: it may not scrape the bowl
+    tray = np.column_stack([xt, np.zeros_like(xt), np.full_like(xt, -SCOOP_PLATE)])
+    return np.vstack([tray, handle])
+
+
+def clear_handle(T: np.ndarray, centre: np.ndarray, R: float, floor: float,
+                 uncertainty: float = SPOON_AXIAL_UNCERTAINTY) -> np.ndarray:
+    """Raise spoon frame ``T`` just enough that its neck and handle clear the bowl prior's wall
+    and rim by HANDLE_MARGIN, for the spoon anywhere within ``uncertainty`` along its axis in
+    the hand (the grasp moves it that much along the handle)."""
+    depth = centre[2] - floor
+    r0 = bowl_wall_radius(R, depth, 0.0)
+    need = 0.0
+    for shift in (-uncertainty, 0.0, uncertainty):
+        pts = (T[:3, :3] @ (_handle_points() + [shift, 0.0, 0.0]).T).T + T[:3, 3]
+        rho = np.linalg.norm(pts[:, :2] - centre[:2], axis=1)
+        wall = depth * np.clip((rho - r0) / (R - r0), 0.0, 1.0)
+        near = rho < R + BOWL_WALL + HANDLE_MARGIN
+        if near.any():
+            need = max(need, float(np.max(floor + wall[near] + HANDLE_MARGIN - pts[near, 2])))
+    out = T.copy()
+    out[2, 3] += max(need, 0.0)
+    return out
+
+
 def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any,
-                       floor_z: float | None = None) -> tuple[list[np.ndarray], np.ndarray]:
+                       floor_z: float | None = None) -> tuple[list[list[np.ndarray]],
+                                                              np.ndarray]:
     """The scoop (dip, drag, roll, lift) as spoon frames from where the spoon rests in the bowl.
 
-    Dip: tip down (SCOOP_PITCH), the front lip just above the bowl's floor on the handle's
-    side of the centre.  Drag: tip first toward the centre, so pieces ride over the low front
-    lip onto the scoop.  Roll: level, rising.  Lift: level, straight up above the rim.
-    Returns the frames and the lifted (end) frame.
+    Unstick: straight up from the rest.  Dip: tip down (SCOOP_PITCH) on the handle's side of
+    the centre, the front edge DIP_EDGE above the bowl's floor -- inside the heap of food, not
+    on the floor, so a few mm of error in the spoon-in-hand estimate cost no jam.  Drag: tip
+    first across the bowl to short of the far wall; pieces ride over the low front lip.  Roll:
+    about the front edge, to tilted back (food slides against the high back rim), rising so the
+    handle stays above the rim.  Lift: level, straight up above the rim.
+    Returns the segments (the first, unstick, may touch the bowl with the whole spoon; the rest
+    only with the tip) and the lifted (end) frame.
     """
     c = np.asarray(bowl.centre, float)
     R = float(bowl.radius)
@@ -151,15 +215,37 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any,
     u = unit(np.array([x[0], x[1], 0.0]))
     floor = floor_z if floor_z is not None else c[2] - 0.05
     lip = SCOOP_LEN / 2 + SCOOP_WALL
-    z_dip = floor + 0.008 + lip * np.sin(SCOOP_PITCH) + SCOOP_PLATE
-    above = pitched_frame(np.array([c[0], c[1], floor + 0.05]) + u * 0.20 * R, u, SCOOP_PITCH)
-    dip = pitched_frame(np.array([c[0], c[1], z_dip]) + u * 0.20 * R, u, SCOOP_PITCH)
-    dragged = pitched_frame(np.array([c[0], c[1], z_dip]), u, SCOOP_PITCH)
-    rolled = level_frame(np.array([c[0], c[1], floor + 0.024]), u)
+    th = SCOOP_PITCH
+    unstuck = S_rest.copy()
+    unstuck[2, 3] = max(S_rest[2, 3], c[2]) + 0.03
+    start_xy = c[:2] + u[:2] * DRAG_START * R
+    edge_room = bowl_wall_radius(R, c[2] - floor, DIP_EDGE) - WALL_MARGIN
+    end_xy = c[:2] + u[:2] * (lip * np.cos(th) - edge_room)
+    dip_c = _centre_for_edge(start_xy, u, th, floor + DIP_EDGE)
+    above = pitched_frame(dip_c + [0, 0, c[2] + 0.02 - floor], u, th)
+    dip = pitched_frame(dip_c, u, th)
+    dragged = pitched_frame(_centre_for_edge(end_xy, u, th, floor + DIP_EDGE), u, th)
+    edge = dragged[:3, 3] - dragged[:3, 0] * lip
+    rolled = []
+    for k in range(1, ROLL_STEPS + 1):
+        s = k / ROLL_STEPS
+        pitch = th + (ROLL_BACK - th) * s
+        T = pitched_frame(np.zeros(3), u, pitch)
+        z = DIP_EDGE + ROLL_RISE * s        # the edge climbs the far wall, WALL_MARGIN off it
+        out = bowl_wall_radius(R, c[2] - floor, z) - WALL_MARGIN
+        e = np.array([c[0], c[1], floor + z]) - np.array([u[0], u[1], 0.0]) * max(
+            out, float(np.linalg.norm((edge - c)[:2])))
+        T[:3, 3] = e + T[:3, 0] * lip
+        rolled.append(T)
     lifted = level_frame(np.array([c[0], c[1], c[2] + LIFT_HEIGHT]), u)
-    frames = (spoon_poses(S_rest, above) + spoon_poses(above, dip) + spoon_poses(dip, dragged)
-              + spoon_poses(dragged, rolled) + spoon_poses(rolled, lifted))
-    return frames, lifted
+    drag = (spoon_poses(unstuck, above) + spoon_poses(above, dip) + spoon_poses(dip, dragged))
+    prev = dragged
+    for T in rolled:
+        drag += spoon_poses(prev, T)
+        prev = T
+    drag += spoon_poses(prev, lifted)
+    drag = [clear_handle(T, c, R, floor) for T in drag]
+    return [spoon_poses(S_rest, unstuck), drag], lifted
 
 
 def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
@@ -167,9 +253,12 @@ def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
     S_rest = held.frame_at(motion.kin.fk(q0))
     table_z = motion.notes.get("table_z")
     floor = None if table_z is None else float(table_z) + BOWL_BOTTOM
-    frames, _ = scoop_spoon_frames(S_rest, bowl, floor)
-    return motion.cartesian_path(q0, [tcp_for(S, held) for S in frames], kind="scoop",
-                                 allowed=IN_BOWL)
+    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, floor)
+    first = motion.cartesian_path(q0, [tcp_for(S, held) for S in unstick], kind="scoop",
+                                  allowed=IN_BOWL)
+    rest = motion.cartesian_path(first[-1], [tcp_for(S, held) for S in scoop], kind="scoop",
+                                 allowed=CLEAR)
+    return np.vstack([first, rest[1:]])
 
 
 def feed_goal(mouth: Any, standoff: float) -> np.ndarray:
@@ -428,6 +517,33 @@ def _table_height(backend: Any, bowl_centre: np.ndarray) -> float | None:
     return best
 
 
+def add_bowl_prior(scene: Any, rim_centre: np.ndarray, R: float, table_z: float,
+                   n_walls: int = 16) -> None:
+    """The bowl as the planner sees it: hollow, so the spoon's tray may go inside while its
+    neck and handle must clear the rim.  Floor and wall follow the bowl prior
+    (``bowl_wall_radius``), the wall as tilted boxes inside the real (bulging) wall."""
+    floor = table_z + BOWL_BOTTOM
+    depth = rim_centre[2] - floor
+    r0 = bowl_wall_radius(R, depth, 0.0)
+    scene.add_cylinder("bowl:floor", Pose(np.array([rim_centre[0], rim_centre[1],
+                                                    (table_z + floor) / 2]),
+                                          np.array([0, 0, 0, 1.0])), r0 + 0.004, BOWL_BOTTOM)
+    slope = np.arctan2(depth, R - r0)
+    length = float(np.hypot(depth, R - r0))
+    half = np.array([length / 2, np.pi * R / n_walls * 1.1, BOWL_WALL / 2])
+    for k in range(n_walls):
+        a = 2 * np.pi * k / n_walls
+        radial = np.array([np.cos(a), np.sin(a), 0.0])
+        along = np.cos(slope) * radial + np.array([0.0, 0.0, np.sin(slope)])
+        tangent = np.array([-np.sin(a), np.cos(a), 0.0])
+        normal = np.cross(along, tangent)             # inward-up: the wall is outside it
+        mid = rim_centre + radial * (r0 + R) / 2 + np.array([0, 0, (floor - rim_centre[2]) / 2])
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([along, tangent, normal])
+        T[:3, 3] = mid - normal * BOWL_WALL / 2
+        scene.add_box(f"bowl:wall{k}", Pose.from_matrix(T), half)
+
+
 class UpdateFeedingScene(Skill):
     name = "updateFeedingScene"
     description = "Put the perceived table, bowl and user (with a clearance zone) in the scene."
@@ -444,8 +560,7 @@ class UpdateFeedingScene(Skill):
             return SkillResult.failure("no table plane under the bowl in the camera's view")
         top = np.array([c[0] + 0.10, c[1], table_z - 0.02])
         scene.add_box("table", Pose(top, np.array([0, 0, 0, 1.0])), np.array([0.28, 0.45, 0.02]))
-        wall = Pose(np.array([c[0], c[1], (table_z + c[2]) / 2]), np.array([0, 0, 0, 1.0]))
-        scene.add_cylinder("bowl", wall, float(bowl.radius) + 0.006, c[2] - table_z)
+        add_bowl_prior(scene, c, float(bowl.radius), table_z)
         head = np.asarray(mouth.head_centre, float)
         r = float(mouth.head_radius)
         scene.add_sphere("user_zone", head, r + USER_CLEARANCE)

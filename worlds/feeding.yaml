@@ -21,7 +21,7 @@ feeding:
     y: {nominal: -0.10, range: 0.06}
     radius: {nominal: 0.075, range: 0.008}   # m, rim radius
     height: {nominal: 0.05, range: 0.006}    # m
-  food: {count: 60, radius: 0.0065, mass: 0.0015}   # diced food: 13 mm pieces of 1.5 g
+  food: {count: 72, radius: 0.0075, mass: 0.0022}   # diced food: 15 mm pieces of 2.2 g, ~3 layers
   spoon:
     azimuth_deg: {nominal: 180.0, range: 35.0}   # bowl centre -> handle end; 180 = toward the robot
     handle_length: {nominal: 0.13, range: 0.01}

@@ -52,6 +52,7 @@ FOOD_COLOUR = (0.95, 0.62, 0.12, 1.0)      # diced carrot / cereal: distinct fro
 LIPS_COLOUR = (0.80, 0.12, 0.18, 1.0)
 SKIN_COLOUR = (0.90, 0.72, 0.60, 1.0)
 SHIRT_COLOUR = (0.25, 0.40, 0.55, 1.0)
+FRONT_LIP = 0.3    # the scoop's front lip, a fraction of the rim: low, so food rides on
 SPOON_COLOURS = [(0.15, 0.30, 0.80, 1), (0.45, 0.45, 0.50, 1), (0.10, 0.55, 0.20, 1),
                  (0.55, 0.20, 0.60, 1)]   # none food-coloured
 
@@ -174,7 +175,7 @@ def spoon_urdf(path: Path, handle_length: float, handle_radius: float, rgba) -> 
     parts = [((L + 2 * wall, W + 2 * wall, T), (0, 0, -T / 2)),             # floor
              ((L + 2 * wall, wall, H), (0, W / 2 + wall / 2, H / 2)),       # side rims
              ((L + 2 * wall, wall, H), (0, -W / 2 - wall / 2, H / 2)),
-             ((wall, W, H * 0.6), (-L / 2 - wall / 2, 0, H * 0.3)),         # front lip (lower)
+             ((wall, W, H * FRONT_LIP), (-L / 2 - wall / 2, 0, H * FRONT_LIP / 2)),  # front lip
              ((wall, W, H), (L / 2 + wall / 2, 0, H / 2))]                  # back rim
     colour = " ".join(f"{v:.3f}" for v in rgba)
 
