@@ -49,6 +49,7 @@ WALL_MARGIN = 0.012         # m: the front edge stops this short of the (prior) 
 ROLL_BACK = np.radians(-6.0)  # the roll ends tilted back: food rests against the back rim
 ROLL_RISE = 0.03            # m: the front edge rises this much while rolling
 ROLL_STEPS = 8
+SCOOP_YAWS_DEG = (0.0, 28.0, -28.0, 14.0, -14.0, 40.0, -40.0)  # successive scoops turn the drag
 SPOON_AXIAL_UNCERTAINTY = 0.012  # m: the spoon may sit this far off along its axis in the hand
 HANDLE_HALF_THICKNESS = 0.004  # m: the handle's underside below its axis
 HANDLE_MARGIN = 0.006       # m: neck and handle clear the bowl's wall and rim by this
@@ -60,6 +61,8 @@ MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
 USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
+START_TOLERANCE = 0.15      # rad: plan from the measured arm within this of the symbolic pose
+DESCENT_CLEARANCE = 0.015   # m: the spoon goes back down to this far above its old rest
 LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
 IN_BOWL = frozenset({"spoon~bowl"})
 CLEAR = frozenset()   # nothing may touch: the planning bowl is hollow, the tray stays off it
@@ -195,9 +198,8 @@ def clear_handle(T: np.ndarray, centre: np.ndarray, R: float, floor: float,
     return out
 
 
-def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any,
-                       floor_z: float | None = None) -> tuple[list[list[np.ndarray]],
-                                                              np.ndarray]:
+def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = None,
+                       yaw: float = 0.0) -> tuple[list[list[np.ndarray]], np.ndarray]:
     """The scoop (dip, drag, roll, lift) as spoon frames from where the spoon rests in the bowl.
 
     Unstick: straight up from the rest.  Dip: tip down (SCOOP_PITCH) on the handle's side of
@@ -206,13 +208,15 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any,
     first across the bowl to short of the far wall; pieces ride over the low front lip.  Roll:
     about the front edge, to tilted back (food slides against the high back rim), rising so the
     handle stays above the rim.  Lift: level, straight up above the rim.
+    ``yaw`` (rad) turns the drag about the bowl's centre from the rest direction, so repeated
+    scoops take food from fresh parts of the bowl.
     Returns the segments (the first, unstick, may touch the bowl with the whole spoon; the rest
-    only with the tip) and the lifted (end) frame.
+    touch nothing of the planning scene's hollow bowl) and the lifted (end) frame.
     """
     c = np.asarray(bowl.centre, float)
     R = float(bowl.radius)
     x = S_rest[:3, 0]
-    u = unit(np.array([x[0], x[1], 0.0]))
+    u = rotation_about(np.array([0.0, 0.0, 1.0]), yaw) @ unit(np.array([x[0], x[1], 0.0]))
     floor = floor_z if floor_z is not None else c[2] - 0.05
     lip = SCOOP_LEN / 2 + SCOOP_WALL
     th = SCOOP_PITCH
@@ -249,11 +253,11 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any,
 
 
 def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
-               bowl: Any) -> np.ndarray:
+               bowl: Any, yaw: float = 0.0) -> np.ndarray:
     S_rest = held.frame_at(motion.kin.fk(q0))
     table_z = motion.notes.get("table_z")
     floor = None if table_z is None else float(table_z) + BOWL_BOTTOM
-    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, floor)
+    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, floor, yaw)
     first = motion.cartesian_path(q0, [tcp_for(S, held) for S in unstick], kind="scoop",
                                   allowed=IN_BOWL)
     rest = motion.cartesian_path(first[-1], [tcp_for(S, held) for S in scoop], kind="scoop",
@@ -268,9 +272,13 @@ def feed_goal(mouth: Any, standoff: float) -> np.ndarray:
 
 
 def _start_q(ctx: Any, value: Any) -> np.ndarray:
+    """Where a feeding motion starts: the measured configuration when the arm is near the
+    symbolic pose (food and bowl push a compliant arm a few hundredths of a radian off it;
+    Cartesian moves are planned from where the spoon really is), else the symbolic pose (a
+    look-ahead check before the arm got there)."""
     q = config_of(value)
     q_now, _ = ctx.backend.robot.joint_state()
-    return q_now if np.max(np.abs(q_now - q)) < 0.05 else q
+    return q_now if np.max(np.abs(q_now - q)) < START_TOLERANCE else q
 
 
 # ---------------------------------------------------------------------------------- grasp
@@ -358,13 +366,24 @@ class IsScoopPossible(_FeedingSkill):
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion = self.motion()
         q0 = _start_q(self.ctx, inputs["start"])
-        try:
-            path = scoop_path(motion, q0, inputs["held"], inputs["bowl"])
-        except MotionError as err:
-            return SkillResult.failure(str(err))
+        done = int(motion.notes.get("scoops", 0))
+        order = SCOOP_YAWS_DEG[done % len(SCOOP_YAWS_DEG):] + SCOOP_YAWS_DEG[
+            :done % len(SCOOP_YAWS_DEG)]
+        why = ""
+        for yaw in order:
+            try:
+                path = scoop_path(motion, q0, inputs["held"], inputs["bowl"], np.radians(yaw))
+                break
+            except MotionError as err:
+                why = str(err)
+        else:
+            return SkillResult.failure(f"no scoop direction works ({len(order)} tried; "
+                                       f"last: {why})")
+        motion.notes["scoops"] = done + 1
         traj = motion.timed(path, kind="scoop", allowed=IN_BOWL, speed=0.10)
         end = ArmPose(motion.kin.fk(path[-1]), path[-1])
-        return SkillResult.success(f"scoop {traj.duration:.1f} s", traj=traj, end=end)
+        return SkillResult.success(f"scoop {done + 1}, {yaw:+.0f} deg from the rest direction, "
+                                   f"{traj.duration:.1f} s", traj=traj, end=end)
 
 
 def _check_level(motion: MotionService, traj: Trajectory, held: HeldObject,
@@ -427,8 +446,11 @@ class IsFeedPossible(_FeedingSkill):
 
 def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
                       q_rest: np.ndarray) -> Trajectory:
-    """A slow straight line from above the bowl to where the spoon rests in it."""
-    poses = line_poses(motion.kin.fk(q_above), motion.kin.fk(q_rest), 0.004)
+    """A slow straight line from above the bowl to just above where the spoon rested in it
+    (the food has moved since: pressing down to the old rest would jam the spoon)."""
+    T_rest = motion.kin.fk(q_rest)
+    T_rest[2, 3] += DESCENT_CLEARANCE
+    poses = line_poses(motion.kin.fk(q_above), T_rest, 0.004)
     return motion.cartesian(q_above, poses, kind="descend", allowed=IN_BOWL, speed=0.10)
 
 

@@ -34,6 +34,8 @@ tree:
               child: {skill: detect_spoon_in_bowl, out: {spoon: spoon, bowl: bowl}}
           - skill: updateFeedingScene
             in: {bowl: bowl, mouth: mouth}
+          - skill: lookAt                # from here on the camera watches the lifted spoon
+            in: {view: "'scoop'"}
           - action: grasp(spoon, gripper, home, pose2, traj1)
           - skill: holdObject
             in: {grasp: pose2}

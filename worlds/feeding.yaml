@@ -52,6 +52,7 @@ camera:
   views:
     table: {position: [0.10, -0.60, 1.40], look_at: [0.52, -0.10, 0.75]}
     user: {position: [-0.30, -0.05, 1.45], look_at: [0.40, 0.50, 1.12]}
+    scoop: {position: [0.58, -0.52, 1.22], look_at: [0.52, -0.08, 0.86]}   # into the lifted spoon, clear of the arm
   noise:
     depth_sigma_at_1m: 0.0015
     depth_quantum_at_1m: 0.001

@@ -65,7 +65,7 @@ class PybulletBackend:
                                                                          self.rng))
             self.feeding.settle(1.5, self.dt)
             self.feeding.scorer.robot = self.robot.body
-            self.feeding.grip = SoftGrip(self.client, self.robot.body,
+            self.feeding.grip = SoftGrip(self.client, self.robot,
                                          self.feeding.spoon["body"],
                                          self.feeding.spoon["handle_link"])
         self.camera = RGBDCamera(self.client, world["camera"], self.rng) if "camera" in world \

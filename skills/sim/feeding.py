@@ -511,50 +511,77 @@ class FeedingScene:
 FINGER_LINKS = (9, 10)
 HAND_LINK = 8
 GRIP_MIN_FORCE = 2.0       # N on each pad to count as gripping
-GRIP_MAX_FORCE = 40.0      # N the patch transmits before the spoon slips (~ mu * pad force)
+GRIP_MAX_FORCE = 300.0     # N (and N m) the patch constraint may apply: stiffer than the pads
+GRIP_SETTLED = 5e-5        # m per two steps: the fingers have stopped closing
+GRIP_OPENED = 0.0015       # m: the fingers opened this much past the handle -> released
 
 
 class SoftGrip:
-    """A soft-finger model of the pads' contact patch on the spoon's flat handle.
+    """A soft-finger model of the pads' friction patch on the spoon's flat handle.
 
-    pybullet resolves a finger pad on a 1 cm handle as one or two contact points, so a held
-    spoon pivots freely about the closing axis -- no real gripper pad does that.  While both
-    pads press on the handle (each >= GRIP_MIN_FORCE N), the spoon is tied to the hand by a
-    force-limited fixed constraint (GRIP_MAX_FORCE N: beyond it the spoon slips); it is released
-    the moment either pad loses contact (the fingers open, a slip fault).  Skills never see it.
+    pybullet resolves a finger pad on a 1 cm handle as one or two stiff point contacts, so a
+    held spoon pivots about the closing axis and shuttles between the two position-controlled
+    fingers (5-12 deg of wobble measured in transport) -- no rubber pad does that.  So, once
+    both pads press on the handle (each >= GRIP_MIN_FORCE N), the patch takes over: the spoon
+    is tied to the hand by a fixed constraint, the pad-handle point contacts are switched off,
+    the pads stay where the handle stopped them, and the tactile sensors keep reporting the
+    squeeze they measured.  The patch lets go the moment the fingers open past the handle (an
+    open command, a slip fault); then the contacts are back.  Skills never see the model.
     """
 
-    def __init__(self, client: int, robot: int, spoon: int, handle_link: int) -> None:
+    def __init__(self, client: int, robot: Any, spoon: int, handle_link: int) -> None:
         self.client, self.robot, self.spoon, self.handle_link = client, robot, spoon, handle_link
         self.cid: int | None = None
+        self.width = 0.0
+        self._last_width = 0.0
         self._k = 0
 
     def _pad_forces(self) -> list[float]:
         out = []
         for link in FINGER_LINKS:
-            cs = p.getContactPoints(self.robot, self.spoon, link, self.handle_link,
+            cs = p.getContactPoints(self.robot.body, self.spoon, link, self.handle_link,
                                     physicsClientId=self.client)
             out.append(float(sum(c[9] for c in cs)))
         return out
+
+    def _contacts(self, on: bool) -> None:
+        for link in FINGER_LINKS:
+            p.setCollisionFilterPair(self.robot.body, self.spoon, link, self.handle_link,
+                                     int(on), physicsClientId=self.client)
 
     def step(self) -> None:
         self._k += 1
         if self._k % 2:
             return
-        forces = self._pad_forces()
-        gripping = min(forces) >= GRIP_MIN_FORCE
-        if self.cid is None and gripping:
-            hand = p.getLinkState(self.robot, HAND_LINK, physicsClientId=self.client)
-            sp = p.getBasePositionAndOrientation(self.spoon, physicsClientId=self.client)
-            inv_pos, inv_q = p.invertTransform(hand[0], hand[1])
-            rel_pos, rel_q = p.multiplyTransforms(inv_pos, inv_q, sp[0], sp[1])
-            self.cid = p.createConstraint(self.robot, HAND_LINK, self.spoon, -1, p.JOINT_FIXED,
-                                          [0, 0, 0], rel_pos, [0, 0, 0], rel_q,
-                                          physicsClientId=self.client)
-            p.changeConstraint(self.cid, maxForce=GRIP_MAX_FORCE, physicsClientId=self.client)
-        elif self.cid is not None and max(forces) < 0.5:
+        if self.cid is None:
+            width, self._last_width = self.robot.gripper_width(), self.width
+            self.width = width
+            forces = self._pad_forces()
+            if min(forces) >= GRIP_MIN_FORCE and abs(width - self._last_width) < GRIP_SETTLED:
+                self._engage(forces)      # both pads press and the fingers have stopped
+        elif self.robot.gripper_width() > self.width + GRIP_OPENED:
+            self.release()
+
+    def _engage(self, forces: list[float]) -> None:
+        body = self.robot.body
+        hand = p.getLinkState(body, HAND_LINK, physicsClientId=self.client)
+        sp = p.getBasePositionAndOrientation(self.spoon, physicsClientId=self.client)
+        inv_pos, inv_q = p.invertTransform(hand[0], hand[1])
+        rel_pos, rel_q = p.multiplyTransforms(inv_pos, inv_q, sp[0], sp[1])
+        self.cid = p.createConstraint(body, HAND_LINK, self.spoon, -1, p.JOINT_FIXED,
+                                      [0, 0, 0], rel_pos, [0, 0, 0], rel_q,
+                                      physicsClientId=self.client)
+        p.changeConstraint(self.cid, maxForce=GRIP_MAX_FORCE, physicsClientId=self.client)
+        self.width = self.robot.gripper_width()
+        self._contacts(False)
+        self.robot.patch = (self.width, (forces[0], forces[1]))
+
+    def release(self) -> None:
+        if self.cid is not None:
             p.removeConstraint(self.cid, physicsClientId=self.client)
             self.cid = None
+        self._contacts(True)
+        self.robot.patch = None
 
     @property
     def holding(self) -> bool:
@@ -663,4 +690,10 @@ class BiteScorer:
                 "delivered_total": int(sum(b["delivered"] for b in self.bites)),
                 "food_on_user": self._on_user(),
                 "carry_max_tilt_deg": round(self.carry_tilt_max, 2),
-                "food_left_in_bowl": int(self.scene.in_bowl(self.scene.food_positions()).sum())}
+                "food_left_in_bowl": int(self.scene.in_bowl(self.scene.food_positions()).sum()),
+                # the state the run leaves the spoon in (e.g. after a stop): level, still
+                # carrying its food, still in the hand
+                "spoon_tilt_at_end_deg": round(self.scene.tilt_deg(), 2),
+                "food_on_spoon_at_end": int(self.scene.on_spoon().sum()),
+                "spoon_held_at_end": bool(self.scene.grip is not None
+                                          and self.scene.grip.holding)}

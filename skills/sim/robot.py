@@ -92,6 +92,9 @@ class SimRobot:
     q_offset: np.ndarray = field(init=False)          # added to the commanded joint targets
     stalled: dict = field(default_factory=dict)       # joint -> position it is stuck at
     gripper_open_override: bool = False               # fingers give way (a slip)
+    # a soft-finger patch holding an object (skills/sim/feeding.py SoftGrip): the width the
+    # object stops the pads at, and the pad forces the tactile sensors then report
+    patch: tuple[float, tuple[float, float]] | None = None
     ignore_next_close: bool = False                   # the next close command does nothing
     allowed_contacts: frozenset = frozenset()         # what the running motion may touch
     _last_qd: np.ndarray = field(init=False)
@@ -125,6 +128,8 @@ class SimRobot:
 
     def finger_forces(self) -> tuple[float, float]:
         """Normal force (N) on each finger pad, as a tactile sensor would report it."""
+        if self.patch is not None:
+            return self.patch[1]
         forces = []
         for j in FINGER_JOINT_INDICES:
             cs = p.getContactPoints(bodyA=self.body, linkIndexA=j, physicsClientId=self.client)
@@ -176,6 +181,8 @@ class SimRobot:
             forces=ARM_EFFORTS, positionGains=[0.3] * 7, velocityGains=[1.0] * 7,
             physicsClientId=self.client)
         width = GRIPPER_MAX_WIDTH if self.gripper_open_override else self.gripper_target
+        if self.patch is not None:
+            width = max(width, self.patch[0])     # the held handle stops the pads
         p.setJointMotorControlArray(
             self.body, list(FINGER_JOINT_INDICES), p.POSITION_CONTROL,
             targetPositions=[width / 2] * 2, forces=[self.gripper_force] * 2,
