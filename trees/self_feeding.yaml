@@ -65,7 +65,8 @@ tree:
                                       out: {traj: back_in}
                                     - skill: execute
                                       in: {traj: back_in}
-                                    - condition: FoodOnSpoon(held)
+                                    - skill: fail    # not done: the retry scoops again
+                                      in: {reason: "'the spoon came up empty; it is back in the food'"}
                     - action: feedUser(spoon, held, gripper, pose3, pose4, traj3, mouth)
                     - skill: waitForUser
                       in: {event: "'done'", timeout: 10.0}
