@@ -52,6 +52,7 @@ FOOD_COLOUR = (0.95, 0.62, 0.12, 1.0)      # diced carrot / cereal: distinct fro
 LIPS_COLOUR = (0.80, 0.12, 0.18, 1.0)
 SKIN_COLOUR = (0.90, 0.72, 0.60, 1.0)
 SHIRT_COLOUR = (0.25, 0.40, 0.55, 1.0)
+FOOD_SPREAD = 0.6  # of the rim radius: the food is dropped in a column this wide, a mound
 FRONT_LIP = 0.3    # the scoop's front lip, a fraction of the rim: low, so food rides on
 SPOON_COLOURS = [(0.15, 0.30, 0.80, 1), (0.45, 0.45, 0.50, 1), (0.10, 0.55, 0.20, 1),
                  (0.55, 0.20, 0.60, 1)]   # none food-coloured
@@ -221,9 +222,10 @@ class FeedingScene:
         self.assets = assets or AssetDir()
         self.table = add_table(client, spec.table_centre, spec.table_size, spec.table_height)
         self.bowl = self._add_bowl()
+        self.spoon = self._add_spoon()    # the spoon left in the bowl, then food poured over
+        self.settle(0.3, 1.0 / 240.0)
         self.food = self._add_food()
-        self.settle(1.0, 1.0 / 240.0)     # the food heap first, then the spoon on top of it
-        self.spoon = self._add_spoon()
+        self.settle(1.0, 1.0 / 240.0)
         self.distractors = [self._add_distractor(d) for d in spec.distractors]
         self.user = self._add_user()
         self.eaten: set[int] = set()
@@ -300,13 +302,15 @@ class FeedingScene:
                                   physicsClientId=self.client)
         rng = np.random.default_rng(int(s.food_count * 1000 + s.bowl_radius * 1e5))
         bodies = []
-        inner = s.bowl_radius * 0.45 - r
         step = 2.05 * r
-        n_side = max(1, int(2 * inner / step))
         k = 0
         layer = 0
         while k < s.food_count:
-            z = s.bowl_centre[2] + 0.006 + r + layer * step + 0.004
+            # a low mound: wider than the floor (a mound as high as the rim lifts the spoon
+            # out of the bowl), narrower than the bowl at its height (deep in the middle)
+            z = s.bowl_centre[2] + s.bowl_height + r + layer * step + 0.01   # poured over
+            inner = s.bowl_radius * FOOD_SPREAD - r
+            n_side = max(1, int(2 * inner / step))
             for i in range(n_side):
                 for j in range(n_side):
                     if k >= s.food_count:
@@ -334,17 +338,15 @@ class FeedingScene:
         path = spoon_urdf(self.assets.file(f"spoon_{s.spoon_handle_length:.3f}.urdf"),
                           s.spoon_handle_length, s.spoon_handle_radius, s.spoon_colour)
         d = np.array([math.cos(s.spoon_azimuth), math.sin(s.spoon_azimuth), 0.0])
-        # elevation: the handle rests on the rim, the scoop on the food heap near the centre
-        pts = self.food_positions()
-        near = np.linalg.norm((pts - s.bowl_centre)[:, :2], axis=1) < 0.03
-        food_top = float(pts[near, 2].max()) + s.food_radius if near.any() else \
-            s.bowl_centre[2] + 0.02
+        # elevation: the handle rests on the rim, the scoop's front edge on the bowl's floor
         rim = s.bowl_centre + d * s.bowl_radius + [0, 0, s.bowl_height]
         scoop = s.bowl_centre - d * 0.005
-        scoop[2] = food_top + SCOOP_PLATE + 0.002
-        theta = math.atan2(rim[2] + s.spoon_handle_radius + 0.004 - scoop[2],
-                           np.linalg.norm((rim - scoop)[:2]))
-        theta = max(theta, math.radians(12.0))
+        floor = s.bowl_centre[2] + 0.006
+        theta = math.radians(25.0)
+        for _ in range(3):
+            scoop[2] = floor + (SCOOP_LEN / 2 + SCOOP_WALL) * math.sin(theta) + SCOOP_PLATE + 0.003
+            theta = math.atan2(rim[2] + s.spoon_handle_radius + 0.004 - scoop[2],
+                               np.linalg.norm((rim - scoop)[:2]))
         x = np.array([math.cos(s.spoon_azimuth) * math.cos(theta),
                       math.sin(s.spoon_azimuth) * math.cos(theta), math.sin(theta)])
         y = np.cross([0.0, 0.0, 1.0], x)
