@@ -37,6 +37,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--skill-deadline", type=float, default=60.0,
                      help="wall seconds a skill may take to answer before the watchdog stops")
     run.add_argument("--quiet", action="store_true", help="no live tree output")
+    run.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="params",
+                     type=_param, help="a task parameter the tree declares under params, e.g. "
+                     "bites=2 (repeatable)")
     camp = sub.add_parser("campaign", help="run many seeded trials with faults, in parallel")
     camp.add_argument("task", help="a task name, command phrase or tree file")
     camp.add_argument("--trials", type=int, default=10)
@@ -154,6 +157,13 @@ def faults_for_run(files: list[str], specs: list[str], seed: int) -> list:
     return out
 
 
+def _param(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. bites=2")
+    return name.strip(), value.strip()
+
+
 def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
     from adl_exec.console import ConsoleReporter
     from adl_exec.runner import run_task
@@ -164,7 +174,8 @@ def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
                        gui=args.gui, registry=registry, sim_limit=args.sim_limit,
                        wall_limit=args.wall_limit, faults=faults,
                        skill_deadline_s=args.skill_deadline, hard_exit_on_stall=True,
-                       console=ConsoleReporter(None) if args.quiet else None)
+                       console=ConsoleReporter(None) if args.quiet else None,
+                       params=dict(args.params))
     if args.json:
         print(json.dumps(summary, default=str))
     if summary.get("interrupted"):

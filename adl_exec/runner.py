@@ -265,7 +265,8 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
              runs_root: str | Path = "runs", faults: list[Fault] | None = None,
              controls: Controls | None = None, skill_deadline_s: float = 60.0,
              tick_deadline_s: float = 10.0, stall_s: float = 120.0,
-             hard_exit_on_stall: bool = False) -> dict[str, Any]:
+             hard_exit_on_stall: bool = False,
+             params: dict[str, str] | None = None) -> dict[str, Any]:
     """Run the task in ``tree_path``; returns the summary (also written to summary.json).
 
     ``faults`` are injected at their points; ``controls`` carries stop/pause/resume commands
@@ -279,7 +280,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     console = console or ConsoleReporter()
     registry = registry or SkillRegistry()
     controls = controls or Controls()
-    spec = load_task(tree_path, registry, world_path)
+    spec = load_task(tree_path, registry, world_path, overrides=params)
     assert spec.world is not None and spec.world_path is not None
     factory = backend_factory or load_backend_factory(spec.world.backend)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")

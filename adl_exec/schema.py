@@ -344,11 +344,26 @@ def check_world(doc: Doc, errors: SpecErrors) -> WorldSpec | None:
 class TreeLoader:
     """Parses tree nodes (following includes) for one task."""
 
-    def __init__(self, domain: Domain | None, registry: SkillRegistry, errors: SpecErrors):
+    def __init__(self, domain: Domain | None, registry: SkillRegistry, errors: SpecErrors,
+                 task_params: dict[str, Any] | None = None):
         self.domain = domain
         self.registry = registry
         self.errors = errors
         self.include_stack: list[str] = []
+        self.task_params = task_params or {}
+
+    def _option(self, ck: Checker, path: PathKey, value: Any) -> Any:
+        """A decorator's number, or ``$name`` of a task parameter (the tree's ``params``)."""
+        if isinstance(value, str) and value.startswith("$"):
+            name = value[1:]
+            if name not in self.task_params:
+                known = sorted(self.task_params)
+                ck.err(path, f"unknown task parameter {value!r}",
+                       "one of " + (", ".join("$" + k for k in known) or "(the tree declares "
+                                    "no params)"), did_you_mean(name, known))
+                return None
+            return self.task_params[name]
+        return value
 
     # -- leaves
     def _arg_value(self, ck: Checker, path: PathKey, value: Any) -> Arg | None:
@@ -493,10 +508,13 @@ class TreeLoader:
             if isinstance(m.get("name"), str):
                 node.name = m["name"]
             if key == "times" and key in m:
-                node.opts["times"] = ck.pos_int(kpath + (key,), m[key], f"{kind} times")
+                v = self._option(ck, kpath + (key,), m[key])
+                node.opts["times"] = None if v is None else ck.pos_int(kpath + (key,), v,
+                                                                        f"{kind} times")
             elif key == "seconds" and key in m:
-                node.opts["seconds"] = ck.number(kpath + (key,), m[key], "timeout seconds",
-                                                 positive=True)
+                v = self._option(ck, kpath + (key,), m[key])
+                node.opts["seconds"] = None if v is None else ck.number(
+                    kpath + (key,), v, "timeout seconds", positive=True)
             elif key == "condition" and key in m:
                 self._atom(ck, kpath + (key,), m[key], node)
                 if "call" in node.opts:
@@ -771,14 +789,47 @@ def _sub_doc(ck: Checker, top: dict[str, Any], key: str, errors: SpecErrors) -> 
         return None
 
 
+def task_params(ck: Checker, top: dict, overrides: dict[str, str] | None) -> dict[str, Any]:
+    """The tree's ``params`` (name: default number), with ``--set name=value`` overrides."""
+    params: dict[str, Any] = {}
+    declared = top.get("params") or {}
+    if not isinstance(declared, dict):
+        ck.err(("params",), _show(declared), "a mapping of task parameter: default number")
+        declared = {}
+    for name, default in declared.items():
+        if not isinstance(name, str) or not IDENT.match(name):
+            ck.err(("params", name), f"parameter name {name!r}", "an identifier", key=True)
+        elif isinstance(default, bool) or not isinstance(default, int | float):
+            ck.err(("params", name), _show(default), f"a number as the default of {name}")
+        else:
+            params[name] = default
+    for name, text in (overrides or {}).items():
+        if name not in params:
+            known = sorted(params)
+            ck.err(("params",), f"--set {name}={text}: no task parameter {name!r}",
+                   "one of " + (", ".join(known) or "(the tree declares none)"),
+                   did_you_mean(name, known))
+            continue
+        try:
+            value = float(text)
+        except ValueError:
+            ck.err(("params", name), f"--set {name}={text!r}", f"a number for {name}")
+            continue
+        params[name] = int(value) if value.is_integer() and isinstance(params[name], int) \
+            else value
+    return params
+
+
 def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path | None = None,
-              check_types: bool = True) -> TaskSpec:
-    """Load a tree file, its domain and world, validating all three (raises SpecErrors)."""
+              check_types: bool = True, overrides: dict[str, str] | None = None) -> TaskSpec:
+    """Load a tree file, its domain and world, validating all three (raises SpecErrors).
+
+    ``overrides`` set task parameters declared under the tree's ``params``."""
     errors = SpecErrors()
     doc = load_yaml(path)
     ck = Checker(doc, errors)
     top = ck.mapping((), doc.data, "a task tree", ("task", "domain", "tree"),
-                     ("description", "triggers", "world", "init"))
+                     ("description", "triggers", "world", "init", "params"))
     if top is None:
         errors.raise_if_any()
         raise AssertionError("unreachable")
@@ -806,9 +857,10 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
             ck.err(ipath, f"negated initial atom {c}", "positive atoms only")
         elif domain is None or _check_atom(ck, ipath, c, domain.predicates):
             init.append(c)
+    params = task_params(ck, top, overrides)
     root = None
     if "tree" in top:
-        root = TreeLoader(domain, registry, errors).node(ck, ("tree",), top["tree"], {})
+        root = TreeLoader(domain, registry, errors, params).node(ck, ("tree",), top["tree"], {})
     # type flow only on a structurally sound task: otherwise one typo cascades into many errors
     if check_types and root is not None and domain is not None and not errors:
         types = {name: "JointConfig" for name in (world.named_configs if world else {})}

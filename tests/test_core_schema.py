@@ -143,3 +143,40 @@ def test_cli_subprocess_no_traceback(fixtures):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "cannot read file" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def _param_tree(tmp_path, fixtures, params: str, times: str):
+    path = tmp_path / "p.yaml"
+    path.write_text(f"""task: t
+domain: {fixtures / 'domain.yaml'}
+world: {fixtures / 'world.yaml'}
+params: {params}
+tree:
+  repeat: {{times: {times}, child: {{wait: 0}}}}
+""")
+    return path
+
+
+def test_task_parameters_default_and_override(tmp_path, fixtures, registry):
+    path = _param_tree(tmp_path, fixtures, "{bites: 3}", "$bites")
+    assert load_task(path, registry).root.opts["times"] == 3
+    assert load_task(path, registry, overrides={"bites": "2"}).root.opts["times"] == 2
+
+
+def test_task_parameter_errors_say_where_and_what(tmp_path, fixtures, registry):
+    path = _param_tree(tmp_path, fixtures, "{bites: 3}", "$bite")
+    with pytest.raises(SpecErrors) as info:
+        load_task(path, registry)
+    assert ":6:19: error: found unknown task parameter '$bite', expected one of $bites " \
+           "(did you mean 'bites'?)" in str(info.value)
+    good = _param_tree(tmp_path, fixtures, "{bites: 3}", "$bites")
+    for overrides, words in (({"bitez": "2"}, "no task parameter 'bitez'"),
+                             ({"bites": "two"}, "expected a number for bites"),
+                             ({"bites": "0"}, "expected a positive integer for repeat times")):
+        with pytest.raises(SpecErrors) as info:
+            load_task(good, registry, overrides=overrides)
+        assert words in str(info.value), str(info.value)
+    bad_default = _param_tree(tmp_path, fixtures, "{bites: many}", "$bites")
+    with pytest.raises(SpecErrors) as info:
+        load_task(bad_default, registry)
+    assert "expected a number as the default of bites" in str(info.value)

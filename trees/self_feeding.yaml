@@ -3,7 +3,7 @@
 # that food is on the spoon (scoop again if not), feedUser (a level transport with a hard tilt
 # tolerance, then a slow jerk-limited approach to the mouth), wait for the user's "done" (or
 # 10 s of sim time), traceBack into the bowl.  Finally the spoon is put back and the arm goes
-# home.  The number of bites is the `times` of the `bites` repeat (default 3).
+# home.  The number of bites is the task parameter `bites` (default 3; --set bites=N).
 #
 # A stop at any moment brakes the arm (the executive); the cleanup then backs the spoon away
 # from the user, level and slowly, if the hand still holds it.
@@ -13,6 +13,7 @@ triggers: ["feed me", "i am hungry", "i'm hungry", "help me eat", "feeding", "le
 domain: ../domains/adl.yaml
 world: ../worlds/feeding.yaml
 init: [Empty(gripper), At(gripper, home)]
+params: {bites: 3}   # adl-exec run "feed me" --set bites=2
 tree:
   cleanup:
     name: feed safely
@@ -41,7 +42,7 @@ tree:
             in: {grasp: pose2}
             out: {held: held}
           - repeat:
-              times: 3
+              times: $bites
               name: bites
               child:
                 sequence:

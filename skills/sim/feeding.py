@@ -452,6 +452,13 @@ class FeedingScene:
         return ((along > -0.01) & (along < reg["depth"]) & (np.abs(lat) < reg["half_width"])
                 & (np.abs(up) < reg["half_height"]))
 
+    def spoon_out_of_bowl(self) -> bool:
+        """The scoop is above the rim plus 2 cm or outside the rim's circle."""
+        o = self.spoon_frame()[:3, 3]
+        c = self.bowl["centre"]
+        return bool(o[2] > c[2] + self.bowl["height"] + 0.02
+                    or np.linalg.norm((o - c)[:2]) > self.bowl["radius"])
+
     def tilt_deg(self) -> float:
         z = self.spoon_frame()[:3, 2]
         return float(np.degrees(np.arccos(np.clip(z[2], -1.0, 1.0))))
@@ -648,7 +655,8 @@ class BiteScorer:
         carrying = bool(self.scene.on_spoon(pts).any())
         if carrying:
             tilt = self.scene.tilt_deg()
-            self.carry_tilt_max = max(self.carry_tilt_max, tilt)
+            if self.scene.spoon_out_of_bowl():    # the scoop itself tilts on purpose
+                self.carry_tilt_max = max(self.carry_tilt_max, tilt)
             if self.phase == "feedUser":
                 self.current["max_tilt_deg"] = max(self.current["max_tilt_deg"], tilt)
         if self.robot >= 0:
