@@ -26,7 +26,7 @@ from skills.motion.service import MotionError, MotionService, line_poses, motion
 from skills.motion.skills import concatenate
 from skills.motion.timing import servo_move
 from skills.motion.types import Trajectory
-from skills.motion.values import ArmPose, Grasp, HeldObject, config_of
+from skills.motion.values import ArmPose, Grasp, HeldObject, config_of, start_config
 from skills.perception.cloud import pixel_points, ransac_planes, strided_pixels
 from skills.spoon_model import (
     HANDLE_RISE,
@@ -61,7 +61,6 @@ MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
 USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
-START_TOLERANCE = 0.15      # rad: plan from the measured arm within this of the symbolic pose
 DESCENT_CLEARANCE = 0.015   # m: the spoon goes back down to this far above its old rest
 LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
 IN_BOWL = frozenset({"spoon~bowl"})
@@ -272,13 +271,7 @@ def feed_goal(mouth: Any, standoff: float) -> np.ndarray:
 
 
 def _start_q(ctx: Any, value: Any) -> np.ndarray:
-    """Where a feeding motion starts: the measured configuration when the arm is near the
-    symbolic pose (food and bowl push a compliant arm a few hundredths of a radian off it;
-    Cartesian moves are planned from where the spoon really is), else the symbolic pose (a
-    look-ahead check before the arm got there)."""
-    q = config_of(value)
-    q_now, _ = ctx.backend.robot.joint_state()
-    return q_now if np.max(np.abs(q_now - q)) < START_TOLERANCE else q
+    return start_config(value, ctx.backend.robot.joint_state()[0])
 
 
 # ---------------------------------------------------------------------------------- grasp

@@ -23,7 +23,7 @@ from skills.motion.service import (
 )
 from skills.motion.timing import servo_move
 from skills.motion.types import Trajectory
-from skills.motion.values import ArmPose, Grasp, config_of
+from skills.motion.values import ArmPose, Grasp, config_of, start_config
 
 HANDLE = frozenset({"handle"})
 SERVO_MAX_STEP = 0.5     # rad: longer moves go through the planner
@@ -96,12 +96,7 @@ def retreat_pose(T: np.ndarray, distance: float) -> np.ndarray:
 
 class _MotionSkill(Skill):
     def _start_config(self, start: Any) -> np.ndarray:
-        if start is None:
-            return self.ctx.backend.robot.joint_state()[0]
-        # plan from the symbolic start pose, not the measured one: the plan then agrees with the
-        # checks that looked ahead from it, and a later check of the same action can plan ahead;
-        # execute() refuses a trajectory that starts too far from the measured state
-        return config_of(start)
+        return start_config(start, self.ctx.backend.robot.joint_state()[0])
 
 
 class IsMotionPossible(_MotionSkill):

@@ -59,6 +59,24 @@ class HeldObject:
         return {"name": self.name, "T_tcp_obj": np.round(self.T_tcp_obj, 4).tolist()}
 
 
+NEAR_START = 0.15   # rad: an arm this close to a symbolic pose is "at" it (contact pushes it)
+
+
+def start_config(value: object | None, q_now: np.ndarray) -> np.ndarray:
+    """Where a motion planned from the symbolic pose ``value`` starts.
+
+    The measured configuration when the arm is within NEAR_START of the pose: the arm is there,
+    give or take what contact did to it (food and a bowl push a compliant arm a few hundredths
+    of a radian), and execute() refuses a trajectory that starts away from the measured state.
+    Otherwise the symbolic pose: a check that looks ahead to a pose the arm has not reached yet.
+    No pose at all: the measured configuration.
+    """
+    if value is None:
+        return np.asarray(q_now, float)
+    q = config_of(value)
+    return np.asarray(q_now, float) if np.max(np.abs(q_now - q)) < NEAR_START else q
+
+
 def config_of(value: object) -> np.ndarray:
     """The joint configuration a pose-like value stands for (JointConfig, ArmPose or Grasp)."""
     q = getattr(value, "q", value)
