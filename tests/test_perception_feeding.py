@@ -20,6 +20,7 @@ from skills.perception.mouth import DetectMouth
 from skills.perception.spoon import DetectSpoonInBowl
 from skills.perception.types import FoodCheck, MouthEstimate
 from skills.sim.feeding import spoon_end_offset
+from skills.spoon_model import HANDLE_RISE
 
 
 def feeding_world() -> dict:
@@ -156,19 +157,24 @@ def test_scoop_out_of_view_fails(spoon_over_bowl):
 
 # ------------------------------------------------------------------------------------ spoon
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the arm at home (panda_link4 0.27 m from the head camera) casts a "
-                          "projector shadow over the bowl's near half, where the handle lies",
-                   strict=False)
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, 2, 15])
 def test_spoon_in_feeding_bowl(seed):
+    """The spoon in the bowl, food poured over it (benchmarks/feeding_perception.py scores seeds
+    0..29): the handle's free end on its axis within 1 cm, the axis (scoop -> end) within 5
+    degrees, the rim circle within 1 cm, the grasp approach level."""
     backend, ctx = make_backend(seed, feeding_world())
     try:
         res = run_skill(DetectSpoonInBowl, ctx)
         assert res.status is Status.SUCCESS, res.reason
         T = spoon_frame(backend)
-        end = T[:3, 3] + T[:3, 0] * spoon_end_offset(backend.feeding.spec.spoon_handle_length)
-        s = res.outputs["spoon"]
-        assert np.linalg.norm(s.end - end) < 0.01
-        assert _deg(abs(s.axis @ T[:3, 0]), 1.0) < 5.0 or _deg(s.axis, T[:3, 0]) < 5.0
+        fd = backend.feeding
+        end = (T[:3, 3] + T[:3, 0] * spoon_end_offset(fd.spec.spoon_handle_length)
+               + T[:3, 2] * HANDLE_RISE)  # the free end on the handle's axis
+        s, bowl = res.outputs["spoon"], res.outputs["bowl"]
+        assert np.linalg.norm(s.end - end) < 0.01, s.to_log()
+        assert _deg(s.axis, T[:3, 0]) < 5.0, s.to_log()
+        assert abs(s.approach[2]) < 0.02 and abs(s.approach @ s.axis) < 0.05
+        assert np.linalg.norm((bowl.centre - fd.bowl["centre"])[:2]) < 0.01, bowl.to_log()
+        assert abs(bowl.radius - fd.bowl["radius"]) < 0.01, bowl.to_log()
     finally:
         backend.close()

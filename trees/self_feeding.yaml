@@ -49,7 +49,7 @@ tree:
                   name: bite
                   children:
                     - retry:
-                        times: 3
+                        times: 5   # each retry turns the drag to another part of the bowl
                         name: grab food
                         child:
                           fallback:

@@ -5,14 +5,14 @@ skills/spoon_model.py: origin on the scoop floor's centre, z its normal).  The f
 points are expressed in that frame and counted inside a box: the scoop's inner footprint shrunk
 by ``RIM_MARGIN`` from the rim walls (the walls themselves, and a few mm of hand-spoon pose
 error, stay out), from ``FLOOR_CLEAR`` above the floor (the floor itself and its noise stay out)
-to ``TOP`` above it (a heaped piece of 13 mm food reaches ~15 mm).
+to ``TOP`` above it (a 15 mm piece on the floor reaches ~15 mm, a heaped one more).
 
-The threshold MIN_POINTS (measured, tests/test_perception_feeding.py, seed 0, spoon level over
-the bowl, head camera ~1.3 m away): an empty scoop gives 0 points with a perfect hand-spoon
-estimate and up to 9 (rim-wall points) with a 5 mm error along or across it; three 13 mm pieces
-give 66-89 points (~25 a piece) with the same errors.  The floor is located in the data (its
-visible low band) within FLOOR_SEARCH of the estimate, so a 5 mm error along the normal does not
-count the floor as food.
+The threshold MIN_POINTS (measured with the helpers of tests/test_perception_feeding.py, seeds
+0-2, the spoon held level 6 cm over the bowl in the table view, ~0.9 m from the camera, with a
+perfect hand-spoon estimate and with a 5 mm error along each of its axes): an empty scoop gives
+0-5 points (rim-wall points under an error across it); one 15 mm piece gives 51-61 points, two
+108-118, three 120-176.  The floor is located in the data (its visible low band) within
+FLOOR_SEARCH of the estimate, so a 5 mm error along the normal does not count the floor as food.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ FLOOR_CLEAR = 0.0045  # m above the scoop floor as seen (depth noise ~2 mm at 1.
 FLOOR_SEARCH = 0.007  # m, the floor is looked for this far either side of the estimate
 TOP = 0.025          # m above the scoop floor
 MIN_POINTS = 15      # points in the box that mean food
-POINTS_PER_PIECE = 25.0  # a rough count of visible points per piece (for est_pieces)
+POINTS_PER_PIECE = 55.0  # a rough count of visible points per 15 mm piece (for est_pieces)
 
 
 def scoop_in_view(frame: Frame, T_scoop: np.ndarray) -> bool:

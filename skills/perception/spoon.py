@@ -4,12 +4,19 @@ Pipeline (geometry, with colour only to tell the spoon from the bowl it lies in)
 
 1. table = the highest large horizontal RANSAC plane; objects = points 4 mm - 30 cm above it;
 2. bowl = Hough circles (no known radius: 3-15 cm searched) on a top-down height image of the
-   objects, checked by the height of its rim;
+   objects, checked by the height of its rim, then refined by a least-squares circle through
+   the bowl-coloured points on the rim's top (the Hough grid is a few mm coarse);
 3. rod candidates = object points not of the bowl's colour, clustered (DBSCAN); each cluster
-   gets a 3-D line RANSAC fit (the cylinder's axis) and is kept when long and thin;
+   gets a 3-D line RANSAC fit (the cylinder's axis) and is kept when long and thin and it has
+   a handle: a run along the axis where the cluster is no wider than the rod (a line across a
+   heap of food pieces has none; a spoon's scoop ends it).  The axis is refitted on the
+   handle alone, so the scoop's rim and floor do not tilt it;
 4. the spoon = the rod candidate enclosed by the bowl (part of it inside the rim circle, seen
-   from above); other rods (pens, markers) are rejected as false positives;
-5. the grasp: approach parallel to the table, normal to the vertical plane through the axis.
+   from above) whose handle reaches over the rim; other rods (pens, markers) are rejected as
+   false positives, and runs inside the rim alone (a row of food) are no spoon;
+5. the free end: the furthest of the rod-coloured points along the axis that continue without
+   a gap (something further along the same line is not the handle);
+6. the grasp: approach parallel to the table, normal to the vertical plane through the axis.
 """
 
 from __future__ import annotations
@@ -35,8 +42,20 @@ from skills.sim.camera import Frame
 
 CELL = 0.0025  # m, top-down height image resolution
 MAX_RIM = 0.15  # m, the tallest bowl rim (the height image's range)
+FULL_COVERAGE = 0.6  # a rim in full view: at least this fraction of its circumference seen
 PARTIAL_COVERAGE = 0.3  # a partly visible rim: at least this fraction of its circumference
 SPLIT_COLOUR = 0.06  # colour-feature distance that tells two objects apart (as bowl vs. rest)
+RIM_TOP = 0.004  # m, the rim's top: points this close below its height
+RIM_MAX_SHIFT = 0.03  # m, the refined rim circle is this close to the Hough one
+RIM_RMS = 0.003  # m, the refined rim circle's RMS residual
+BIN = 0.008  # m, the bins along a rod candidate's axis of its width profile
+TUBE = 0.03  # m, the width profile looks this far from the axis
+NARROW = 1.5  # a handle bin is at most NARROW x the rod's diameter (+ 2 mm) wide
+TRIM = 0.004  # m, the handle run's ends left out of the axis refit
+ROD_COLOUR = 0.1  # chromaticity distance of the rod's own points from its median colour
+END_GAP = 0.006  # m, a gap along the axis this long ends the rod (full-resolution points)
+HANDLE_RUN = 0.75  # a rod's narrow run (its handle) is at least this x the shortest rod
+OVER_RIM = 1.05  # the handle run reaches this x the rim radius from the bowl's centre
 
 
 def _table(pts: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray] | None:
@@ -85,7 +104,7 @@ def _find_bowl(ab: np.ndarray, h: np.ndarray, partial: bool = False,
         circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT_ALT, dp=1.5, minDist=0.05 / CELL,
                                    param1=60, param2=0.7, minRadius=int(0.03 / CELL),
                                    maxRadius=int(0.15 / CELL))
-    min_cov = PARTIAL_COVERAGE if partial else 0.6
+    min_cov = PARTIAL_COVERAGE if partial else FULL_COVERAGE
     if circles is None:
         return None
     best, best_score = None, 0.0
@@ -107,6 +126,41 @@ def _find_bowl(ab: np.ndarray, h: np.ndarray, partial: bool = False,
         if score > best_score:
             best, best_score = (c, rad, rim_h), score
     return best
+
+
+def _circle_lsq(P: np.ndarray) -> tuple[np.ndarray, float]:
+    """Algebraic (Kasa) least-squares circle through 2-D points: (centre, radius)."""
+    A = np.column_stack([2 * P, np.ones(len(P))])
+    x = np.linalg.lstsq(A, (P ** 2).sum(axis=1), rcond=None)[0]
+    return x[:2], float(np.sqrt(max(x[2] + x[:2] @ x[:2], 0.0)))
+
+
+def _refine_rim(ab: np.ndarray, h: np.ndarray, bowl_coloured: np.ndarray, c: np.ndarray,
+                rad: float, rim_h: float, min_cov: float) -> tuple[np.ndarray, float, float]:
+    """The rim circle refined from the Hough one (a few mm coarse on its CELL grid, and at
+    times on the food heap's edge inside the rim): a least-squares circle through the
+    bowl-coloured points on the rim's top (within RIM_TOP of its height), in shrinking bands
+    round the circle.  Its radius is that of the rim top's centre line.  The Hough circle stays
+    unless the refit is supported all round (``min_cov`` of the circumference), fits within
+    RIM_RMS, and moved at most RIM_MAX_SHIFT."""
+    c1, r1, top = c, rad, rim_h
+    for tol in (0.015, 0.010, 0.006, 0.004):
+        band = (np.abs(np.linalg.norm(ab - c1, axis=1) - r1) < tol) & bowl_coloured
+        if band.sum() < 50:
+            return c, rad, rim_h
+        top = float(np.percentile(h[band], 95))
+        sel = band & (h > top - RIM_TOP)
+        if sel.sum() < 30:
+            return c, rad, rim_h
+        c1, r1 = _circle_lsq(ab[sel])
+    q = ab[sel] - c1
+    rms = float(np.sqrt(np.mean((np.linalg.norm(q, axis=1) - r1) ** 2)))
+    ang = np.arctan2(q[:, 1], q[:, 0])
+    coverage = len(np.unique(np.floor((ang + np.pi) / (np.pi / 18)))) / 36.0
+    if (coverage < min_cov or rms > RIM_RMS or np.linalg.norm(c1 - c) > RIM_MAX_SHIFT
+            or abs(r1 - rad) > RIM_MAX_SHIFT):
+        return c, rad, rim_h
+    return c1, r1, top
 
 
 def _rgb_feature(rgb: np.ndarray) -> np.ndarray:
@@ -155,14 +209,78 @@ def _rod_fit(pts: np.ndarray, view: np.ndarray) -> dict | None:
             "thickness": float(np.sqrt(evals[1]))}
 
 
-def _rod_candidate(pts: np.ndarray, rng: np.random.Generator,
-                   cam: np.ndarray) -> tuple[dict | None, np.ndarray]:
-    """The line-RANSAC rod fit of one cluster: (fit or None, its inlier points)."""
+def _handle_run(pts: np.ndarray, fit: dict, cam: np.ndarray,
+                min_len: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The handle of a rod candidate: the longest run along its axis where the cluster's
+    cross-section (its width across the axis, as the camera sees it) is no wider than the rod
+    itself.  A spoon's scoop (~4 cm wide) ends the run; a line fitted across a heap of food
+    pieces finds no such run (the heap is wide all along it).  (A, B) = the run's ends on the
+    axis, or None when it is shorter than ``min_len``."""
+    d, c = fit["dir"], fit["centre"]
+    X = pts - c
+    s = X @ d
+    perp = X - np.outer(s, d)
+    w = perp @ unit(np.cross(d, unit(c - cam)))
+    tube = np.linalg.norm(perp, axis=1) < TUBE
+    lo = fit["s_lo"]
+    nb = max(1, int(np.ceil((fit["s_hi"] - lo) / BIN)))
+    k = np.floor((s - lo) / BIN).astype(int)
+    ok = tube & (k >= 0) & (k < nb)
+    wmin, wmax = np.full(nb, np.inf), np.full(nb, -np.inf)
+    np.minimum.at(wmin, k[ok], w[ok])
+    np.maximum.at(wmax, k[ok], w[ok])
+    seen = np.isfinite(wmin)
+    narrow = seen & (wmax - wmin < NARROW * 2 * fit["radius"] + 0.002)
+    best, run = (0, -1), None  # empty bins (an occluded bit) neither end nor extend a run
+    for i in range(nb):
+        if narrow[i]:
+            run = (run[0], i) if run is not None else (i, i)
+            if run[1] - run[0] > best[1] - best[0]:
+                best = run
+        elif seen[i]:
+            run = None
+    if (best[1] - best[0] + 1) * BIN < min_len:
+        return None
+    return c + (lo + best[0] * BIN) * d, c + (lo + (best[1] + 1) * BIN) * d
+
+
+def _refit_handle(pts: np.ndarray, fit: dict, run: tuple[np.ndarray, np.ndarray],
+                  cam: np.ndarray) -> tuple[dict, np.ndarray]:
+    """The rod's axis refitted on its handle alone (the run, trimmed by TRIM at each end, so
+    the scoop's back rim and floor do not tilt it): PCA of the points near the axis, twice."""
+    rp = pts
+    for _ in range(2):
+        d, c = fit["dir"], fit["centre"]
+        sa, sb = sorted(((run[0] - c) @ d, (run[1] - c) @ d))
+        X = pts - c
+        s = X @ d
+        dist = np.linalg.norm(X - np.outer(s, d), axis=1)
+        sel = (s > sa + TRIM) & (s < sb - TRIM) & (dist < 2 * fit["radius"] + 0.001)
+        if sel.sum() < 12:
+            break
+        rp = pts[sel]
+        fit = _rod_fit(rp, unit(rp.mean(axis=0) - cam))
+    return fit, rp
+
+
+def _rod_candidate(pts: np.ndarray, rng: np.random.Generator, cam: np.ndarray,
+                   min_len: float) -> tuple[dict | None, np.ndarray, tuple | None]:
+    """The line-RANSAC rod fit of one cluster: (fit or None, its inlier points, its handle
+    run or None).  With a handle run, the fit is the handle's alone."""
     inl = _line_ransac(pts, rng, tol=0.006)
     if inl.sum() < 12:
-        return None, pts[inl]
+        return None, pts[inl], None
     rp = pts[inl]
-    return _rod_fit(rp, unit(rp.mean(axis=0) - cam)), rp
+    fit = _rod_fit(rp, unit(rp.mean(axis=0) - cam))
+    run = _handle_run(pts, fit, cam, min_len)
+    if run is None:
+        return fit, rp, None
+    hfit, _ = _refit_handle(pts, fit, run, cam)
+    # the rod's extent stays the RANSAC inliers' (scoop side included); the axis the handle's
+    X = rp - hfit["centre"]
+    s = X @ hfit["dir"]
+    hfit["s_lo"], hfit["s_hi"] = float(np.percentile(s, 0.5)), float(np.percentile(s, 99.5))
+    return hfit, rp, run
 
 
 def _colour_split(pts: np.ndarray, feat: np.ndarray, seed: int) -> list[np.ndarray] | None:
@@ -209,13 +327,12 @@ def detect_spoon_in_bowl(
     e1 = unit(np.cross(n, [0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.cross(n, [1.0, 0, 0]))
     e2 = np.cross(n, e1)
     ab = np.column_stack([(opts - p0) @ e1, (opts - p0) @ e2])
-    bowl = _find_bowl(ab, oh)
+    bowl, min_cov = _find_bowl(ab, oh), FULL_COVERAGE
     if bowl is None:
-        bowl = _find_bowl(ab, oh, partial=True)
+        bowl, min_cov = _find_bowl(ab, oh, partial=True), PARTIAL_COVERAGE
     if bowl is None:
         return "no bowl (no rim circle) on the table"
     c_ab, rad, rim_h = bowl
-    bowl_centre = p0 + c_ab[0] * e1 + c_ab[1] * e2 + rim_h * n
     # ---- colour: the bowl's colour from its rim ring; candidates = other colours
     rgb = frame.rgb.reshape(-1, 3)[opix]
     feat = _rgb_feature(rgb)
@@ -223,6 +340,8 @@ def detect_spoon_in_bowl(
     ring = (np.abs(dr - rad) < 0.006) & (oh > 0.6 * rim_h)
     bowl_col = np.median(feat[ring], axis=0)
     cdist = np.linalg.norm(feat - bowl_col, axis=1)
+    c_ab, rad, rim_h = _refine_rim(ab, oh, cdist < SPLIT_COLOUR, c_ab, rad, rim_h, min_cov)
+    bowl_centre = p0 + c_ab[0] * e1 + c_ab[1] * e2 + rim_h * n
     cand = cdist > 0.06
     if cand.sum() < 30:
         return "no spoon: nothing but the bowl on the table"
@@ -235,14 +354,14 @@ def detect_spoon_in_bowl(
     dfeat = _rgb_feature(np.asarray(down.colors) * 255.0)
     labels = np.asarray(down.cluster_dbscan(eps=0.012, min_points=4))
     cam = frame.T_world_cam[:3, 3]
-    rods, rejected = [], 0
+    rods, rejected, in_bowl = [], 0, 0
     clusters = [np.flatnonzero(labels == lab)
                 for lab in range(labels.max() + 1 if len(labels) else 0)]
     while clusters:
         m = clusters.pop(0)
         if len(m) < 15:
             continue
-        fit, rp = _rod_candidate(dpts[m], rng, cam)
+        fit, rp, run = _rod_candidate(dpts[m], rng, cam, HANDLE_RUN * rod_length[0])
         rod_like = fit is not None and (rod_length[0] <= fit["s_hi"] - fit["s_lo"]
                                         <= rod_length[1]) and fit["radius"] <= max_radius
         if not rod_like or len(rp) < 0.6 * len(m):
@@ -252,7 +371,7 @@ def detect_spoon_in_bowl(
             if parts is not None:
                 clusters.extend(m[q] for q in parts)
                 continue
-        if not rod_like:
+        if not rod_like or run is None:  # no handle: e.g. a line across a heap of food
             continue
         # enclosure by the bowl (seen from above): some of the rod inside the rim circle
         rab = np.column_stack([(rp - p0) @ e1, (rp - p0) @ e2])
@@ -260,21 +379,36 @@ def detect_spoon_in_bowl(
         if inside.mean() < 0.15:
             rejected += 1
             continue
-        rods.append((inside.mean() * len(rp), fit, rp))
+        # ... and its handle over the rim: a narrow run inside the rim alone is no spoon
+        # (a row of food pieces can look like a short one)
+        run_r = max(float(np.linalg.norm(np.array([(q - p0) @ e1, (q - p0) @ e2]) - c_ab))
+                    for q in run)
+        if run_r < OVER_RIM * rad:
+            in_bowl += 1
+            continue
+        rods.append((inside.mean() * len(rp), fit, rp, np.median(dfeat[m, :3], axis=0)))
     if not rods:
-        return (f"no spoon in the bowl ({rejected} rod-like object(s) outside it rejected)")
-    _, fit, rp = max(rods, key=lambda r: r[0])
+        return (f"no spoon in the bowl ({rejected} rod-like object(s) outside it rejected, "
+                f"{in_bowl} inside it not reaching over the rim)")
+    _, fit, rp, rod_col = max(rods, key=lambda r: r[0])
     d = fit["dir"]
     ends = [fit["centre"] + fit["s_lo"] * d, fit["centre"] + fit["s_hi"] * d]
     out = [np.linalg.norm(((e - p0) @ np.column_stack([e1, e2])) - c_ab) for e in ends]
     if out[0] > out[1]:  # the axis points from the scoop (inside) to the free end (outside)
         d, ends = -d, ends[::-1]
     end = ends[1]
-    # the free end: refine on full-resolution candidate points near the rod's axis
+    # the free end: refine on full-resolution candidate points of the rod's colour near its
+    # axis, as far as they continue (no gap over END_GAP): another thing further along the
+    # line is not the rod
     r = cpts - fit["centre"]
-    near = np.linalg.norm(r - np.outer(r @ d, d), axis=1) < 2.5 * fit["radius"] + 0.003
+    near = ((np.linalg.norm(r - np.outer(r @ d, d), axis=1) < 2.5 * fit["radius"] + 0.003)
+            & (np.linalg.norm(feat[cand, :3] - rod_col, axis=1) < ROD_COLOUR))
     if near.sum() > 20:
-        s_full = r[near] @ d
+        s_full = np.sort(r[near] @ d)
+        seg = s_full[s_full >= float((end - fit["centre"]) @ d) - 0.02]
+        gap = np.flatnonzero(np.diff(seg) > END_GAP)
+        if len(seg):
+            s_full = s_full[s_full <= (seg[gap[0]] if len(gap) else seg[-1])]
         end = fit["centre"] + float(np.percentile(s_full, 99.7)) * d
     point = end - 0.03 * d
     approach = np.cross(n, d)
