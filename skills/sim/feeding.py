@@ -205,7 +205,8 @@ def spoon_urdf(path: Path, handle_length: float, handle_radius: float, rgba) -> 
            + link("handle", [handle_shape], 0.022, handle_len / 2, 3e-5)
            + f'<joint name="neck" type="fixed"><parent link="tip"/><child link="handle"/>'
              f'<origin xyz="{x_joint:.5f} 0 0"/></joint></robot>')
-    path.write_text(xml)
+    path.write_text(xml.replace("><link", ">\n<link").replace("><joint", ">\n<joint")
+                    .replace("<collision>", "\n<collision>") + "\n")
     return path
 
 
@@ -282,11 +283,13 @@ class FeedingScene:
                         '</geometry></collision>')
         rgba = " ".join(f"{v:.3f}" for v in s.bowl_colour)
         urdf = self.assets.file(f"pbowl_{s.bowl_radius:.3f}_{s.bowl_height:.3f}.urdf")
-        urdf.write_text(
-            '<?xml version="1.0"?><robot name="bowl"><link name="bowl"><inertial><mass '
-            'value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>'
+        # one element per line: pybullet's URDF reader failed on some lengths of one long line
+        urdf.write_text("\n".join([
+            '<?xml version="1.0"?>', '<robot name="bowl">', '<link name="bowl">',
+            '<inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" '
+            'izz="0"/></inertial>',
             f'<visual><geometry><mesh filename="{path}"/></geometry><material name="b"><color '
-            f'rgba="{rgba}"/></material></visual>{"".join(cols)}</link></robot>')
+            f'rgba="{rgba}"/></material></visual>', *cols, '</link>', '</robot>', '']))
         body = p.loadURDF(str(urdf), s.bowl_centre.tolist(), useFixedBase=True,
                           physicsClientId=self.client)
         p.changeDynamics(body, -1, lateralFriction=0.5, physicsClientId=self.client)
