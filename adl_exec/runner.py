@@ -36,7 +36,7 @@ from adl_exec.registry import SkillRegistry, load_backend_factory
 from adl_exec.schema import load_task
 from adl_exec.skill import SkillContext
 from adl_exec.skillcall import Runtime
-from adl_exec.state import WorldState, describe, ground
+from adl_exec.state import WorldState, describe, ground, jsonable
 from adl_exec.watchdog import DeadlineRunner, SkillHung, StallMonitor, StopRequested
 
 STANDSTILL_SPEED = 0.01    # rad/s: every joint slower than this counts as standing still
@@ -419,9 +419,9 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
                        actions=list(rt.actions), sim_s=round(clock()[0], 4),
                        state=rt.state.describe(), stop=run.stop)
         if hasattr(backend, "measures"):
-            summary["measures"] = describe(_safe(backend.measures, events, "measures", {}) or {})
+            summary["measures"] = jsonable(_safe(backend.measures, events, "measures", {}) or {})
         if hasattr(backend, "safety"):
-            summary["safety"] = describe(_safe(backend.safety, events, "safety", None))
+            summary["safety"] = jsonable(_safe(backend.safety, events, "safety", None))
         summary["faults"].update(fired=list(injector.fired), counts=injector.counts())
         outcome, why = classify(success=success, crashed=crashed, hung=hung or stall.fired,
                                 faults_fired=len(injector.fired), safety=summary["safety"],

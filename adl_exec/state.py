@@ -54,6 +54,27 @@ class WorldState:
         return sorted(atom_str(a) for a in self.atoms)
 
 
+def jsonable(value: Any) -> Any:
+    """``value`` as JSON data, in full (numpy arrays and scalars become lists and numbers);
+    for results such as the evaluator's measures, which ``describe`` would cut short."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | set):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        f = float(value)
+        return round(f, 6) if np.isfinite(f) else str(f)
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    return str(value)
+
+
 def describe(value: Any, depth: int = 0) -> Any:
     """A short JSON-able summary of ``value`` for the event log (never the full data)."""
     if depth > 3:

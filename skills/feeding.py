@@ -60,6 +60,7 @@ BOWL_BOTTOM = 0.006         # m: prior, a bowl's floor is this far above the tab
 MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
+FEED_YAWS_DEG = (0.0, 20.0, -20.0, 35.0, -35.0)  # handle directions tried at the mouth
 USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
 DESCENT_CLEARANCE = 0.015   # m: the spoon goes back down to this far above its old rest
 LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
@@ -264,10 +265,23 @@ def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
     return np.vstack([first, rest[1:]])
 
 
-def feed_goal(mouth: Any, standoff: float) -> np.ndarray:
-    """The level spoon frame ``standoff`` in front of the lips, pointing at the mouth."""
+def feed_goal(mouth: Any, standoff: float, yaw: float = 0.0) -> np.ndarray:
+    """The level spoon frame ``standoff`` in front of the lips, pointing at the mouth; ``yaw``
+    (rad) turns the handle about the scoop's centre (the scoop still in front of the mouth)."""
     f = unit(np.array([mouth.face_dir[0], mouth.face_dir[1], 0.0]))
-    return level_frame(np.asarray(mouth.position, float) + f * standoff, f)
+    x = rotation_about(np.array([0.0, 0.0, 1.0]), yaw) @ f
+    return level_frame(np.asarray(mouth.position, float) + f * standoff, x)
+
+
+def feed_reachable(motion: MotionService, held: HeldObject, mouth: Any,
+                   q_seed: np.ndarray) -> bool:
+    """Look-ahead for a grasp: some feeding yaw has collision-free IK at the mouth."""
+    for yaw in FEED_YAWS_DEG:
+        T = tcp_for(feed_goal(mouth, MOUTH_STANDOFF + APPROACH, np.radians(yaw)), held)
+        seeds = motion.ik_seeds(T, q_seed, np.random.default_rng(0))
+        if motion.solve_ik(T, seeds) is not None:
+            return True
+    return False
 
 
 def _start_q(ctx: Any, value: Any) -> np.ndarray:
@@ -298,6 +312,10 @@ def spoon_grasp(ctx: Any, spoon: Any, bowl: Any | None = None) -> SkillResult:
     why = "no reachable posture"
     for rank, (_, T, T_pre, q, q_pre, a) in enumerate(options, start=1):
         held = HeldObject("spoon", np.linalg.inv(T) @ S)
+        mouth = motion.notes.get("mouth")
+        if mouth is not None and not feed_reachable(motion, held, mouth, q):
+            why = "the spoon could not be brought to the mouth level from this grasp"
+            continue
         if bowl is not None:
             attach_spoon(motion, held)
             try:
@@ -420,21 +438,27 @@ class IsFeedPossible(_FeedingSkill):
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion, held, mouth = self.motion(), inputs["held"], inputs["mouth"]
         q0 = _start_q(self.ctx, inputs["start"])
-        T_pre = tcp_for(feed_goal(mouth, MOUTH_STANDOFF + APPROACH), held)
-        T_at = tcp_for(feed_goal(mouth, MOUTH_STANDOFF), held)
         level = Constraints("level", float(np.radians(LEVEL_TOL_DEG)),
                             tool_axis=held.T_tcp_obj[:3, 2], free_yaw=False)
-        try:
-            transport, _ = motion.plan_constrained(q0, T_pre, level)
-            approach = _servo(motion, transport.q[-1], T_at, AT_MOUTH, "approach")
-            traj = concatenate(transport, approach)
-            worst = _check_level(motion, traj, held, LEVEL_TOL_DEG)
-        except MotionError as err:
-            return SkillResult.failure(str(err))
-        end = ArmPose(T_at, traj.q[-1])
-        return SkillResult.success(f"transport {transport.duration:.1f} s + approach "
-                                   f"{approach.duration:.1f} s, spoon tilt <= {worst:.1f} deg",
-                                   traj=traj, end=end)
+        why = ""
+        for yaw in FEED_YAWS_DEG:   # the handle straight out from the face first
+            T_pre = tcp_for(feed_goal(mouth, MOUTH_STANDOFF + APPROACH, np.radians(yaw)), held)
+            T_at = tcp_for(feed_goal(mouth, MOUTH_STANDOFF, np.radians(yaw)), held)
+            try:
+                transport, _ = motion.plan_constrained(q0, T_pre, level)
+                approach = _servo(motion, transport.q[-1], T_at, AT_MOUTH, "approach")
+                traj = concatenate(transport, approach)
+                worst = _check_level(motion, traj, held, LEVEL_TOL_DEG)
+            except MotionError as err:
+                why = f"yaw {yaw:+.0f} deg: {err}"
+                continue
+            end = ArmPose(T_at, traj.q[-1])
+            return SkillResult.success(
+                f"transport {transport.duration:.1f} s + approach {approach.duration:.1f} s, "
+                f"handle {yaw:+.0f} deg off the face direction, spoon tilt <= {worst:.1f} deg",
+                traj=traj, end=end)
+        return SkillResult.failure(f"no level way to the mouth ({len(FEED_YAWS_DEG)} handle "
+                                   f"directions; last: {why})")
 
 
 def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
@@ -445,6 +469,19 @@ def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
     T_rest[2, 3] += DESCENT_CLEARANCE
     poses = line_poses(motion.kin.fk(q_above), T_rest, 0.004)
     return motion.cartesian(q_above, poses, kind="descend", allowed=IN_BOWL, speed=0.10)
+
+
+def _first_retreat(motion: MotionService, q0: np.ndarray) -> Trajectory:
+    """Out of the mouth level and slowly: the full APPROACH back, else shorter (the arm's own
+    links may be in the way of the longest)."""
+    err: MotionError | None = None
+    for share in (1.0, 0.7, 0.5):
+        try:
+            return _retreat_level(motion, q0, APPROACH * share)
+        except MotionError as exc:
+            err = exc
+    assert err is not None
+    raise err
 
 
 class IsTraceBackPossible(_FeedingSkill):
@@ -460,7 +497,7 @@ class IsTraceBackPossible(_FeedingSkill):
         motion = self.motion()
         q0 = _start_q(self.ctx, inputs["start"])
         try:
-            back = _retreat_level(motion, q0, APPROACH)
+            back = _first_retreat(motion, q0)
             q_above = config_of(inputs["above"])
             transport, _ = motion.plan_free(back.q[-1], q_above)
             descent = descend_into_bowl(motion, q_above, config_of(inputs["goal"]))
@@ -582,6 +619,7 @@ class UpdateFeedingScene(Skill):
         torso = Pose(np.array([head[0], head[1], (head[2] - r) / 2]), np.array([0, 0, 0, 1.0]))
         scene.add_cylinder("user_zone:body", torso, 0.20 + USER_CLEARANCE, head[2] - r)
         motion.notes["bowl"] = bowl
+        motion.notes["mouth"] = mouth
         motion.notes["table_z"] = table_z
         return SkillResult.success(f"table at z={table_z:.3f}, bowl r={bowl.radius:.3f}, user "
                                    f"zone r={r + USER_CLEARANCE:.2f} m")

@@ -425,7 +425,7 @@ class FeedingScene:
 
     def food_positions(self) -> np.ndarray:
         return np.array([p.getBasePositionAndOrientation(b, physicsClientId=self.client)[0]
-                         for b in self.food])
+                         for b in self.food], dtype=float).reshape(-1, 3)
 
     def on_spoon(self, pts: np.ndarray | None = None) -> np.ndarray:
         """Mask of food pieces resting in the scoop (inside its rim, on or above its floor)."""
@@ -436,7 +436,7 @@ class FeedingScene:
         inside = ((np.abs(local[:, 0]) < SCOOP_LEN / 2 + 0.002)
                   & (np.abs(local[:, 1]) < SCOOP_W / 2 + 0.002)
                   & (local[:, 2] > 0.0) & (local[:, 2] < SCOOP_RIM + 2.5 * r))
-        eaten = np.array([b in self.eaten for b in self.food])
+        eaten = np.array([b in self.eaten for b in self.food], dtype=bool)
         return inside & ~eaten
 
     def in_bowl(self, pts: np.ndarray) -> np.ndarray:
