@@ -61,6 +61,9 @@ MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
 FEED_YAWS_DEG = (0.0, 20.0, -20.0, 35.0, -35.0)  # handle directions tried at the mouth
+TORSO_HALF = (0.13, 0.22)   # m, front-back and across: a seated adult's torso (prior)
+TORSO_BACK = 0.04           # m, the torso's centre behind the head's
+TORSO_DROP = 0.08           # m, the torso's top below the head's bottom (the neck)
 USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
 DESCENT_CLEARANCE = 0.015   # m: the spoon goes back down to this far above its old rest
 LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
@@ -569,6 +572,21 @@ def _table_height(backend: Any, bowl_centre: np.ndarray) -> float | None:
     return best
 
 
+def torso_zone(mouth: Any) -> tuple[Pose, np.ndarray]:
+    """The user's body below the head as a clearance box (pose, half extents): a prior on a
+    seated adult's torso (TORSO_HALF, behind the head's centre by TORSO_BACK, its top
+    TORSO_DROP below the chin), grown by USER_CLEARANCE, yawed with the face."""
+    head = np.asarray(mouth.head_centre, float)
+    f = unit(np.array([mouth.face_dir[0], mouth.face_dir[1], 0.0]))
+    top = head[2] - float(mouth.head_radius) - TORSO_DROP
+    half = np.array([TORSO_HALF[0], TORSO_HALF[1], top / 2]) + USER_CLEARANCE
+    half[2] = top / 2 + USER_CLEARANCE / 2
+    centre = head - f * TORSO_BACK
+    centre[2] = half[2]
+    T = level_frame(centre, f)
+    return Pose.from_matrix(T), half
+
+
 def add_bowl_prior(scene: Any, rim_centre: np.ndarray, R: float, table_z: float,
                    n_walls: int = 16) -> None:
     """The bowl as the planner sees it: hollow, so the spoon's tray may go inside while its
@@ -616,8 +634,7 @@ class UpdateFeedingScene(Skill):
         head = np.asarray(mouth.head_centre, float)
         r = float(mouth.head_radius)
         scene.add_sphere("user_zone", head, r + USER_CLEARANCE)
-        torso = Pose(np.array([head[0], head[1], (head[2] - r) / 2]), np.array([0, 0, 0, 1.0]))
-        scene.add_cylinder("user_zone:body", torso, 0.20 + USER_CLEARANCE, head[2] - r)
+        scene.add_box("user_zone:body", *torso_zone(mouth))
         motion.notes["bowl"] = bowl
         motion.notes["mouth"] = mouth
         motion.notes["table_z"] = table_z

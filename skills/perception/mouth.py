@@ -35,16 +35,21 @@ def _hsv(frame: Frame) -> np.ndarray:
     return cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2HSV)
 
 
-def lips_mask(frame: Frame) -> np.ndarray:
-    """Strongly saturated red (hue within ~14 deg of red): the lips' colour, largest blob."""
+def lips_blobs(frame: Frame, max_blobs: int = 4) -> list[np.ndarray]:
+    """Strongly saturated red (hue within ~14 deg of red), as connected blobs, largest first:
+    the lips are one of them (a red object elsewhere in view may be bigger)."""
     hsv = _hsv(frame)
     h, s, v = hsv[:, :, 0].astype(int), hsv[:, :, 1], hsv[:, :, 2]
     red = ((h <= 7) | (h >= 173)) & (s > 150) & (v > 70) & np.isfinite(frame.depth)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(red.astype(np.uint8), connectivity=8)
-    if n <= 1:
-        return np.zeros(red.shape, bool)
-    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    return lab == k
+    order = 1 + np.argsort(-stats[1:, cv2.CC_STAT_AREA])
+    return [lab == k for k in order[:max_blobs] if stats[k, cv2.CC_STAT_AREA] >= MIN_LIPS_PX]
+
+
+def lips_mask(frame: Frame) -> np.ndarray:
+    """The largest red blob (empty when there is none)."""
+    blobs = lips_blobs(frame, 1)
+    return blobs[0] if blobs else np.zeros(frame.depth.shape, bool)
 
 
 def skin_mask(frame: Frame) -> np.ndarray:
@@ -89,12 +94,29 @@ def fit_sphere(pts: np.ndarray, rng: np.random.Generator, tol: float = 0.003,
 
 
 def detect_mouth(frame: Frame, seed: int = 0) -> MouthEstimate | str:
-    """The lips' centre, the face direction and the head sphere, or a reason string."""
-    rng = np.random.default_rng(seed)
-    lips = lips_mask(frame)
+    """The lips' centre, the face direction and the head sphere, or a reason string.
+
+    Each red blob is tried (largest first); the lips are the one on the best-supported head
+    sphere (a red thing on a wooden table can sit on a poor "head" of table points)."""
+    blobs = lips_blobs(frame)
+    if not blobs:
+        return f"no lips in view (no red blob of {MIN_LIPS_PX} pixels)"
+    why, best = "", None
+    for lips in blobs:
+        out = _mouth_from_lips(frame, lips, np.random.default_rng(seed))
+        if isinstance(out, MouthEstimate):
+            if best is None or out.n_points > best.n_points:
+                best = out
+        else:
+            why = why or out
+    if best is not None:
+        return best
+    return why if len(blobs) == 1 else f"{why} (and {len(blobs) - 1} other red blobs)"
+
+
+def _mouth_from_lips(frame: Frame, lips: np.ndarray,
+                     rng: np.random.Generator) -> MouthEstimate | str:
     n_lips = int(lips.sum())
-    if n_lips < MIN_LIPS_PX:
-        return f"no lips in view ({n_lips} red pixels)"
     lp = pixel_points(frame, np.flatnonzero(lips.reshape(-1)))
     lips_c = np.median(lp, axis=0)
     skin = skin_mask(frame).reshape(-1)
