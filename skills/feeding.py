@@ -22,7 +22,13 @@ from scipy.spatial.transform import Rotation, Slerp
 from adl_exec.geometry import Pose, angle_between_rotations, rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
 from skills.motion.constraints import Constraints
-from skills.motion.service import MotionError, MotionService, line_poses, motion_service
+from skills.motion.service import (
+    MotionError,
+    MotionService,
+    grasp_postures,
+    line_poses,
+    motion_service,
+)
 from skills.motion.skills import concatenate
 from skills.motion.timing import servo_move
 from skills.motion.types import Trajectory
@@ -300,18 +306,7 @@ def spoon_grasp(ctx: Any, spoon: Any, bowl: Any | None = None) -> SkillResult:
     S = spoon_frame_from_handle(spoon.end, spoon.axis)
     bowl = bowl if bowl is not None else motion.notes.get("bowl")
     cands = spoon_grasp_candidates(spoon)
-    options = []
-    for T, a in cands:
-        T_pre = T.copy()
-        T_pre[:3, 3] -= a * PRE_GRASP
-        for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, ctx.rng), max_solutions=2):
-            q_pre = motion.solve_ik(T_pre, [q], margin=0.01)
-            if q_pre is None or np.max(np.abs(q_pre - q)) > 1.0:
-                continue
-            cost = float(np.linalg.norm(q - q_now)) + 4.0 * float(
-                np.sum(np.clip(0.5 - motion.kin.limit_margin(q), 0, None)))
-            options.append((cost, T, T_pre, q, q_pre, a))
-    options.sort(key=lambda o: o[0])
+    options = grasp_postures(motion, cands, q_now, ctx.rng, PRE_GRASP, max_solutions=2)
     why = "no reachable posture"
     for rank, (_, T, T_pre, q, q_pre, a) in enumerate(options, start=1):
         held = HeldObject("spoon", np.linalg.inv(T) @ S)

@@ -19,6 +19,7 @@ from skills.motion.service import (
     MotionError,
     MotionService,
     arc_poses,
+    grasp_postures,
     line_poses,
     motion_service,
 )
@@ -100,19 +101,8 @@ class IsGraspPossible(Skill):
         candidates = handle_grasp_candidates(handle)
         # 1) every reachable grasp posture with a reachable pre-grasp, cheapest first: close
         #    to the current posture and clear of the joint limits
-        options = []
-        for T, approach in candidates:
-            T_pre = T.copy()
-            T_pre[:3, 3] -= approach * PRE_GRASP_DISTANCE
-            for q_grasp in motion.ik_solutions(T, motion.ik_seeds(T, q_now, self.ctx.rng),
-                                               allowed=ALLOWED):
-                q_pre = motion.solve_ik(T_pre, [q_grasp], margin=0.01)
-                if q_pre is None or np.max(np.abs(q_pre - q_grasp)) > 1.0:
-                    continue
-                cost = float(np.linalg.norm(q_grasp - q_now)) + 4.0 * float(
-                    np.sum(np.clip(0.5 - motion.kin.limit_margin(q_grasp), 0, None)))
-                options.append((cost, T, T_pre, q_grasp, q_pre, approach))
-        options.sort(key=lambda o: o[0])
+        options = grasp_postures(motion, candidates, q_now, self.ctx.rng, PRE_GRASP_DISTANCE,
+                                 allowed=ALLOWED)
         # 2) the first from which the whole task can be done
         for rank, (_, T, T_pre, q_grasp, q_pre, approach) in enumerate(options, start=1):
             if lever_task_feasible(motion, q_grasp, handle):

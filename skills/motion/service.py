@@ -278,6 +278,30 @@ class MotionService:
         return self.cartesian(q0, poses, kind=kind, allowed=allowed, before_check=before_check)
 
 
+def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
+                   q_now: np.ndarray, rng: np.random.Generator, pre_distance: float, *,
+                   allowed: frozenset[str] = frozenset(), max_solutions: int = 3,
+                   ) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                   np.ndarray]]:
+    """Every reachable posture for the (grasp pose, approach) ``candidates`` with a reachable
+    pre-grasp ``pre_distance`` back along the approach, cheapest first: close to the current
+    posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach)."""
+    options = []
+    for T, approach in candidates:
+        T_pre = T.copy()
+        T_pre[:3, 3] -= approach * pre_distance
+        for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng), allowed=allowed,
+                                     max_solutions=max_solutions):
+            q_pre = motion.solve_ik(T_pre, [q], margin=0.01)
+            if q_pre is None or np.max(np.abs(q_pre - q)) > 1.0:
+                continue
+            cost = float(np.linalg.norm(q - q_now)) + 4.0 * float(
+                np.sum(np.clip(0.5 - motion.kin.limit_margin(q), 0, None)))
+            options.append((cost, T, T_pre, q, q_pre, approach))
+    options.sort(key=lambda o: o[0])
+    return options
+
+
 def waypoint_count(path: np.ndarray, step: float = 0.2) -> int:
     """Waypoints for the optimiser: enough that no joint moves more than ``step`` rad between
     two of them (the optimiser's per-segment limit is 0.3 rad), 12 to 40."""
