@@ -25,7 +25,7 @@ Sub-tasks (from the run's ``events.jsonl`` and ``summary.json``; "truth" = evalu
 * **grasp spoon** -- attempted when the ``grasp`` action started; succeeds when it ended
   ``success``, i.e. its verify ``In(spoon, gripper)`` sensed the spoon (``graspHeld``: finger
   opening and pad forces).
-* **grab food** -- one attempt per bite (a bite opens at its first ``grabFood``, up to 3 scoops
+* **grab food** -- one attempt per bite (a bite opens at its first ``grabFood``, up to 5 scoops
   in it); succeeds when a ``grabFood`` of the bite ended ``success`` (its verify
   ``FoodOnSpoon`` saw food on the spoon with the camera) AND the scorer counted >= 1 piece on
   the spoon at the end of that scoop (``food_on_spoon``).
@@ -36,7 +36,9 @@ Sub-tasks (from the run's ``events.jsonl`` and ``summary.json``; "truth" = evalu
 
 **Task success**: the run's outcome is ``success``, it fed all its bites (the tree's ``bites``
 parameter, 3 by default; ``--bites N`` runs ``--set bites=N``), every bite meets the feed-user
-acceptance above, and no food is on the user (``food_on_user`` == 0).  Sub-task
+acceptance above, no food is on the user (``food_on_user`` == 0), and the spoon never tilted
+more than 10 deg while it carried food in ``feedUser`` or outside the bowl's rim circle
+(``carry_max_tilt_deg``).  Sub-task
 rates are per attempt (a sub-task after a failed one is not attempted); the overall rate is
 per seed.
 """
@@ -80,14 +82,16 @@ DEFINITIONS = {
                            f"within {AXIS_TOL_DEG:g} deg of the truth at the start of the run",
     "grasp spoon": "the grasp action started (attempt); it ended success, its verify "
                    "In(spoon, gripper) sensed by graspHeld (finger opening, pad forces)",
-    "grab food": "per bite (attempt: a bite opened by its first grabFood, up to 3 scoops); a "
+    "grab food": "per bite (attempt: a bite opened by its first grabFood, up to 5 scoops); a "
                  "grabFood of the bite ended success (the camera's FoodOnSpoon verify) AND the "
                  "scorer counted >= 1 piece on the spoon after that scoop",
     "feed user": "per bite whose feedUser started (attempt); feedUser ended success AND the bite "
                  f"delivered >= 1 piece AND max_tilt_deg <= {TILT_MAX_DEG:g} AND "
                  f"min_head_clearance_m >= {CLEARANCE_MIN_M:g}",
     "task": "outcome success AND all the run's bites (the tree's `bites` parameter) fed, each "
-            "meeting the feed-user acceptance, AND food_on_user == 0",
+            "meeting the feed-user acceptance, AND food_on_user == 0, AND the spoon tilted <= "
+            f"{TILT_MAX_DEG:g} deg whenever it carried food in feedUser or outside the bowl's rim "
+            "circle over the whole run (carry_max_tilt_deg)",
     "rates": "sub-task rate = successes / attempts; overall rate = successful seeds / seeds",
 }
 
@@ -346,8 +350,12 @@ def score_run(run: dict[str, Any], bites_wanted: int = BITES) -> dict[str, Any]:
         reasons.append(f"only {len(fed)} of {bites_wanted} bites fed")
     if food_on_user:
         reasons.append(f"{food_on_user} piece(s) of food on the user")
+    carry_tilt = float(m.get("carry_max_tilt_deg", 0.0) or 0.0)
+    if carry_tilt > TILT_MAX_DEG:
+        reasons.append(f"the spoon tilted {carry_tilt:.1f} deg carrying food off the bowl")
     ok = (s.get("outcome") == "success" and len(fed) == bites_wanted
-          and all(b["feed"]["success"] for b in fed) and food_on_user == 0)
+          and all(b["feed"]["success"] for b in fed) and food_on_user == 0
+          and carry_tilt <= TILT_MAX_DEG)
     return {
         "seed": run["seed"], "outcome": s.get("outcome"), "success": ok,
         "reason": s.get("reason", ""), "sim_s": s.get("sim_s"), "wall_s": s.get("wall_s"),
@@ -360,6 +368,7 @@ def score_run(run: dict[str, Any], bites_wanted: int = BITES) -> dict[str, Any]:
         "bites": bites, "food_on_user": food_on_user,
         "delivered_total": int(m.get("delivered_total", 0) or 0),
         "carry_max_tilt_deg": m.get("carry_max_tilt_deg"),
+        "food_spilled": m.get("food_spilled"),
         "arm_speed_at_end_rad_s": m.get("arm_speed_at_end_rad_s"),
         "reasons": reasons if not ok else []}
 

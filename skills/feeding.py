@@ -34,6 +34,7 @@ from skills.motion.timing import servo_move
 from skills.motion.types import Trajectory
 from skills.motion.values import ArmPose, Grasp, HeldObject, config_of, start_config
 from skills.perception.cloud import pixel_points, ransac_planes, strided_pixels
+from skills.perception.food import food_in_bowl
 from skills.spoon_model import (
     HANDLE_RISE,
     NECK_LEN,
@@ -56,6 +57,7 @@ ROLL_BACK = np.radians(-6.0)  # the roll ends tilted back: food rests against th
 ROLL_RISE = 0.03            # m: the front edge rises this much while rolling
 ROLL_STEPS = 8
 SCOOP_YAWS_DEG = (0.0, 28.0, -28.0, 14.0, -14.0, 40.0, -40.0)  # successive scoops turn the drag
+SCOOP_NEAR_BEST = 0.8       # directions seeing this share of the best one's food are "as good"
 SPOON_AXIAL_UNCERTAINTY = 0.012  # m: the spoon may sit this far off along its axis in the hand
 HANDLE_HALF_THICKNESS = 0.004  # m: the handle's underside below its axis
 HANDLE_MARGIN = 0.006       # m: neck and handle clear the bowl's wall and rim by this
@@ -71,7 +73,7 @@ TORSO_HALF = (0.13, 0.22)   # m, front-back and across: a seated adult's torso (
 TORSO_BACK = 0.04           # m, the torso's centre behind the head's
 TORSO_DROP = 0.08           # m, the torso's top below the head's bottom (the neck)
 USER_CLEARANCE = 0.05       # m: nothing but the spoon's tip comes closer to the user
-DESCENT_CLEARANCE = 0.015   # m: the spoon goes back down to this far above its old rest
+DESCENT_LEVEL = 0.0         # m: the level scoop goes back down to this far above the rim
 LEVEL_TOL_DEG = 5.0         # the planned tolerance (the task's hard limit is 10 deg)
 IN_BOWL = frozenset({"spoon~bowl"})
 CLEAR = frozenset()   # nothing may touch: the planning bowl is hollow, the tray stays off it
@@ -215,8 +217,9 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     the centre, the front edge DIP_EDGE above the bowl's floor -- inside the heap of food, not
     on the floor, so a few mm of error in the spoon-in-hand estimate cost no jam.  Drag: tip
     first across the bowl to short of the far wall; pieces ride over the low front lip.  Roll:
-    about the front edge, to tilted back (food slides against the high back rim), rising so the
-    handle stays above the rim.  Lift: level, straight up above the rim.
+    about the front edge, to tilted back (food slides against the high back rim), the edge
+    rising straight up (not along the wall: that shovels food over the rim) and the whole
+    spoon as high as the handle needs to clear the rim.  Lift: level, straight up above the rim.
     ``yaw`` (rad) turns the drag about the bowl's centre from the rest direction, so repeated
     scoops take food from fresh parts of the bowl.
     Returns the segments (the first, unstick, may touch the bowl with the whole spoon; the rest
@@ -244,9 +247,10 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
         s = k / ROLL_STEPS
         pitch = th + (ROLL_BACK - th) * s
         T = pitched_frame(np.zeros(3), u, pitch)
-        z = DIP_EDGE + ROLL_RISE * s        # the edge climbs the far wall, WALL_MARGIN off it
+        z = DIP_EDGE + ROLL_RISE * s        # the edge rises straight up, off the far wall:
+        #                                     following the wall pushed food over the rim
         out = bowl_wall_radius(R, c[2] - floor, z) - WALL_MARGIN
-        e = np.array([c[0], c[1], floor + z]) - np.array([u[0], u[1], 0.0]) * max(
+        e = np.array([c[0], c[1], floor + z]) - np.array([u[0], u[1], 0.0]) * min(
             out, float(np.linalg.norm((edge - c)[:2])))
         T[:3, 3] = e + T[:3, 0] * lip
         rolled.append(T)
@@ -343,7 +347,9 @@ class HoldObject(Skill):
         held = getattr(inputs["grasp"], "held", None)
         if held is None:
             return SkillResult.failure("this grasp carries no object model (not a spoon grasp)")
-        attach_spoon(motion_service(self.ctx.backend), held)
+        motion = motion_service(self.ctx.backend)
+        attach_spoon(motion, held)
+        motion.notes["held"] = held
         return SkillResult.success("spoon attached to the planning scene", held=held)
 
 
@@ -353,7 +359,9 @@ class ReleaseObject(Skill):
     params = ()
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion_service(self.ctx.backend).scene.detach("spoon")
+        motion = motion_service(self.ctx.backend)
+        motion.scene.detach("spoon")
+        motion.notes.pop("held", None)
         return SkillResult.success("spoon detached from the planning scene")
 
 
@@ -375,13 +383,16 @@ class IsScoopPossible(_FeedingSkill):
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion = self.motion()
         q0 = _start_q(self.ctx, inputs["start"])
+        held, bowl = inputs["held"], inputs["bowl"]
         done = int(motion.notes.get("scoops", 0))
-        order = SCOOP_YAWS_DEG[done % len(SCOOP_YAWS_DEG):] + SCOOP_YAWS_DEG[
-            :done % len(SCOOP_YAWS_DEG)]
+        recent = list(motion.notes.get("scoop_yaws", []))[-2:]
+        food = self._food_points(motion, held, bowl)
+        x = held.frame_at(motion.kin.fk(q0))[:3, 0]
+        order, scores = scoop_order(food, bowl, unit(np.array([x[0], x[1], 0.0])), done, recent)
         why = ""
         for yaw in order:
             try:
-                path = scoop_path(motion, q0, inputs["held"], inputs["bowl"], np.radians(yaw))
+                path = scoop_path(motion, q0, held, bowl, np.radians(yaw))
                 break
             except MotionError as err:
                 why = str(err)
@@ -389,10 +400,63 @@ class IsScoopPossible(_FeedingSkill):
             return SkillResult.failure(f"no scoop direction works ({len(order)} tried; "
                                        f"last: {why})")
         motion.notes["scoops"] = done + 1
+        motion.notes["scoop_yaws"] = [*motion.notes.get("scoop_yaws", []), yaw]
         traj = motion.timed(path, kind="scoop", allowed=IN_BOWL, speed=0.10)
         end = ArmPose(motion.kin.fk(path[-1]), path[-1])
-        return SkillResult.success(f"scoop {done + 1}, {yaw:+.0f} deg from the rest direction, "
-                                   f"{traj.duration:.1f} s", traj=traj, end=end)
+        seen = (f", food seen along it {scores[yaw]:.0f} (best {max(scores.values()):.0f})"
+                if scores else ", no food seen: the next direction in turn")
+        res = SkillResult.success(f"scoop {done + 1}, {yaw:+.0f} deg from the rest direction"
+                                  f"{seen}, {traj.duration:.1f} s", traj=traj, end=end)
+        res.info = {"yaw_deg": yaw, "food_points": int(len(food)),
+                    "scores": {f"{k:+.0f}": round(v, 1) for k, v in scores.items()}}
+        return res
+
+    def _food_points(self, motion: MotionService, held: HeldObject, bowl: Any) -> np.ndarray:
+        """The food the camera sees in the bowl now (skills/perception/food.py)."""
+        backend = self.ctx.backend
+        table_z = motion.notes.get("table_z")
+        c = np.asarray(bowl.centre, float)
+        floor = float(table_z) + BOWL_BOTTOM if table_z is not None else c[2] - 0.05
+        frame = backend.camera.capture(backend.time)
+        R = float(bowl.radius)
+        return food_in_bowl(frame, c, R, floor,
+                            lambda h: bowl_wall_radius(R, c[2] - floor, h),
+                            held.frame_at(backend.robot.tcp_pose()))
+
+
+def scoop_order(food: np.ndarray, bowl: Any, u_rest: np.ndarray, done: int,
+                recent: list[float]) -> tuple[list[float], dict[float, float]]:
+    """The scoop directions (SCOOP_YAWS_DEG) to try, most food first.
+
+    A direction's score is the food seen where its drag collects: points in a lane as wide as
+    the scoop from the bowl's centre to the far wall (the drag pushes food there and the roll
+    lifts it), each weighted by its height above the lowest food point (a deeper layer gives
+    more to scoop).  The last
+    two directions count half (the food there was just disturbed or scooped).  Directions
+    within SCOOP_NEAR_BEST of the best keep the fixed turn-by-turn order from the scoop count
+    (a full bowl scores alike everywhere, and the first scoop from the rest, straight along the
+    spoon, starts under the food where the camera cannot see); the others follow, most food
+    first.  With no food seen, the fixed order."""
+    k = done % len(SCOOP_YAWS_DEG)
+    fixed = list(SCOOP_YAWS_DEG[k:] + SCOOP_YAWS_DEG[:k])
+    if len(food) < 20:
+        return fixed, {}
+    c = np.asarray(bowl.centre, float)
+    R = float(bowl.radius)
+    rel = food[:, :2] - c[:2]
+    weight = food[:, 2] - food[:, 2].min() + 0.003
+    scores: dict[float, float] = {}
+    for yaw in SCOOP_YAWS_DEG:
+        u = (rotation_about(np.array([0.0, 0.0, 1.0]), np.radians(yaw)) @ u_rest)[:2]
+        along = -(rel @ u)                     # the drag runs from +u (dip) toward -u
+        across = np.abs(rel @ np.array([-u[1], u[0]]))
+        lane = (along > 0.0) & (along < R) & (across < SCOOP_W / 2)
+        score = float(weight[lane].sum()) * 1000.0
+        scores[yaw] = score * (0.5 if yaw in recent else 1.0)
+    best = max(scores.values())
+    near_best = [y for y in fixed if scores[y] >= SCOOP_NEAR_BEST * best]
+    rest = sorted((y for y in fixed if y not in near_best), key=lambda y: -scores[y])
+    return near_best + rest, scores
 
 
 def _check_level(motion: MotionService, traj: Trajectory, held: HeldObject,
@@ -459,13 +523,32 @@ class IsFeedPossible(_FeedingSkill):
                                    f"directions; last: {why})")
 
 
+def descent_goal(S_rest: np.ndarray, bowl: Any, floor: float) -> np.ndarray:
+    """Where the spoon waits in the bowl between scoops: level, its handle the rest's way, the
+    scoop over where it rested with its floor DESCENT_LEVEL above the rim (pushed up until the
+    handle clears the rim prior).  Level, so food left on the spoon after a bite does not slide
+    off while it goes down; above the food, so the compliant arm is not pushed off the pose the
+    next scoop starts from.  It depends on the rest's position and heading only, so a wait pose
+    maps to itself."""
+    c = np.asarray(bowl.centre, float)
+    x = S_rest[:3, 0]
+    centre = np.array([S_rest[0, 3], S_rest[1, 3], c[2] + DESCENT_LEVEL])
+    T = level_frame(centre, unit(np.array([x[0], x[1], 0.0])))
+    return clear_handle(T, c, float(bowl.radius), floor)
+
+
 def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
                       q_rest: np.ndarray) -> Trajectory:
-    """A slow straight line from above the bowl to just above where the spoon rested in it
-    (the food has moved since: pressing down to the old rest would jam the spoon)."""
-    T_rest = motion.kin.fk(q_rest)
-    T_rest[2, 3] += DESCENT_CLEARANCE
-    poses = line_poses(motion.kin.fk(q_above), T_rest, 0.004)
+    """A slow straight line, level, from above the bowl down to the wait pose over where the
+    spoon rested (``descent_goal``); the bowl and the held spoon are the planning scene's."""
+    held, bowl = motion.notes.get("held"), motion.notes.get("bowl")
+    if held is None or bowl is None:
+        raise MotionError("descend into the bowl: no spoon in the hand or no bowl in the scene")
+    table_z = motion.notes.get("table_z")
+    floor = float(table_z) + BOWL_BOTTOM if table_z is not None else bowl.centre[2] - 0.05
+    S_above = held.frame_at(motion.kin.fk(q_above))
+    S_goal = descent_goal(held.frame_at(motion.kin.fk(q_rest)), bowl, floor)
+    poses = [tcp_for(S, held) for S in spoon_poses(S_above, S_goal)]
     return motion.cartesian(q_above, poses, kind="descend", allowed=IN_BOWL, speed=0.10)
 
 
@@ -508,8 +591,9 @@ class IsTraceBackPossible(_FeedingSkill):
 
 class IsDescentPossible(_FeedingSkill):
     name = "isDescentPossible"
-    description = "Lower the spoon straight back into the bowl, to where it rested (slowly)."
+    description = "Lower the spoon straight back into the bowl, level, over where it rested."
     params = (Param("traj", "Trajectory", "out", "the descent"),
+              Param("end", "Pose", "out", "the arm pose with the spoon waiting in the bowl"),
               Param("start", "Any", "in", "the arm pose above the bowl"),
               Param("goal", "Any", "in", "the pose the spoon rests in the bowl at"))
 
@@ -520,7 +604,8 @@ class IsDescentPossible(_FeedingSkill):
             traj = descend_into_bowl(motion, q0, config_of(inputs["goal"]))
         except MotionError as err:
             return SkillResult.failure(str(err))
-        return SkillResult.success(f"descent {traj.duration:.1f} s", traj=traj)
+        end = ArmPose(motion.kin.fk(traj.q[-1]), traj.q[-1])
+        return SkillResult.success(f"descent {traj.duration:.1f} s", traj=traj, end=end)
 
 
 def _retreat_level(motion: MotionService, q0: np.ndarray, distance: float) -> Trajectory:

@@ -83,20 +83,22 @@ def _point(value: Any) -> list[float] | None:
     return xyz if len(xyz) == 3 and all(math.isfinite(v) for v in xyz) else None
 
 
+def camera_views(config: dict[str, Any]) -> dict[str, Any]:
+    """The world's named camera views (``camera.views``) and its own pose as ``default``."""
+    cam = config.get("camera", {}) or {}
+    own = {"position": cam.get("position"), "look_at": cam.get("look_at")}
+    return {"default": own, **(cam.get("views", {}) or {})}
+
+
 class LookAt(Skill):
     name = "lookAt"
     description = ("Point the head camera at a named view of the world file (camera.views), "
                    "or 'default'; the pan-tilt is modelled as instantaneous.")
     params = (Param("view", "str", "in", "a view name from camera.views, or 'default'"),)
 
-    def _views(self) -> dict[str, Any]:
-        cam = self.ctx.config.get("camera", {}) or {}
-        own = {"position": cam.get("position"), "look_at": cam.get("look_at")}
-        return {"default": own, **(cam.get("views", {}) or {})}
-
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         name = str(inputs["view"])
-        views = self._views()
+        views = camera_views(self.ctx.config)
         if name not in views:
             return SkillResult.failure(f"no camera view {name!r} (known: "
                                        f"{', '.join(sorted(views))})")

@@ -85,8 +85,8 @@ def spoon_over_bowl():
 
 def spoon_frame(backend) -> np.ndarray:
     """The spoon frame (the URDF's ``tip`` link frame).  ``feeding.spoon_frame()`` returns
-    pybullet's base pose, which is the base's INERTIAL frame -- 10 mm along x and 3 mm along z
-    from the link frame in this URDF -- so it is corrected here by the inertial offset."""
+    pybullet's base pose, which is the base's INERTIAL frame; it is corrected here by the
+    inertial offset (zero in the current URDF, whose ``tip`` inertial origin is the link's)."""
     T = backend.feeding.spoon_frame()
     pos, orn = p.getDynamicsInfo(backend.feeding.spoon["body"], -1,
                                  physicsClientId=backend.client)[3:5]
@@ -123,12 +123,18 @@ def _clear_food(backend) -> None:
     backend.advance(0.5)
 
 
-def test_food_on_spoon_found(spoon_over_bowl):
+# hand-spoon estimate errors (m): the grasp slides the spoon up to ~9 mm along the handle (x)
+HAND_SPOON_ERRORS = [(0, 0, 0), (0.005, 0, 0), (-0.005, 0, 0), (0.009, 0, 0), (-0.009, 0, 0),
+                     (0.012, 0, 0), (-0.012, 0, 0), (0, 0.005, 0), (0, -0.005, 0),
+                     (0, 0, 0.005), (0, 0, -0.005)]
+
+
+@pytest.mark.parametrize("pieces", [1, 3])
+def test_food_on_spoon_found(spoon_over_bowl, pieces):
     backend, ctx = spoon_over_bowl
-    _put_food(backend, 3)
-    assert int(backend.feeding.on_spoon().sum()) == 3
-    for err in [(0, 0, 0), (0.005, 0, 0), (-0.005, 0, 0), (0, 0.005, 0), (0, -0.005, 0),
-                (0, 0, 0.005), (0, 0, -0.005)]:
+    _put_food(backend, pieces)
+    assert int(backend.feeding.on_spoon().sum()) == pieces
+    for err in HAND_SPOON_ERRORS:
         res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err))
         assert res.status is Status.SUCCESS, (err, res.reason)
         chk = res.outputs["check"]
@@ -141,8 +147,7 @@ def test_empty_spoon_fails_with_reason(spoon_over_bowl):
     backend, ctx = spoon_over_bowl
     _clear_food(backend)
     assert int(backend.feeding.on_spoon().sum()) == 0
-    for err in [(0, 0, 0), (0.005, 0, 0), (-0.005, 0, 0), (0, 0.005, 0), (0, -0.005, 0),
-                (0, 0, 0.005), (0, 0, -0.005)]:
+    for err in HAND_SPOON_ERRORS:
         res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err))
         assert res.status is Status.FAILURE, (err, res.info)
         assert res.reason.startswith("the spoon is empty ("), res.reason

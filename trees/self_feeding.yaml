@@ -63,7 +63,7 @@ tree:
                                       out: {pose: here}
                                     - skill: isDescentPossible
                                       in: {start: here, goal: pose2}
-                                      out: {traj: back_in}
+                                      out: {traj: back_in, end: pose2}   # the new wait pose
                                     - skill: execute
                                       in: {traj: back_in}
                                     - skill: fail    # not done: the retry scoops again
@@ -72,7 +72,7 @@ tree:
                     - skill: waitForUser
                       in: {event: "'done'", timeout: 10.0}
                       out: {said: bite_taken}
-                    - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose5, traj4)
+                    - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose2, traj4)   # pose2 becomes the wait pose over the food
           - action: release(spoon, gripper, pose2, pose6, traj5)
           - skill: releaseObject
           - action: moveTo(gripper, pose6, home, traj6)

@@ -7,16 +7,21 @@ by ``RIM_MARGIN`` from the rim walls (the walls themselves, and a few mm of hand
 error, stay out), from ``FLOOR_CLEAR`` above the floor (the floor itself and its noise stay out)
 to ``TOP`` above it (a 15 mm piece on the floor reaches ~15 mm, a heaped one more).
 
-The threshold MIN_POINTS (measured with the helpers of tests/test_perception_feeding.py, seeds
-0-2, the spoon held level 6 cm over the bowl in the table view, ~0.9 m from the camera, with a
-perfect hand-spoon estimate and with a 5 mm error along each of its axes): an empty scoop gives
-0-5 points (rim-wall points under an error across it); one 15 mm piece gives 51-61 points, two
-108-118, three 120-176.  The floor is located in the data (its visible low band) within
-FLOOR_SEARCH of the estimate, so a 5 mm error along the normal does not count the floor as food.
+The threshold MIN_POINTS (measured with the helpers of tests/test_perception_feeding.py, seed
+0, the spoon held level 6 cm over the bowl in the table view, ~0.9 m from the camera, with a
+perfect hand-spoon estimate and with errors of 5, 9 and 12 mm along its axis and 5 mm across
+and along the normal): an empty scoop gives 0-2 points; one 15 mm piece 18-37, two 33-69,
+three 45-98 (the low counts with the 12 mm error, which slides the box half off the food).
+The floor is located in the data (its visible low band) within FLOOR_SEARCH of the estimate,
+so a 5 mm error along the normal does not count the floor as food.  Counting only above the
+rim matters because the spoon slides up to ~9 mm along the handle while the fingers close
+(SPOON_AXIAL_UNCERTAINTY in skills/feeding.py): with the box 4.5 mm above the floor, that slid
+the back rim's wall into it and an empty spoon read as ~140 points of food.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -25,14 +30,19 @@ from adl_exec.skill import Param, Skill, SkillResult
 from skills.perception.cloud import project
 from skills.perception.types import FoodCheck
 from skills.sim.camera import Frame, depth_to_points
-from skills.spoon_model import SCOOP_LEN, SCOOP_W
+from skills.user import camera_views
+from skills.spoon_model import NOMINAL_HANDLE_LENGTH, SCOOP_LEN, SCOOP_RIM, SCOOP_W
 
 RIM_MARGIN = 0.0065  # m, the box is this far inside the rim walls (5 mm pose error + noise)
-FLOOR_CLEAR = 0.0045  # m above the scoop floor as seen (depth noise ~2 mm at 1.3 m)
+FLOOR_CLEAR = SCOOP_RIM + 0.002  # m above the scoop floor as seen: above the rim walls, so a
+#   few mm of hand-spoon error that slides a wall into the box is not food (seen from above,
+#   ~3/4 of a 15 mm piece's visible surface is higher than this)
 FLOOR_SEARCH = 0.007  # m, the floor is looked for this far either side of the estimate
 TOP = 0.025          # m above the scoop floor
 MIN_POINTS = 15      # points in the box that mean food
-POINTS_PER_PIECE = 55.0  # a rough count of visible points per 15 mm piece (for est_pieces)
+MIN_SEEN = 0.3       # of the scoop's inside must be seen (floor or food) to judge it
+BOWL_FOOD_CLEAR = 0.004  # m above the bowl's floor (prior): food, not floor
+POINTS_PER_PIECE = 32.0  # a rough count of visible points per 15 mm piece (for est_pieces)
 
 
 def scoop_in_view(frame: Frame, T_scoop: np.ndarray) -> bool:
@@ -49,6 +59,16 @@ def scoop_in_view(frame: Frame, T_scoop: np.ndarray) -> bool:
                        & (uv[:, 1] >= 0) & (uv[:, 1] < frame.height)))
 
 
+def expected_footprint_points(frame: Frame, T_scoop: np.ndarray) -> float:
+    """About how many depth pixels the unoccluded inside of the scoop (the counting box's
+    footprint) covers in this frame: its area, foreshortened, over one pixel's footprint."""
+    area = (SCOOP_LEN - 2 * RIM_MARGIN) * (SCOOP_W - 2 * RIM_MARGIN)
+    ray = T_scoop[:3, 3] - frame.T_world_cam[:3, 3]
+    d = float(np.linalg.norm(ray))
+    cos = abs(float(T_scoop[:3, 2] @ ray)) / d
+    return area * cos * (float(frame.K[1, 1]) / d) ** 2
+
+
 def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
     """Count the depth points in the scoop's box; a reason string when the scoop is unseen."""
     if not scoop_in_view(frame, T_scoop):
@@ -60,6 +80,13 @@ def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
     local = (P - T_scoop[:3, 3]) @ T_scoop[:3, :3]
     foot = ((np.abs(local[:, 0]) < SCOOP_LEN / 2 - RIM_MARGIN)
             & (np.abs(local[:, 1]) < SCOOP_W / 2 - RIM_MARGIN))
+    # something between the camera and the scoop (the arm): too little of the footprint seen
+    # -- floor or food -- to call it empty
+    seen = int((foot & (local[:, 2] > -FLOOR_SEARCH) & (local[:, 2] < TOP + 0.01)).sum())
+    expect = expected_footprint_points(frame, T_scoop)
+    if seen < MIN_SEEN * expect:
+        return (f"the scoop is hidden from this view ({seen} of ~{expect:.0f} points of its "
+                "inside seen)")
     # the floor as seen: the low band of the footprint's points (the hand-spoon estimate may
     # be a few mm off along the normal), within FLOOR_SEARCH of where the estimate puts it
     z = local[foot, 2]
@@ -71,8 +98,36 @@ def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
     n = int(inside.sum())
     height = float(np.percentile(local[inside, 2], 95)) * 1000 if n else 0.0
     return FoodCheck(has_food=n >= MIN_POINTS, n_points=n,
-                     est_pieces=int(round(n / POINTS_PER_PIECE)) if n >= MIN_POINTS else 0,
+                     est_pieces=max(1, int(round(n / POINTS_PER_PIECE)))
+                     if n >= MIN_POINTS else 0,
                      height_mm=height)
+
+
+def food_in_bowl(frame: Frame, centre: np.ndarray, radius: float, floor: float,
+                 wall_radius: Callable[[float], float], T_spoon: np.ndarray | None = None,
+                 handle_length: float = NOMINAL_HANDLE_LENGTH) -> np.ndarray:
+    """Depth points (world, (N, 3)) on the food in the bowl: inside the rim circle, more than
+    BOWL_FOOD_CLEAR above the floor, inside the wall (``wall_radius(h)`` is the wall's radius
+    at height h above the floor: a prior lying inside the real wall, so the wall itself stays
+    out), below the rim plus 1 cm, and off the held spoon (``T_spoon``: its tray and handle,
+    1 cm around).  Where to scoop next is read from these."""
+    P = depth_to_points(frame).reshape(-1, 3)
+    P = P[np.isfinite(P[:, 0])]
+    c = np.asarray(centre, float)
+    rho = np.linalg.norm(P[:, :2] - c[:2], axis=1)
+    h = P[:, 2] - floor
+    keep = (rho < radius) & (h > BOWL_FOOD_CLEAR) & (P[:, 2] < c[2] + 0.01)
+    P, rho, h = P[keep], rho[keep], h[keep]
+    inside = rho < np.array([wall_radius(float(v)) for v in h]) - 0.003
+    P = P[inside]
+    if T_spoon is not None and len(P):
+        local = (P - T_spoon[:3, 3]) @ T_spoon[:3, :3]
+        on_spoon = ((local[:, 0] > -SCOOP_LEN / 2 - 0.01)
+                    & (local[:, 0] < SCOOP_LEN / 2 + handle_length + 0.01)
+                    & (np.abs(local[:, 1]) < SCOOP_W / 2 + 0.01)
+                    & (local[:, 2] > -0.01) & (local[:, 2] < 0.03))
+        P = P[~on_spoon]
+    return P
 
 
 class IsFoodOnSpoon(Skill):
@@ -88,9 +143,8 @@ class IsFoodOnSpoon(Skill):
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         backend = self.ctx.backend
         held = inputs["held"]
-        T_scoop = held.frame_at(backend.robot.tcp_pose())
-        frame = backend.camera.capture(backend.time)
-        out = check_food(frame, np.asarray(T_scoop, float))
+        T_scoop = np.asarray(held.frame_at(backend.robot.tcp_pose()), float)
+        out, view = self._look(T_scoop)
         if isinstance(out, str):
             return SkillResult.failure(out)
         if not out.has_food:
@@ -98,6 +152,27 @@ class IsFoodOnSpoon(Skill):
                 f"the spoon is empty ({out.n_points} points above the scoop floor)")
             res.info = {"check": out.to_log()}
             return res
-        res = SkillResult.success(check=out)
-        res.info = {"check": out.to_log()}
+        res = SkillResult.success(f"food on the spoon, seen from view {view!r}", check=out)
+        res.info = {"check": out.to_log(), "view": view}
         return res
+
+    def _look(self, T_scoop: np.ndarray) -> tuple[FoodCheck | str, str]:
+        """Check from where the camera points now; when the scoop is out of view or hidden
+        there (the arm in between), from the world's other named views in turn, the camera
+        pointed back afterwards.  The first view that sees the scoop's inside decides."""
+        camera = self.ctx.backend.camera
+        here = {"position": camera.position.tolist(), "look_at": camera.look_at.tolist()}
+        views = [("current", here)] + [(n, v) for n, v in camera_views(self.ctx.config).items()
+                                       if v and v.get("position") and v.get("look_at")]
+        why: list[str] = []
+        try:
+            for name, v in views:
+                if name != "current":
+                    camera.set_pose(v["position"], v["look_at"])
+                out = check_food(camera.capture(self.ctx.backend.time), T_scoop)
+                if not isinstance(out, str):
+                    return out, name
+                why.append(f"{name}: {out}")
+        finally:
+            camera.set_pose(here["position"], here["look_at"])
+        return "no view sees the scoop's inside (" + "; ".join(why) + ")", ""

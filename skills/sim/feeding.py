@@ -428,13 +428,15 @@ class FeedingScene:
                          for b in self.food], dtype=float).reshape(-1, 3)
 
     def on_spoon(self, pts: np.ndarray | None = None) -> np.ndarray:
-        """Mask of food pieces resting in the scoop (inside its rim, on or above its floor)."""
+        """Mask of food pieces resting in the scoop: the centre inside the rim's inner walls
+        (a piece perched on a rim or the low front lip, its centre over the wall, falls off on
+        the way and is not counted), on or above the floor."""
         pts = self.food_positions() if pts is None else pts
         T = self.spoon_frame()
         local = (pts - T[:3, 3]) @ T[:3, :3]
         r = self.spec.food_radius
-        inside = ((np.abs(local[:, 0]) < SCOOP_LEN / 2 + 0.002)
-                  & (np.abs(local[:, 1]) < SCOOP_W / 2 + 0.002)
+        inside = ((np.abs(local[:, 0]) < SCOOP_LEN / 2)
+                  & (np.abs(local[:, 1]) < SCOOP_W / 2)
                   & (local[:, 2] > 0.0) & (local[:, 2] < SCOOP_RIM + 2.5 * r))
         eaten = np.array([b in self.eaten for b in self.food], dtype=bool)
         return inside & ~eaten
@@ -455,12 +457,12 @@ class FeedingScene:
         return ((along > -0.01) & (along < reg["depth"]) & (np.abs(lat) < reg["half_width"])
                 & (np.abs(up) < reg["half_height"]))
 
-    def spoon_out_of_bowl(self) -> bool:
-        """The scoop is above the rim plus 2 cm or outside the rim's circle."""
+    def spoon_over_bowl(self) -> bool:
+        """The scoop's centre is inside the rim's circle seen from above: whatever falls off it
+        falls back into the bowl."""
         o = self.spoon_frame()[:3, 3]
         c = self.bowl["centre"]
-        return bool(o[2] > c[2] + self.bowl["height"] + 0.02
-                    or np.linalg.norm((o - c)[:2]) > self.bowl["radius"])
+        return bool(np.linalg.norm((o - c)[:2]) < self.bowl["radius"])
 
     def tilt_deg(self) -> float:
         z = self.spoon_frame()[:3, 2]
@@ -605,9 +607,12 @@ class BiteScorer:
 
     A bite opens at the first ``grabFood`` after the previous bite's ``feedUser`` (or after the
     grasp) and closes when ``traceBack`` ends or the run ends.  ``food_on_spoon`` is counted
-    when the last scoop of the bite ends; pieces that were on the spoon then and end neither
-    on the spoon, nor in the bowl, nor eaten are ``spilled``.  Tilt is tracked while the spoon
-    carries food during ``feedUser`` (the transport); head clearance over the whole bite.
+    when the last scoop of the bite ends; pieces that were in the bowl or on the spoon when the
+    bite opened and end it neither there nor eaten are ``spilled`` (dropped on the way, or
+    pushed over the bowl's rim by the scoop).  Tilt is tracked while the spoon
+    carries food during ``feedUser`` (the transport); the run's ``carry_max_tilt_deg`` also
+    whenever food is carried outside the rim's circle (not over the bowl, where the scoop tilts
+    on purpose and what falls falls back in); head clearance over the whole bite.
     """
 
     def __init__(self, scene: FeedingScene) -> None:
@@ -615,10 +620,11 @@ class BiteScorer:
         self.bites: list[dict[str, Any]] = []
         self.current: dict[str, Any] | None = None
         self.phase = ""
-        self.carried: set[int] = set()
+        self.in_play: set[int] = set()
         self.robot = -1
         self.food_on_user = 0
         self.carry_tilt_max = 0.0
+        self.carry_tilt_at: dict[str, Any] = {}
         self._k = 0
 
     def note_action(self, name: str, status: str, t: float, sim_s: float | None) -> None:
@@ -626,9 +632,10 @@ class BiteScorer:
             if name == "grabFood" and (self.current is None or self.current["_fed"]):
                 self._close(t)
                 self.current = {"bite": len(self.bites) + 1, "food_on_spoon": 0,
-                                "delivered": 0, "spilled": 0, "scoops": 0,
+                                "delivered": 0, "spilled": 0, "scoops": 0, "scoop_log": [],
                                 "max_tilt_deg": 0.0, "min_head_clearance_m": None,
                                 "actions": {}, "t_start": round(t, 3), "_fed": False}
+                self.in_play = self._in_play()
             self.phase = name
             if self.current is not None and name == "feedUser":
                 self.current["_fed"] = True
@@ -643,7 +650,9 @@ class BiteScorer:
             mask = self.scene.on_spoon(pts)
             self.current["scoops"] += 1
             self.current["food_on_spoon"] = int(mask.sum())
-            self.carried = {b for b, m in zip(self.scene.food, mask, strict=True) if m}
+            # per scoop: the true count and the action's result (its verify is the camera's
+            # FoodOnSpoon), so a benchmark can score the food check itself
+            self.current["scoop_log"].append({"on_spoon": int(mask.sum()), "status": status})
         if name == "traceBack" and status != "start":
             self._close(t)
 
@@ -658,8 +667,11 @@ class BiteScorer:
         carrying = bool(self.scene.on_spoon(pts).any())
         if carrying:
             tilt = self.scene.tilt_deg()
-            if self.scene.spoon_out_of_bowl():    # the scoop itself tilts on purpose
-                self.carry_tilt_max = max(self.carry_tilt_max, tilt)
+            # the scoop tilts on purpose over the bowl; the transport is counted everywhere
+            if self.phase == "feedUser" or not self.scene.spoon_over_bowl():
+                if tilt > self.carry_tilt_max:
+                    self.carry_tilt_max = tilt
+                    self.carry_tilt_at = {"t": round(t, 2), "action": self.phase or "-"}
             if self.phase == "feedUser":
                 self.current["max_tilt_deg"] = max(self.current["max_tilt_deg"], tilt)
         if self.robot >= 0:
@@ -670,12 +682,7 @@ class BiteScorer:
     def _close(self, t: float) -> None:
         if self.current is None:
             return
-        pts = self.scene.food_positions()
-        on = self.scene.on_spoon(pts)
-        bowl = self.scene.in_bowl(pts)
-        idx = {b: i for i, b in enumerate(self.scene.food)}
-        spilled = [b for b in self.carried if b not in self.scene.eaten
-                   and not on[idx[b]] and not bowl[idx[b]]]
+        spilled = {b for b in self.in_play - self._in_play() if b not in self.scene.eaten}
         self.current["spilled"] = len(spilled)
         self.current["t_end"] = round(t, 3)
         self.current.pop("_fed", None)
@@ -684,7 +691,13 @@ class BiteScorer:
         self.current["min_head_clearance_m"] = None if mc is None else round(mc, 4)
         self.bites.append(self.current)
         self.current = None
-        self.carried = set()
+
+    def _in_play(self) -> set[int]:
+        """Pieces in the bowl or on the spoon, not eaten."""
+        pts = self.scene.food_positions()
+        keep = self.scene.on_spoon(pts) | self.scene.in_bowl(pts)
+        return {b for b, k in zip(self.scene.food, keep, strict=True)
+                if k and b not in self.scene.eaten}
 
     def _on_user(self) -> int:
         n = 0
@@ -703,7 +716,10 @@ class BiteScorer:
                 "delivered_total": int(sum(b["delivered"] for b in self.bites)),
                 "food_on_user": self._on_user(),
                 "carry_max_tilt_deg": round(self.carry_tilt_max, 2),
+                "carry_max_tilt_at": self.carry_tilt_at,
                 "food_left_in_bowl": int(self.scene.in_bowl(self.scene.food_positions()).sum()),
+                "food_spilled": len(self.scene.food) - len(self.scene.eaten)
+                - len(self._in_play()),
                 # the state the run leaves the spoon in (e.g. after a stop): level, still
                 # carrying its food, still in the hand
                 "spoon_tilt_at_end_deg": round(self.scene.tilt_deg(), 2),

@@ -1,0 +1,100 @@
+"""The self-feeding geometry without a simulator: where the scoop goes, where the spoon waits
+between scoops, which way the next scoop drags (skills/feeding.py)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from adl_exec.geometry import rotation_about
+from skills.feeding import (
+    SCOOP_NEAR_BEST,
+    SCOOP_YAWS_DEG,
+    WALL_MARGIN,
+    bowl_wall_radius,
+    descent_goal,
+    level_frame,
+    pitched_frame,
+    scoop_order,
+    scoop_spoon_frames,
+)
+from skills.spoon_model import SCOOP_LEN, SCOOP_W, SCOOP_WALL
+
+BOWL = SimpleNamespace(centre=np.array([0.5, -0.1, 0.77]), radius=0.075)
+FLOOR = 0.726
+U_REST = np.array([-1.0, 0.0, 0.0])   # the handle points from the bowl toward the robot
+
+
+def _rest() -> np.ndarray:
+    """The spoon leaning in the bowl: scoop near the centre, tipped 20 deg, handle up over
+    the rim toward the robot."""
+    c = BOWL.centre
+    return pitched_frame(np.array([c[0] + 0.01, c[1], FLOOR + 0.012]), U_REST, -np.radians(20))
+
+
+def _lane(yaw_deg: float, n: int = 300, seed: int = 0) -> np.ndarray:
+    """Food points along the drag of the scoop turned ``yaw_deg`` from the rest direction."""
+    rng = np.random.default_rng(seed)
+    u = (rotation_about(np.array([0.0, 0.0, 1.0]), np.radians(yaw_deg)) @ U_REST)[:2]
+    along = rng.uniform(0.3 * BOWL.radius, 0.9 * BOWL.radius, n)   # where the drag collects
+    across = rng.uniform(-SCOOP_W / 4, SCOOP_W / 4, n)
+    xy = BOWL.centre[:2] - np.outer(along, u) + np.outer(across, [-u[1], u[0]])
+    return np.column_stack([xy, FLOOR + rng.uniform(0.005, 0.02, n)])
+
+
+def test_scoop_order_goes_for_the_food():
+    food = _lane(-28.0)
+    order, scores = scoop_order(food, BOWL, U_REST, done=0, recent=[])
+    assert order[0] == -28.0, scores
+    assert scores[-28.0] > 2 * scores[28.0]
+
+
+def test_scoop_order_keeps_the_turns_when_the_bowl_is_even_or_unseen():
+    even = np.vstack([_lane(y, seed=k) for k, y in enumerate(SCOOP_YAWS_DEG)])
+    order, scores = scoop_order(even, BOWL, U_REST, done=2, recent=[])
+    best = max(scores.values())
+    fixed = list(SCOOP_YAWS_DEG[2:] + SCOOP_YAWS_DEG[:2])
+    near = [y for y in fixed if scores[y] >= SCOOP_NEAR_BEST * best]
+    assert order[:len(near)] == near and len(near) >= 3, scores
+    order, scores = scoop_order(np.zeros((5, 3)), BOWL, U_REST, done=2, recent=[])
+    assert order == fixed and scores == {}
+
+
+def test_scoop_order_halves_the_direction_just_scooped():
+    food = _lane(-28.0)
+    _, before = scoop_order(food, BOWL, U_REST, done=0, recent=[])
+    again, after = scoop_order(food, BOWL, U_REST, done=1, recent=[-28.0])
+    assert before[-28.0] == max(before.values()) and again[0] != -28.0, after
+    assert after[-28.0] == pytest.approx(before[-28.0] / 2)
+
+
+def test_the_wait_pose_is_level_above_the_food_and_maps_to_itself():
+    rest = _rest()
+    goal = descent_goal(rest, BOWL, FLOOR)
+    assert np.allclose(goal[:3, 2], [0, 0, 1], atol=1e-9)                 # level
+    assert np.allclose(goal[:2, 3], rest[:2, 3])                         # over the rest
+    assert goal[2, 3] >= BOWL.centre[2] - 1e-9                           # at the rim or above
+    x = rest[:3, 0] * [1, 1, 0]
+    assert np.allclose(goal[:3, 0], x / np.linalg.norm(x))               # the rest's heading
+    again = descent_goal(goal, BOWL, FLOOR)
+    assert np.allclose(again, goal, atol=1e-9)                           # a wait pose is fixed
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 28.0, -40.0])
+def test_the_roll_rises_straight_up_off_the_far_wall(yaw_deg):
+    """The front edge does not move outward while the scoop rolls: following the wall up
+    shovelled food over the rim."""
+    (_, scoop), lifted = scoop_spoon_frames(_rest(), BOWL, FLOOR, np.radians(yaw_deg))
+    c, R = BOWL.centre, BOWL.radius
+    lip = SCOOP_LEN / 2 + SCOOP_WALL
+    edges = np.array([T[:3, 3] - T[:3, 0] * lip for T in scoop])
+    rho = np.linalg.norm(edges[:, :2] - c[:2], axis=1)
+    drag_end = float(np.max(rho[: len(rho) // 2]))
+    assert np.max(rho) <= drag_end + 0.004
+    for e, r in zip(edges, rho, strict=True):
+        if c[2] - 0.002 > e[2] > FLOOR:                   # below the rim: inside the wall prior
+            assert r <= bowl_wall_radius(R, c[2] - FLOOR, e[2] - FLOOR) - WALL_MARGIN + 0.004
+    assert np.allclose(lifted[:3, 2], [0, 0, 1]) and lifted[2, 3] > c[2] + 0.05
+    assert np.allclose(level_frame(lifted[:3, 3], lifted[:3, 0]), lifted)
