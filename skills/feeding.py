@@ -50,7 +50,8 @@ from skills.spoon_model import (
 PRE_GRASP = 0.10            # m: stand-off before closing on the handle
 GRASP_TILTS_DEG = (0.0, 30.0, -30.0, 50.0, -50.0)
 SCOOP_PITCH = np.radians(25.0)  # tip down while dipping and dragging
-DIP_EDGE = 0.009            # m: the front edge above the bowl's floor while dragging
+DIP_EDGE = 0.005            # m: the front edge above the bowl's floor while dragging: below the
+#                             centres of 15 mm pieces, so they ride over the lip, not ahead of it
 DRAG_START = 0.60           # of the rim radius: scoop centre on the handle's side at the dip
 WALL_MARGIN = 0.012         # m: the front edge stops this short of the (prior) wall
 ROLL_BACK = np.radians(-6.0)  # the roll ends tilted back: food rests against the back rim

@@ -11,6 +11,7 @@ import numpy as np
 import pybullet as p
 import pytest
 import yaml
+from scipy.spatial.transform import Rotation
 from sim_helpers import ROOT, make_backend, run_skill
 
 from adl_exec.skill import Status
@@ -96,9 +97,12 @@ def spoon_frame(backend) -> np.ndarray:
     return T @ np.linalg.inv(Ti)
 
 
-def _held(backend, err=(0.0, 0.0, 0.0)) -> HeldObject:
+def _held(backend, err=(0.0, 0.0, 0.0), tilt=(0.0, 0.0)) -> HeldObject:
+    """The hand-spoon estimate off by ``err`` (m, world axes) and tilted by ``tilt`` (rad about
+    the spoon's x and y)."""
     T = spoon_frame(backend)
     T[:3, 3] += np.asarray(err, float)
+    T[:3, :3] = T[:3, :3] @ Rotation.from_rotvec([tilt[0], tilt[1], 0.0]).as_matrix()
     return HeldObject("spoon", np.linalg.inv(backend.robot.tcp_pose()) @ T)
 
 
@@ -124,9 +128,13 @@ def _clear_food(backend) -> None:
 
 
 # hand-spoon estimate errors (m): the grasp slides the spoon up to ~9 mm along the handle (x)
-HAND_SPOON_ERRORS = [(0, 0, 0), (0.005, 0, 0), (-0.005, 0, 0), (0.009, 0, 0), (-0.009, 0, 0),
-                     (0.012, 0, 0), (-0.012, 0, 0), (0, 0.005, 0), (0, -0.005, 0),
-                     (0, 0, 0.005), (0, 0, -0.005)]
+# and tilts it a few degrees
+HAND_SPOON_ERRORS = [((0, 0, 0), (0, 0)), ((0.005, 0, 0), (0, 0)), ((-0.005, 0, 0), (0, 0)),
+                     ((0.009, 0, 0), (0, 0)), ((-0.009, 0, 0), (0, 0)), ((0.012, 0, 0), (0, 0)),
+                     ((-0.012, 0, 0), (0, 0)), ((0, 0.005, 0), (0, 0)), ((0, -0.005, 0), (0, 0)),
+                     ((0, 0, 0.005), (0, 0)), ((0, 0, -0.005), (0, 0)),
+                     ((0.009, 0, 0), (0.07, 0)), ((-0.009, 0, 0), (-0.07, 0)),
+                     ((0.009, 0, 0), (0, 0.07)), ((-0.009, 0, 0), (0, -0.07))]
 
 
 @pytest.mark.parametrize("pieces", [1, 3])
@@ -134,8 +142,8 @@ def test_food_on_spoon_found(spoon_over_bowl, pieces):
     backend, ctx = spoon_over_bowl
     _put_food(backend, pieces)
     assert int(backend.feeding.on_spoon().sum()) == pieces
-    for err in HAND_SPOON_ERRORS:
-        res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err))
+    for err, tilt in HAND_SPOON_ERRORS:
+        res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err, tilt))
         assert res.status is Status.SUCCESS, (err, res.reason)
         chk = res.outputs["check"]
         assert isinstance(chk, FoodCheck) and chk.has_food and chk.n_points >= MIN_POINTS
@@ -147,8 +155,8 @@ def test_empty_spoon_fails_with_reason(spoon_over_bowl):
     backend, ctx = spoon_over_bowl
     _clear_food(backend)
     assert int(backend.feeding.on_spoon().sum()) == 0
-    for err in HAND_SPOON_ERRORS:
-        res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err))
+    for err, tilt in HAND_SPOON_ERRORS:
+        res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err, tilt))
         assert res.status is Status.FAILURE, (err, res.info)
         assert res.reason.startswith("the spoon is empty ("), res.reason
 

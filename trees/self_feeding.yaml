@@ -67,7 +67,7 @@ tree:
                                     - skill: execute
                                       in: {traj: back_in}
                                     - skill: fail    # not done: the retry scoops again
-                                      in: {reason: "'the spoon came up empty; it is back in the food'"}
+                                      in: {reason: "'no food seen on the spoon (empty, or hidden from every view); it is back in the food'"}
                     - action: feedUser(spoon, held, gripper, pose3, pose4, traj3, mouth)
                     - skill: waitForUser
                       in: {event: "'done'", timeout: 10.0}

@@ -9,11 +9,12 @@ to ``TOP`` above it (a 15 mm piece on the floor reaches ~15 mm, a heaped one mor
 
 The threshold MIN_POINTS (measured with the helpers of tests/test_perception_feeding.py, seed
 0, the spoon held level 6 cm over the bowl in the table view, ~0.9 m from the camera, with a
-perfect hand-spoon estimate and with errors of 5, 9 and 12 mm along its axis and 5 mm across
-and along the normal): an empty scoop gives 0-2 points; one 15 mm piece 18-37, two 33-69,
-three 45-98 (the low counts with the 12 mm error, which slides the box half off the food).
-The floor is located in the data (its visible low band) within FLOOR_SEARCH of the estimate,
-so a 5 mm error along the normal does not count the floor as food.  Counting only above the
+perfect hand-spoon estimate and with errors of 5, 9 and 12 mm along its axis, 5 mm across and
+along the normal, and 4 degree tilts about both axes with 0 or 9 mm along the axis): an empty
+scoop gives 0 points; one 15 mm piece 25-34, two 54-66, three 84-103.
+The floor is located in the data (``floor_surface``: a plane through its visible low band,
+within FLOOR_SEARCH of the estimate), so a 5 mm error along the normal or a few degrees of
+tilt does not count the floor or a wall as food.  Counting only above the
 rim matters because the spoon slides up to ~9 mm along the handle while the fingers close
 (SPOON_AXIAL_UNCERTAINTY in skills/feeding.py): with the box 4.5 mm above the floor, that slid
 the back rim's wall into it and an empty spoon read as ~140 points of food.
@@ -30,16 +31,17 @@ from adl_exec.skill import Param, Skill, SkillResult
 from skills.perception.cloud import project
 from skills.perception.types import FoodCheck
 from skills.sim.camera import Frame, depth_to_points
-from skills.user import camera_views
 from skills.spoon_model import NOMINAL_HANDLE_LENGTH, SCOOP_LEN, SCOOP_RIM, SCOOP_W
+from skills.user import camera_views
 
-RIM_MARGIN = 0.0065  # m, the box is this far inside the rim walls (5 mm pose error + noise)
+RIM_MARGIN = 0.004   # m, the box is this far inside the rim walls (pose error + noise)
 FLOOR_CLEAR = SCOOP_RIM + 0.002  # m above the scoop floor as seen: above the rim walls, so a
 #   few mm of hand-spoon error that slides a wall into the box is not food (seen from above,
 #   ~3/4 of a 15 mm piece's visible surface is higher than this)
 FLOOR_SEARCH = 0.007  # m, the floor is looked for this far either side of the estimate
 TOP = 0.025          # m above the scoop floor
 MIN_POINTS = 15      # points in the box that mean food
+MAX_FLOOR_TILT = np.radians(8.0)  # a floor plane tilted more than this in the estimate is food
 MIN_SEEN = 0.3       # of the scoop's inside must be seen (floor or food) to judge it
 BOWL_FOOD_CLEAR = 0.004  # m above the bowl's floor (prior): food, not floor
 POINTS_PER_PIECE = 32.0  # a rough count of visible points per 15 mm piece (for est_pieces)
@@ -69,6 +71,28 @@ def expected_footprint_points(frame: Frame, T_scoop: np.ndarray) -> float:
     return area * cos * (float(frame.K[1, 1]) / d) ** 2
 
 
+def floor_surface(foot: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """The scoop's floor as seen, z(x, y) in the estimated scoop frame, from the footprint's
+    points (N, 3): the hand-spoon estimate may be a few mm off along the normal and a few
+    degrees tilted.  A plane through the low band (the floor between the food) when enough of
+    it is seen and it is nearly level in the estimate (MAX_FLOOR_TILT); else a constant height
+    at the band's 20th percentile; both within FLOOR_SEARCH of the estimate's floor."""
+    z = foot[:, 2]
+    band = foot[(z > -FLOOR_SEARCH) & (z < TOP)]
+    if len(band) < 10:
+        return lambda x, y: np.zeros_like(x)
+    low = float(np.clip(np.percentile(band[:, 2], 20), -FLOOR_SEARCH, FLOOR_SEARCH))
+    flat = band[band[:, 2] < low + 0.003]
+    if len(flat) >= 40:
+        A = np.column_stack([np.ones(len(flat)), flat[:, 0], flat[:, 1]])
+        coef, *_ = np.linalg.lstsq(A, flat[:, 2], rcond=None)
+        resid = flat[:, 2] - A @ coef
+        if (np.hypot(coef[1], coef[2]) < np.tan(MAX_FLOOR_TILT) and float(np.std(resid)) < 0.002
+                and abs(coef[0]) < FLOOR_SEARCH):
+            return lambda x, y: coef[0] + coef[1] * x + coef[2] * y
+    return lambda x, y: np.full_like(x, low)
+
+
 def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
     """Count the depth points in the scoop's box; a reason string when the scoop is unseen."""
     if not scoop_in_view(frame, T_scoop):
@@ -89,12 +113,8 @@ def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
                 "inside seen)")
     # the floor as seen: the low band of the footprint's points (the hand-spoon estimate may
     # be a few mm off along the normal), within FLOOR_SEARCH of where the estimate puts it
-    z = local[foot, 2]
-    band = z[(z > -FLOOR_SEARCH) & (z < TOP)]
-    floor = float(np.clip(np.percentile(band, 20), -FLOOR_SEARCH, FLOOR_SEARCH)) \
-        if len(band) >= 10 else 0.0
-    inside = foot & (local[:, 2] > floor + FLOOR_CLEAR) & (local[:, 2] < floor + TOP)
-    local[:, 2] -= floor
+    local[:, 2] -= floor_surface(local[foot])(local[:, 0], local[:, 1])
+    inside = foot & (local[:, 2] > FLOOR_CLEAR) & (local[:, 2] < TOP)
     n = int(inside.sum())
     height = float(np.percentile(local[inside, 2], 95)) * 1000 if n else 0.0
     return FoodCheck(has_food=n >= MIN_POINTS, n_points=n,
