@@ -286,6 +286,7 @@ def score_bite(i: int, acts: list[dict], bite: dict | None) -> dict[str, Any]:
                                                                         or 0),
         "max_tilt_deg": bite.get("max_tilt_deg"),
         "min_head_clearance_m": bite.get("min_head_clearance_m"),
+        "scoop_log": list(bite.get("scoop_log") or []),
         "grab": {"attempted": bool(grabs), "success": grab_ok},
         "feed": {"attempted": bool(feeds), "success": False}}
     if grabs and not grab_ok:
@@ -413,7 +414,9 @@ def report(scored: list[dict[str, Any]], seeds: list[int], complete: bool,
             "scoops_per_bite": _stats([b["scoops"] for b in bites]),
             "max_tilt_deg": _stats([b["max_tilt_deg"] for b in fed]),
             "min_head_clearance_m": _stats([b["min_head_clearance_m"] for b in fed]),
-            "spilled_total": sum(b["spilled"] for b in bites)},
+            "spilled_total": sum(b["spilled"] for b in bites),
+            "food_spilled_runs": _stats([r.get("food_spilled") for r in scored])},
+        "food_check": food_check_table(bites),
         "estimate_errors": {
             "end_error_mm": _stats([r["subtasks"]["estimate spoon pose"].get("end_error_mm")
                                     for r in scored]),
@@ -425,6 +428,23 @@ def report(scored: list[dict[str, Any]], seeds: list[int], complete: bool,
                      for r in scored if not r["success"]],
         "runs": scored,
     }
+
+
+def food_check_table(bites: list[dict[str, Any]]) -> dict[str, int]:
+    """The camera's food check against the truth, per scoop (the scorer's ``scoop_log``): a
+    scoop whose grabFood succeeded was accepted by the check (its verify); one that failed was
+    rejected -- by the check, or (rarely) by the motion itself.  ``accepted_empty`` would feed
+    an empty spoon; ``rejected_with_food`` costs a scoop."""
+    out = {"scoops": 0, "accepted_with_food": 0, "accepted_empty": 0,
+           "rejected_with_food": 0, "rejected_empty": 0}
+    for b in bites:
+        for sc in b.get("scoop_log") or []:
+            food = int(sc.get("on_spoon", 0)) >= 1
+            ok = sc.get("status") == "success"
+            key = ("accepted" if ok else "rejected") + ("_with_food" if food else "_empty")
+            out[key] += 1
+            out["scoops"] += 1
+    return out
 
 
 def _pct(rate: float | None) -> str:
@@ -456,6 +476,12 @@ def markdown(rep: dict[str, Any]) -> str:
               f"| scoops | {s('scoops_per_bite')} |",
               f"| max tilt carrying food (deg) | {s('max_tilt_deg')} |",
               f"| min head clearance (cm) | {s('min_head_clearance_m', 100.0)} |"]
+    fc = rep.get("food_check") or {}
+    if fc.get("scoops"):
+        lines += ["", f"Food check, per scoop ({fc['scoops']} scoops): accepted with food "
+                      f"{fc['accepted_with_food']}, accepted EMPTY {fc['accepted_empty']}, "
+                      f"rejected with food {fc['rejected_with_food']}, rejected empty "
+                      f"{fc['rejected_empty']}."]
     if rep["failures"]:
         lines += ["", "| Seed | Outcome | Failure reasons |", "|---:|---|---|"]
         for f in rep["failures"]:

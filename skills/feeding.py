@@ -553,6 +553,26 @@ def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
     return motion.cartesian(q_above, poses, kind="descend", allowed=IN_BOWL, speed=0.10)
 
 
+def level_return(motion: MotionService, q0: np.ndarray,
+                 q_above: np.ndarray) -> tuple[Trajectory, str]:
+    """From the mouth back above the bowl, level like the way there: the user rarely takes
+    every piece, and what is left on the spoon must not be tipped onto the user or the table.
+    When no level way is found, the unconstrained one (said so in the result)."""
+    held = motion.notes.get("held")
+    if held is not None:
+        level = Constraints("level", float(np.radians(LEVEL_TOL_DEG)),
+                            tool_axis=held.T_tcp_obj[:3, 2], free_yaw=True)
+        try:
+            traj, _ = motion.plan_constrained(q0, motion.kin.fk(q_above), level)
+            _check_level(motion, traj, held, LEVEL_TOL_DEG)
+            return traj, "level return"
+        except MotionError as err:
+            free, _ = motion.plan_free(q0, q_above)
+            return free, f"no level return ({err}): unconstrained"
+    free, _ = motion.plan_free(q0, q_above)
+    return free, "unconstrained return"
+
+
 def _first_retreat(motion: MotionService, q0: np.ndarray) -> Trajectory:
     """Out of the mouth level and slowly: the full APPROACH back, else shorter (the arm's own
     links may be in the way of the longest)."""
@@ -580,14 +600,14 @@ class IsTraceBackPossible(_FeedingSkill):
         q0 = _start_q(self.ctx, inputs["start"])
         try:
             back = _first_retreat(motion, q0)
-            q_above = config_of(inputs["above"])
-            transport, _ = motion.plan_free(back.q[-1], q_above)
-            descent = descend_into_bowl(motion, q_above, config_of(inputs["goal"]))
+            transport, how = level_return(motion, back.q[-1], config_of(inputs["above"]))
+            descent = descend_into_bowl(motion, transport.q[-1], config_of(inputs["goal"]))
         except MotionError as err:
             return SkillResult.failure(str(err))
         traj = concatenate(concatenate(back, transport), descent)
         out = ArmPose(motion.kin.fk(traj.q[-1]), traj.q[-1])
-        return SkillResult.success(f"trace back {traj.duration:.1f} s", traj=traj, end=out)
+        return SkillResult.success(f"trace back {traj.duration:.1f} s ({how})", traj=traj,
+                                   end=out)
 
 
 class IsDescentPossible(_FeedingSkill):
