@@ -66,7 +66,8 @@ BOWL_WALL = 0.006           # m: prior wall thickness
 BOWL_FLOOR_FRACTION = 0.45  # prior: a cereal bowl's flat floor spans this much of its rim
 LIFT_HEIGHT = 0.10          # m: above the rim, level, at the end of the scoop
 BOWL_BOTTOM = 0.006         # m: prior, a bowl's floor is this far above the table
-MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the lips when feeding
+MOUTH_STANDOFF = 0.035      # m: scoop centre in front of the lips when feeding: the whole
+#                             scoop inside a mouth 6 cm deep, pieces at its back rim as well
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
 FEED_YAWS_DEG = (0.0, 20.0, -20.0, 35.0, -35.0)  # handle directions tried at the mouth
@@ -630,16 +631,23 @@ class IsDescentPossible(_FeedingSkill):
 
 
 def _retreat_level(motion: MotionService, q0: np.ndarray, distance: float) -> Trajectory:
-    """Back the spoon out along its own axis (away from the mouth), level, slowly."""
-    held_axis = None
-    for name, (_, T_part) in motion.scene.attached.items():
-        if name == "spoon:tip":
-            held_axis = T_part[:3, 0]
+    """Back the spoon out, level, slowly: straight away from the face the way the approach
+    came in (the perceived face direction), else along the spoon's own axis.  With the handle
+    turned at the mouth (FEED_YAWS_DEG) the axis is not the way in, and backing along it ran
+    the elbow into the robot's own links (seed 209)."""
     T0 = motion.kin.fk(q0)
-    x = T0[:3, :3] @ held_axis if held_axis is not None else -T0[:3, 2]
+    mouth = motion.notes.get("mouth")
+    if mouth is not None:
+        x = np.asarray(mouth.face_dir, float)
+    else:
+        held_axis = None
+        for name, (_, T_part) in motion.scene.attached.items():
+            if name == "spoon:tip":
+                held_axis = T_part[:3, 0]
+        x = T0[:3, :3] @ held_axis if held_axis is not None else -T0[:3, 2]
     x = unit(np.array([x[0], x[1], 0.0]))
     goal = T0.copy()
-    goal[:3, 3] += x * distance + np.array([0, 0, 0.02])
+    goal[:3, 3] += x * distance + np.array([0, 0, 0.01])
     return _servo(motion, q0, goal, AT_MOUTH | IN_BOWL, "retreat")
 
 

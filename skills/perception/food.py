@@ -40,7 +40,10 @@ FLOOR_CLEAR = SCOOP_RIM + 0.002  # m above the scoop floor as seen: above the ri
 #   ~3/4 of a 15 mm piece's visible surface is higher than this)
 FLOOR_SEARCH = 0.007  # m, the floor is looked for this far either side of the estimate
 TOP = 0.025          # m above the scoop floor
-MIN_POINTS = 15      # points in the box that mean food
+MIN_POINTS = 15      # points in the box that mean food ...
+MIN_FOOD_TOP = 0.0135  # m: ... reaching this high over the floor (95th percentile): a 15 mm
+#                        piece's top reaches 14.3-15.4 mm; stray points just over the rim walls
+#                        reached 12 mm (seed 203: 18 of them on an empty spoon)
 MAX_FLOOR_TILT = np.radians(8.0)  # a floor plane tilted more than this in the estimate is food
 MIN_SEEN = 0.3       # of the scoop's inside must be seen (floor or food) to judge it
 BOWL_FOOD_CLEAR = 0.004  # m above the bowl's floor (prior): food, not floor
@@ -117,9 +120,9 @@ def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
     inside = foot & (local[:, 2] > FLOOR_CLEAR) & (local[:, 2] < TOP)
     n = int(inside.sum())
     height = float(np.percentile(local[inside, 2], 95)) * 1000 if n else 0.0
-    return FoodCheck(has_food=n >= MIN_POINTS, n_points=n,
-                     est_pieces=max(1, int(round(n / POINTS_PER_PIECE)))
-                     if n >= MIN_POINTS else 0,
+    food = n >= MIN_POINTS and height >= MIN_FOOD_TOP * 1000
+    return FoodCheck(has_food=food, n_points=n,
+                     est_pieces=max(1, int(round(n / POINTS_PER_PIECE))) if food else 0,
                      height_mm=height)
 
 
@@ -169,7 +172,8 @@ class IsFoodOnSpoon(Skill):
             return SkillResult.failure(out)
         if not out.has_food:
             res = SkillResult.failure(
-                f"the spoon is empty ({out.n_points} points above the scoop floor)")
+                f"the spoon is empty ({out.n_points} points above the rim walls, reaching "
+                f"{out.height_mm:.0f} mm over the scoop floor)")
             res.info = {"check": out.to_log()}
             return res
         res = SkillResult.success(f"food on the spoon, seen from view {view!r}", check=out)
