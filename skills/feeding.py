@@ -267,12 +267,19 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     return [spoon_poses(S_rest, unstuck), drag], lifted
 
 
+def bowl_floor(motion: MotionService, bowl: Any) -> float:
+    """The bowl's inside floor height: BOWL_BOTTOM over the perceived table, else (no table
+    in the scene yet) 5 cm under the rim."""
+    table_z = motion.notes.get("table_z")
+    if table_z is None:
+        return float(bowl.centre[2]) - 0.05
+    return float(table_z) + BOWL_BOTTOM
+
+
 def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
                bowl: Any, yaw: float = 0.0) -> np.ndarray:
     S_rest = held.frame_at(motion.kin.fk(q0))
-    table_z = motion.notes.get("table_z")
-    floor = None if table_z is None else float(table_z) + BOWL_BOTTOM
-    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, floor, yaw)
+    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, bowl_floor(motion, bowl), yaw)
     first = motion.cartesian_path(q0, [tcp_for(S, held) for S in unstick], kind="scoop",
                                   allowed=IN_BOWL)
     rest = motion.cartesian_path(first[-1], [tcp_for(S, held) for S in scoop], kind="scoop",
@@ -416,9 +423,8 @@ class IsScoopPossible(_FeedingSkill):
     def _food_points(self, motion: MotionService, held: HeldObject, bowl: Any) -> np.ndarray:
         """The food the camera sees in the bowl now (skills/perception/food.py)."""
         backend = self.ctx.backend
-        table_z = motion.notes.get("table_z")
         c = np.asarray(bowl.centre, float)
-        floor = float(table_z) + BOWL_BOTTOM if table_z is not None else c[2] - 0.05
+        floor = bowl_floor(motion, bowl)
         frame = backend.camera.capture(backend.time)
         R = float(bowl.radius)
         return food_in_bowl(frame, c, R, floor,
@@ -546,8 +552,7 @@ def descend_into_bowl(motion: MotionService, q_above: np.ndarray,
     held, bowl = motion.notes.get("held"), motion.notes.get("bowl")
     if held is None or bowl is None:
         raise MotionError("descend into the bowl: no spoon in the hand or no bowl in the scene")
-    table_z = motion.notes.get("table_z")
-    floor = float(table_z) + BOWL_BOTTOM if table_z is not None else bowl.centre[2] - 0.05
+    floor = bowl_floor(motion, bowl)
     S_above = held.frame_at(motion.kin.fk(q_above))
     S_goal = descent_goal(held.frame_at(motion.kin.fk(q_rest)), bowl, floor)
     poses = [tcp_for(S, held) for S in spoon_poses(S_above, S_goal)]
