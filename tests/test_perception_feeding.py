@@ -21,7 +21,7 @@ from skills.perception.mouth import DetectMouth
 from skills.perception.spoon import DetectSpoonInBowl
 from skills.perception.types import FoodCheck, MouthEstimate
 from skills.sim.feeding import spoon_end_offset
-from skills.spoon_model import HANDLE_RISE
+from skills.spoon_model import HANDLE_RISE, SCOOP_LEN
 
 
 def feeding_world() -> dict:
@@ -98,20 +98,26 @@ def spoon_frame(backend) -> np.ndarray:
 
 
 def _held(backend, err=(0.0, 0.0, 0.0), tilt=(0.0, 0.0)) -> HeldObject:
-    """The hand-spoon estimate off by ``err`` (m, world axes) and tilted by ``tilt`` (rad about
-    the spoon's x and y)."""
+    """The hand-spoon estimate off by ``err`` (m, along the spoon's x, y, z: x along the
+    handle) and tilted by ``tilt`` (rad about the spoon's x and y)."""
     T = spoon_frame(backend)
-    T[:3, 3] += np.asarray(err, float)
+    T[:3, 3] += T[:3, :3] @ np.asarray(err, float)
     T[:3, :3] = T[:3, :3] @ Rotation.from_rotvec([tilt[0], tilt[1], 0.0]).as_matrix()
     return HeldObject("spoon", np.linalg.inv(backend.robot.tcp_pose()) @ T)
 
 
-def _put_food(backend, n: int) -> None:
+def _put_food(backend, n: int, at: str = "centre") -> None:
+    """``n`` pieces on the scoop: in a row along it through the centre, or (``at="back"``)
+    side by side against the back rim, where food slides when the spoon tilts back."""
     fd = backend.feeding
     T = spoon_frame(backend)
     r = fd.spec.food_radius
     for k, b in enumerate(fd.food[:n]):
-        local = np.array([(k - (n - 1) / 2) * 2.2 * r, 0.0, r + 0.002])
+        if at == "back":
+            local = np.array([SCOOP_LEN / 2 - r - 0.001, (k - (n - 1) / 2) * 2.2 * r,
+                              r + 0.002])
+        else:
+            local = np.array([(k - (n - 1) / 2) * 2.2 * r, 0.0, r + 0.002])
         p.resetBasePositionAndOrientation(b, (T[:3, :3] @ local + T[:3, 3]).tolist(),
                                           [0, 0, 0, 1], physicsClientId=backend.client)
         p.resetBaseVelocity(b, [0, 0, 0], [0, 0, 0], physicsClientId=backend.client)
@@ -127,20 +133,25 @@ def _clear_food(backend) -> None:
     backend.advance(0.5)
 
 
-# hand-spoon estimate errors (m): the grasp slides the spoon up to ~9 mm along the handle (x)
-# and tilts it a few degrees
+# hand-spoon estimate errors (m, spoon axes): the grasp slides the spoon up to ~9 mm along the
+# handle (x) and tilts it a few degrees
 HAND_SPOON_ERRORS = [((0, 0, 0), (0, 0)), ((0.005, 0, 0), (0, 0)), ((-0.005, 0, 0), (0, 0)),
                      ((0.009, 0, 0), (0, 0)), ((-0.009, 0, 0), (0, 0)), ((0.012, 0, 0), (0, 0)),
                      ((-0.012, 0, 0), (0, 0)), ((0, 0.005, 0), (0, 0)), ((0, -0.005, 0), (0, 0)),
                      ((0, 0, 0.005), (0, 0)), ((0, 0, -0.005), (0, 0)),
                      ((0.009, 0, 0), (0.07, 0)), ((-0.009, 0, 0), (-0.07, 0)),
-                     ((0.009, 0, 0), (0, 0.07)), ((-0.009, 0, 0), (0, -0.07))]
+                     ((0.009, 0, 0), (0, 0.07)), ((-0.009, 0, 0), (0, -0.07)),
+                     ((0.009, 0.005, 0), (0, 0)),
+                     # seed 232's (the box missed 6 pieces: 0 points)
+                     ((-0.0065, 0.0037, -0.002), (0.04, 0.04))]
 
 
-@pytest.mark.parametrize("pieces", [1, 3])
-def test_food_on_spoon_found(spoon_over_bowl, pieces):
+@pytest.mark.parametrize("pieces, at", [(1, "centre"), (3, "centre"), (2, "back")])
+def test_food_on_spoon_found(spoon_over_bowl, pieces, at):
+    """Found under every hand-spoon error, and the scoop located in the data: the shift the
+    check finds undoes the error along the handle to within 3 mm."""
     backend, ctx = spoon_over_bowl
-    _put_food(backend, pieces)
+    _put_food(backend, pieces, at)
     assert int(backend.feeding.on_spoon().sum()) == pieces
     for err, tilt in HAND_SPOON_ERRORS:
         res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err, tilt))
@@ -148,6 +159,7 @@ def test_food_on_spoon_found(spoon_over_bowl, pieces):
         chk = res.outputs["check"]
         assert isinstance(chk, FoodCheck) and chk.has_food and chk.n_points >= MIN_POINTS
         assert chk.est_pieces >= 1 and 3 < chk.height_mm < 25, chk.to_log()
+        assert abs(chk.shift_mm[0] + 1000 * err[0]) < 3.0, (err, chk.to_log())
     _clear_food(backend)
 
 
@@ -159,6 +171,22 @@ def test_empty_spoon_fails_with_reason(spoon_over_bowl):
         res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, err, tilt))
         assert res.status is Status.FAILURE, (err, res.info)
         assert res.reason.startswith("the spoon is empty ("), res.reason
+
+
+@pytest.mark.parametrize("err", [(0.009, 0.0, 0.005), (-0.009, 0.004, -0.004)])
+def test_check_locates_the_spoon_in_the_hand(spoon_over_bowl, err):
+    """On a scoop whose floor is seen, the check moves the hand-spoon estimate onto the spoon
+    (the later scoops need it within a few mm along the normal): from 9 mm along the handle and
+    4-5 mm along the normal off, to within 2.5 mm on each axis."""
+    backend, ctx = spoon_over_bowl
+    _clear_food(backend)
+    held = _held(backend, err)
+    res = run_skill(IsFoodOnSpoon, ctx, held=held)
+    assert res.status is Status.FAILURE and res.info["check"]["floor_seen"], res.info
+    assert "located in the hand" in res.reason, res.reason
+    T_true = spoon_frame(backend)
+    off = T_true[:3, :3].T @ (held.frame_at(backend.robot.tcp_pose())[:3, 3] - T_true[:3, 3])
+    assert np.all(np.abs(off) < 0.0025), (err, np.round(off * 1000, 1).tolist())
 
 
 def test_scoop_out_of_view_fails(spoon_over_bowl):

@@ -55,6 +55,13 @@ class HeldObject:
         """The object's world frame when the TCP is at ``T_tcp``."""
         return np.asarray(T_tcp, float) @ self.T_tcp_obj
 
+    def correct(self, offset: np.ndarray) -> None:
+        """Move the object's frame by ``offset`` (m, along its own axes): the camera located
+        it in the hand better than the grasp estimate (the spoon slides while the fingers
+        close).  In place, so every skill holding this estimate sees the better one."""
+        self.T_tcp_obj = self.T_tcp_obj.copy()
+        self.T_tcp_obj[:3, 3] += self.T_tcp_obj[:3, :3] @ np.asarray(offset, float)
+
     def to_log(self) -> dict:
         return {"name": self.name, "T_tcp_obj": np.round(self.T_tcp_obj, 4).tolist()}
 

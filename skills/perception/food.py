@@ -18,6 +18,11 @@ tilt does not count the floor or a wall as food.  Counting only above the
 rim matters because the spoon slides up to ~9 mm along the handle while the fingers close
 (SPOON_AXIAL_UNCERTAINTY in skills/feeding.py): with the box 4.5 mm above the floor, that slid
 the back rim's wall into it and an empty spoon read as ~140 points of food.
+The box is also moved along and across the scoop to where the data puts it (``scoop_offset``:
+the front tip and the side walls): with the estimate 9 mm off toward the tip, two pieces at the
+back rim read as 8-13 points, under MIN_POINTS (seed 204's last bite; seed 232's six pieces, 6.5
+mm along and 3.7 across with a 3.5 degree tilt, read as 0).  When the floor was seen, the check
+also corrects the held estimate (``IsFoodOnSpoon._refine``).
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from adl_exec.skill import Param, Skill, SkillResult
 from skills.perception.cloud import project
 from skills.perception.types import FoodCheck
 from skills.sim.camera import Frame, depth_to_points
-from skills.spoon_model import NOMINAL_HANDLE_LENGTH, SCOOP_LEN, SCOOP_RIM, SCOOP_W
+from skills.spoon_model import NOMINAL_HANDLE_LENGTH, SCOOP_LEN, SCOOP_RIM, SCOOP_W, SCOOP_WALL
 from skills.user import camera_views
 
 RIM_MARGIN = 0.004   # m, the box is this far inside the rim walls (pose error + noise)
@@ -45,9 +50,15 @@ MIN_FOOD_TOP = 0.0135  # m: ... reaching this high over the floor (95th percenti
 #                        piece's top reaches 14.3-15.4 mm; stray points just over the rim walls
 #                        reached 12 mm (seed 203: 18 of them on an empty spoon)
 MAX_FLOOR_TILT = np.radians(8.0)  # a floor plane tilted more than this in the estimate is food
-MIN_SEEN = 0.3       # of the scoop's inside must be seen (floor or food) to judge it
+MIN_SEEN = 0.3       # of the scoop's inside must be seen (floor or food) to judge it ...
+MIN_SEEN_EMPTY = 0.55  # ... and this much to call it empty: food is food however little of
+#   the scoop is seen, but the arm hiding two thirds of it hid 14 pieces (seed 204, 0.34 seen);
+#   empty scoops in clear view showed 0.63-0.92 of it
 BOWL_FOOD_CLEAR = 0.004  # m above the bowl's floor (prior): food, not floor
 POINTS_PER_PIECE = 32.0  # a rough count of visible points per 15 mm piece (for est_pieces)
+AXIAL_SEARCH = 0.015  # m: the scoop is found in the data this far either way along the handle
+LATERAL_SEARCH = 0.006  # m: ... and this far across it
+MIN_EDGE_POINTS = 20  # points on the front half / between the side walls to locate the scoop
 
 
 def scoop_in_view(frame: Frame, T_scoop: np.ndarray) -> bool:
@@ -74,16 +85,18 @@ def expected_footprint_points(frame: Frame, T_scoop: np.ndarray) -> float:
     return area * cos * (float(frame.K[1, 1]) / d) ** 2
 
 
-def floor_surface(foot: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+def floor_surface(foot: np.ndarray) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray],
+                                             bool]:
     """The scoop's floor as seen, z(x, y) in the estimated scoop frame, from the footprint's
     points (N, 3): the hand-spoon estimate may be a few mm off along the normal and a few
     degrees tilted.  A plane through the low band (the floor between the food) when enough of
     it is seen and it is nearly level in the estimate (MAX_FLOOR_TILT); else a constant height
-    at the band's 20th percentile; both within FLOOR_SEARCH of the estimate's floor."""
+    at the band's 20th percentile; both within FLOOR_SEARCH of the estimate's floor.  The flag
+    says whether the plane was fitted, i.e. the floor itself was seen (not only food tops)."""
     z = foot[:, 2]
     band = foot[(z > -FLOOR_SEARCH) & (z < TOP)]
     if len(band) < 10:
-        return lambda x, y: np.zeros_like(x)
+        return (lambda x, y: np.zeros_like(x)), False
     low = float(np.clip(np.percentile(band[:, 2], 20), -FLOOR_SEARCH, FLOOR_SEARCH))
     flat = band[band[:, 2] < low + 0.003]
     if len(flat) >= 40:
@@ -92,12 +105,39 @@ def floor_surface(foot: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.nda
         resid = flat[:, 2] - A @ coef
         if (np.hypot(coef[1], coef[2]) < np.tan(MAX_FLOOR_TILT) and float(np.std(resid)) < 0.002
                 and abs(coef[0]) < FLOOR_SEARCH):
-            return lambda x, y: coef[0] + coef[1] * x + coef[2] * y
-    return lambda x, y: np.full_like(x, low)
+            return (lambda x, y: coef[0] + coef[1] * x + coef[2] * y), True
+    return (lambda x, y: np.full_like(x, low)), False
+
+
+def scoop_offset(local: np.ndarray) -> tuple[float, float]:
+    """Where the scoop really is in the estimated scoop frame, (dx, dy) in m, from the depth
+    points around it (N, 3, in that frame): the hand-spoon estimate is off by up to ~9 mm
+    along the handle (the spoon slides while the fingers close) and ~5 mm across.
+
+    Along the handle: the front tip, the lowest 0.5% of x between the side walls on the
+    front half (nothing but the spoon is there: the handle and the hand are 13 cm behind,
+    the bowl 10 cm below, and the food slides back against the high back rim).  Across: the
+    middle of the outermost points (the side walls' outsides) along the scoop.  Each within
+    AXIAL_SEARCH / LATERAL_SEARCH, and 0 when too few points are seen to tell."""
+    band = local[(np.abs(local[:, 2] - 0.005) < 0.02)
+                 & (np.abs(local[:, 1]) < SCOOP_W / 2 + SCOOP_WALL + LATERAL_SEARCH)
+                 & (np.abs(local[:, 0]) < SCOOP_LEN / 2 + SCOOP_WALL + AXIAL_SEARCH)]
+    front = band[(np.abs(band[:, 1]) < SCOOP_W / 2 - RIM_MARGIN) & (band[:, 0] < 0.0)]
+    dx = 0.0
+    if len(front) >= MIN_EDGE_POINTS:
+        tip = float(np.percentile(front[:, 0], 0.5))
+        dx = float(np.clip(tip + SCOOP_LEN / 2 + SCOOP_WALL, -AXIAL_SEARCH, AXIAL_SEARCH))
+    side = band[np.abs(band[:, 0] - dx) < SCOOP_LEN / 2 - RIM_MARGIN]
+    dy = 0.0
+    if len(side) >= MIN_EDGE_POINTS:
+        mid = (np.percentile(side[:, 1], 99.5) + np.percentile(side[:, 1], 0.5)) / 2
+        dy = float(np.clip(mid, -LATERAL_SEARCH, LATERAL_SEARCH))
+    return dx, dy
 
 
 def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
-    """Count the depth points in the scoop's box; a reason string when the scoop is unseen."""
+    """Count the depth points in the scoop's box; a reason string when the scoop is unseen.
+    The box is first moved to where the data puts the scoop (``scoop_offset``)."""
     if not scoop_in_view(frame, T_scoop):
         return "the scoop is not in the camera's view"
     P = depth_to_points(frame).reshape(-1, 3)
@@ -105,6 +145,10 @@ def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
     # a cheap pre-cut: within 6 cm of the scoop's centre
     P = P[np.linalg.norm(P - T_scoop[:3, 3], axis=1) < 0.06]
     local = (P - T_scoop[:3, 3]) @ T_scoop[:3, :3]
+    dx, dy = scoop_offset(local)
+    T_scoop = T_scoop.copy()
+    T_scoop[:3, 3] += T_scoop[:3, 0] * dx + T_scoop[:3, 1] * dy
+    local -= np.array([dx, dy, 0.0])
     foot = ((np.abs(local[:, 0]) < SCOOP_LEN / 2 - RIM_MARGIN)
             & (np.abs(local[:, 1]) < SCOOP_W / 2 - RIM_MARGIN))
     # something between the camera and the scoop (the arm): too little of the footprint seen
@@ -116,14 +160,20 @@ def check_food(frame: Frame, T_scoop: np.ndarray) -> FoodCheck | str:
                 "inside seen)")
     # the floor as seen: the low band of the footprint's points (the hand-spoon estimate may
     # be a few mm off along the normal), within FLOOR_SEARCH of where the estimate puts it
-    local[:, 2] -= floor_surface(local[foot])(local[:, 0], local[:, 1])
+    floor, floor_seen = floor_surface(local[foot])
+    local[:, 2] -= floor(local[:, 0], local[:, 1])
     inside = foot & (local[:, 2] > FLOOR_CLEAR) & (local[:, 2] < TOP)
     n = int(inside.sum())
     height = float(np.percentile(local[inside, 2], 95)) * 1000 if n else 0.0
     food = n >= MIN_POINTS and height >= MIN_FOOD_TOP * 1000
+    if not food and seen < MIN_SEEN_EMPTY * expect:
+        return (f"the scoop is partly hidden from this view ({seen} of ~{expect:.0f} points of "
+                f"its inside seen, no food among them): too little to call it empty")
     return FoodCheck(has_food=food, n_points=n,
                      est_pieces=max(1, int(round(n / POINTS_PER_PIECE))) if food else 0,
-                     height_mm=height)
+                     height_mm=height, floor_seen=floor_seen, seen=seen / expect,
+                     shift_mm=(1000 * dx, 1000 * dy,
+                               1000 * float(floor(np.zeros(1), np.zeros(1))[0])))
 
 
 def food_in_bowl(frame: Frame, centre: np.ndarray, radius: float, floor: float,
@@ -170,15 +220,37 @@ class IsFoodOnSpoon(Skill):
         out, view = self._look(T_scoop)
         if isinstance(out, str):
             return SkillResult.failure(out)
+        refined = self._refine(held, out)
         if not out.has_food:
             res = SkillResult.failure(
                 f"the spoon is empty ({out.n_points} points above the rim walls, reaching "
-                f"{out.height_mm:.0f} mm over the scoop floor)")
+                f"{out.height_mm:.0f} mm over the scoop floor){refined}")
             res.info = {"check": out.to_log()}
             return res
-        res = SkillResult.success(f"food on the spoon, seen from view {view!r}", check=out)
+        res = SkillResult.success(f"food on the spoon, seen from view {view!r}{refined}",
+                                  check=out)
         res.info = {"check": out.to_log(), "view": view}
         return res
+
+    def _refine(self, held: Any, out: FoodCheck) -> str:
+        """Correct the hand-spoon estimate by where the check found the scoop, when its floor
+        was seen (so all three offsets were measured; on a heaped scoop only food tops are,
+        and the offset across it is biased by food over the walls) and most of it was in view
+        (a hidden front tip misplaces it along the handle).  The later scoops need
+        it: DIP_EDGE puts the front edge 5 mm over the bowl's floor, so a spoon sitting 5 mm
+        higher in the hand than estimated pushes a thin layer of food ahead of its lip.  The
+        planning scene's spoon is re-attached at the corrected pose."""
+        if (not out.floor_seen or out.seen < MIN_SEEN_EMPTY
+                or not hasattr(held, "correct")):
+            return ""
+        held.correct(np.asarray(out.shift_mm, float) / 1000.0)
+        motion = self.ctx.backend.services.get("motion")
+        if motion is not None and motion.notes.get("held") is held:
+            from skills.feeding import attach_spoon  # here: skills.feeding imports this module
+            attach_spoon(motion, held)
+        dx, dy, dz = out.shift_mm
+        return (f"; the spoon located in the hand: the estimate moved {dx:+.1f}/{dy:+.1f}/"
+                f"{dz:+.1f} mm along/across/normal")
 
     def _look(self, T_scoop: np.ndarray) -> tuple[FoodCheck | str, str]:
         """Check from where the camera points now; when the scoop is out of view or hidden

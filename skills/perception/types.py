@@ -156,7 +156,14 @@ class FoodCheck:
     n_points: int
     est_pieces: int
     height_mm: float  # the food's top above the scoop floor (95th percentile of the points)
+    floor_seen: bool = False  # the scoop's floor was seen between the food (a plane fitted)
+    seen: float = 1.0  # the share of the scoop's inside seen (floor or food; the arm hides some)
+    shift_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the scoop found this far off the
+    #   hand's estimate (along the handle, across, along the normal: the last is the floor as
+    #   seen, trustworthy only when floor_seen)
 
     def to_log(self) -> dict:
         return {"has_food": bool(self.has_food), "n_points": int(self.n_points),
-                "est_pieces": int(self.est_pieces), "height_mm": round(float(self.height_mm), 1)}
+                "est_pieces": int(self.est_pieces), "height_mm": round(float(self.height_mm), 1),
+                "floor_seen": bool(self.floor_seen), "seen": round(float(self.seen), 2),
+                "shift_mm": [round(float(v), 1) for v in self.shift_mm]}
