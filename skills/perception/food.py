@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.values import HeldObject
 from skills.perception.cloud import project
 from skills.perception.types import FoodCheck
 from skills.sim.camera import Frame, depth_to_points
@@ -232,7 +233,7 @@ class IsFoodOnSpoon(Skill):
         res.info = {"check": out.to_log(), "view": view}
         return res
 
-    def _refine(self, held: Any, out: FoodCheck) -> str:
+    def _refine(self, held: HeldObject, out: FoodCheck) -> str:
         """Correct the hand-spoon estimate by where the check found the scoop, when its floor
         was seen (so all three offsets were measured; on a heaped scoop only food tops are,
         and the offset across it is biased by food over the walls) and most of it was in view
@@ -240,8 +241,7 @@ class IsFoodOnSpoon(Skill):
         it: DIP_EDGE puts the front edge 5 mm over the bowl's floor, so a spoon sitting 5 mm
         higher in the hand than estimated pushes a thin layer of food ahead of its lip.  The
         planning scene's spoon is re-attached at the corrected pose."""
-        if (not out.floor_seen or out.seen < MIN_SEEN_EMPTY
-                or not hasattr(held, "correct")):
+        if not out.floor_seen or out.seen < MIN_SEEN_EMPTY:
             return ""
         held.correct(np.asarray(out.shift_mm, float) / 1000.0)
         motion = self.ctx.backend.services.get("motion")
