@@ -66,8 +66,14 @@ BOWL_WALL = 0.006           # m: prior wall thickness
 BOWL_FLOOR_FRACTION = 0.45  # prior: a cereal bowl's flat floor spans this much of its rim
 LIFT_HEIGHT = 0.10          # m: above the rim, level, at the end of the scoop
 BOWL_BOTTOM = 0.006         # m: prior, a bowl's floor is this far above the table
-MOUTH_STANDOFF = 0.035      # m: scoop centre in front of the lips when feeding: the whole
-#                             scoop inside a mouth 6 cm deep, pieces at its back rim as well
+MOUTH_STANDOFF = 0.045      # m: scoop centre in front of the perceived lips when feeding: the
+#   front edge 1.25 cm from them, which leaves room for ~9 mm of hand-spoon error along the
+#   handle on the first bite (not yet corrected: a heaped scoop hides its floor).  3.5 cm put
+#   the edge at the lips, and on seed 206 the tip hit the face: the spoon tilted 61 degrees in
+#   the hand and a piece fell on the user
+MOUTH_STANDOFF_LOCATED = 0.035  # m: ... once the camera has located the spoon in the hand
+#   (IsFoodOnSpoon, within ~2 mm): the front edge at the lips, 7.5 mm from the skull under them,
+#   so pieces at the back rim come 1 cm nearer the mouth (seed 245: 0 of 3 delivered at 4.5 cm)
 APPROACH = 0.10             # m: the slow final approach to the mouth
 APPROACH_SPEED = 0.08       # fraction of the joint velocity limits on that approach
 FEED_YAWS_DEG = (0.0, 20.0, -20.0, 35.0, -35.0)  # handle directions tried at the mouth
@@ -295,6 +301,12 @@ def feed_goal(mouth: Any, standoff: float, yaw: float = 0.0) -> np.ndarray:
     return level_frame(np.asarray(mouth.position, float) + f * standoff, x)
 
 
+def feed_standoff(held: HeldObject) -> float:
+    """How far in front of the lips the scoop's centre stops: nearer once the spoon's place in
+    the hand has been measured, since its error then no longer has to fit in the gap."""
+    return MOUTH_STANDOFF_LOCATED if held.located else MOUTH_STANDOFF
+
+
 def feed_reachable(motion: MotionService, held: HeldObject, mouth: Any,
                    q_seed: np.ndarray) -> bool:
     """Look-ahead for a grasp: some feeding yaw has collision-free IK at the mouth."""
@@ -512,8 +524,9 @@ class IsFeedPossible(_FeedingSkill):
                             tool_axis=held.T_tcp_obj[:3, 2], free_yaw=False)
         why = ""
         for yaw in FEED_YAWS_DEG:   # the handle straight out from the face first
-            T_pre = tcp_for(feed_goal(mouth, MOUTH_STANDOFF + APPROACH, np.radians(yaw)), held)
-            T_at = tcp_for(feed_goal(mouth, MOUTH_STANDOFF, np.radians(yaw)), held)
+            T_pre = tcp_for(feed_goal(mouth, feed_standoff(held) + APPROACH, np.radians(yaw)),
+                            held)
+            T_at = tcp_for(feed_goal(mouth, feed_standoff(held), np.radians(yaw)), held)
             try:
                 transport, _ = motion.plan_constrained(q0, T_pre, level)
                 approach = _servo(motion, transport.q[-1], T_at, AT_MOUTH, "approach")

@@ -98,3 +98,19 @@ def test_the_roll_rises_straight_up_off_the_far_wall(yaw_deg):
             assert r <= bowl_wall_radius(R, c[2] - FLOOR, e[2] - FLOOR) - WALL_MARGIN + 0.004
     assert np.allclose(lifted[:3, 2], [0, 0, 1]) and lifted[2, 3] > c[2] + 0.05
     assert np.allclose(level_frame(lifted[:3, 3], lifted[:3, 0]), lifted)
+
+
+def test_correcting_the_held_spoon_moves_it_along_its_own_axes_and_nears_the_mouth():
+    """HeldObject.correct shifts the spoon frame in its own axes (x along the handle) and
+    marks it located; the feeding standoff then shrinks from 4.5 to 3.5 cm."""
+    from skills.feeding import MOUTH_STANDOFF, MOUTH_STANDOFF_LOCATED, feed_standoff
+    from skills.motion.values import HeldObject
+
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # x -> TCP y
+    held = HeldObject("spoon", T)
+    assert feed_standoff(held) == MOUTH_STANDOFF == 0.045
+    held.correct(np.array([0.009, 0.0, -0.002]))
+    assert np.allclose(held.T_tcp_obj[:3, 3], [0.0, 0.009, -0.002])
+    assert np.allclose(held.T_tcp_obj[:3, :3], T[:3, :3]) and held.located
+    assert feed_standoff(held) == MOUTH_STANDOFF_LOCATED == 0.035

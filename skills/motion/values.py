@@ -50,6 +50,7 @@ class HeldObject:
 
     name: str
     T_tcp_obj: np.ndarray
+    located: bool = False   # corrected by a camera measurement since the grasp
 
     def frame_at(self, T_tcp: np.ndarray) -> np.ndarray:
         """The object's world frame when the TCP is at ``T_tcp``."""
@@ -61,9 +62,11 @@ class HeldObject:
         close).  In place, so every skill holding this estimate sees the better one."""
         self.T_tcp_obj = self.T_tcp_obj.copy()
         self.T_tcp_obj[:3, 3] += self.T_tcp_obj[:3, :3] @ np.asarray(offset, float)
+        self.located = True
 
     def to_log(self) -> dict:
-        return {"name": self.name, "T_tcp_obj": np.round(self.T_tcp_obj, 4).tolist()}
+        return {"name": self.name, "T_tcp_obj": np.round(self.T_tcp_obj, 4).tolist(),
+                "located": self.located}
 
 
 NEAR_START = 0.15   # rad: an arm this close to a symbolic pose is "at" it (contact pushes it)
