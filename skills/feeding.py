@@ -53,7 +53,10 @@ SCOOP_PITCH = np.radians(25.0)  # tip down while dipping and dragging
 DIP_EDGE = 0.005            # m: the front edge above the bowl's floor while dragging: below the
 #                             centres of 15 mm pieces, so they ride over the lip, not ahead of it
 DRAG_START = 0.60           # of the rim radius: scoop centre on the handle's side at the dip
-WALL_MARGIN = 0.012         # m: the front edge stops this short of the (prior) wall
+WALL_MARGIN = 0.012         # m: the front edge stops this short of the (prior) wall ...
+WALL_MARGIN_LOCATED = 0.006  # m: ... or this once the camera has located the spoon in the hand
+#   (IsFoodOnSpoon).  The late bites' food lies at the wall's foot: with the estimate corrected
+#   (9 mm) and 12 mm, seed 201's last bite lifted nothing in five scoops; 6 mm lifted a piece
 ROLL_BACK = np.radians(-6.0)  # the roll ends tilted back: food rests against the back rim
 ROLL_RISE = 0.03            # m: the front edge rises this much while rolling
 ROLL_STEPS = 8
@@ -218,7 +221,8 @@ def clear_handle(T: np.ndarray, centre: np.ndarray, R: float, floor: float,
 
 
 def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = None,
-                       yaw: float = 0.0) -> tuple[list[list[np.ndarray]], np.ndarray]:
+                       yaw: float = 0.0, wall_margin: float = WALL_MARGIN,
+                       ) -> tuple[list[list[np.ndarray]], np.ndarray]:
     """The scoop (dip, drag, roll, lift) as spoon frames from where the spoon rests in the bowl.
 
     Unstick: straight up from the rest.  Dip: tip down (SCOOP_PITCH) on the handle's side of
@@ -229,7 +233,8 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     rising straight up (not along the wall: that shovels food over the rim) and the whole
     spoon as high as the handle needs to clear the rim.  Lift: level, straight up above the rim.
     ``yaw`` (rad) turns the drag about the bowl's centre from the rest direction, so repeated
-    scoops take food from fresh parts of the bowl.
+    scoops take food from fresh parts of the bowl.  ``wall_margin``: the front edge stops this
+    short of the prior wall (less once the spoon's place in the hand is measured).
     Returns the segments (the first, unstick, may touch the bowl with the whole spoon; the rest
     touch nothing of the planning scene's hollow bowl) and the lifted (end) frame.
     """
@@ -243,7 +248,7 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     unstuck = S_rest.copy()
     unstuck[2, 3] = max(S_rest[2, 3], c[2]) + 0.03
     start_xy = c[:2] + u[:2] * DRAG_START * R
-    edge_room = bowl_wall_radius(R, c[2] - floor, DIP_EDGE) - WALL_MARGIN
+    edge_room = bowl_wall_radius(R, c[2] - floor, DIP_EDGE) - wall_margin
     end_xy = c[:2] + u[:2] * (lip * np.cos(th) - edge_room)
     dip_c = _centre_for_edge(start_xy, u, th, floor + DIP_EDGE)
     above = pitched_frame(dip_c + [0, 0, c[2] + 0.02 - floor], u, th)
@@ -257,7 +262,7 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
         T = pitched_frame(np.zeros(3), u, pitch)
         z = DIP_EDGE + ROLL_RISE * s        # the edge rises straight up, off the far wall:
         #                                     following the wall pushed food over the rim
-        out = bowl_wall_radius(R, c[2] - floor, z) - WALL_MARGIN
+        out = bowl_wall_radius(R, c[2] - floor, z) - wall_margin
         e = np.array([c[0], c[1], floor + z]) - np.array([u[0], u[1], 0.0]) * min(
             out, float(np.linalg.norm((edge - c)[:2])))
         T[:3, 3] = e + T[:3, 0] * lip
@@ -285,7 +290,9 @@ def bowl_floor(motion: MotionService, bowl: Any) -> float:
 def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject,
                bowl: Any, yaw: float = 0.0) -> np.ndarray:
     S_rest = held.frame_at(motion.kin.fk(q0))
-    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, bowl_floor(motion, bowl), yaw)
+    margin = WALL_MARGIN_LOCATED if held.located else WALL_MARGIN
+    (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, bowl_floor(motion, bowl), yaw,
+                                             margin)
     first = motion.cartesian_path(q0, [tcp_for(S, held) for S in unstick], kind="scoop",
                                   allowed=IN_BOWL)
     rest = motion.cartesian_path(first[-1], [tcp_for(S, held) for S in scoop], kind="scoop",

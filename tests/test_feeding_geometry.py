@@ -13,6 +13,7 @@ from skills.feeding import (
     SCOOP_NEAR_BEST,
     SCOOP_YAWS_DEG,
     WALL_MARGIN,
+    WALL_MARGIN_LOCATED,
     bowl_wall_radius,
     descent_goal,
     level_frame,
@@ -82,11 +83,12 @@ def test_the_wait_pose_is_level_above_the_food_and_maps_to_itself():
     assert np.allclose(again, goal, atol=1e-9)                           # a wait pose is fixed
 
 
-@pytest.mark.parametrize("yaw_deg", [0.0, 28.0, -40.0])
-def test_the_roll_rises_straight_up_off_the_far_wall(yaw_deg):
-    """The front edge does not move outward while the scoop rolls: following the wall up
-    shovelled food over the rim."""
-    (_, scoop), lifted = scoop_spoon_frames(_rest(), BOWL, FLOOR, np.radians(yaw_deg))
+@pytest.mark.parametrize("yaw_deg, margin", [(0.0, WALL_MARGIN), (28.0, WALL_MARGIN),
+                                             (-40.0, WALL_MARGIN), (0.0, WALL_MARGIN_LOCATED)])
+def test_the_roll_rises_straight_up_off_the_far_wall(yaw_deg, margin):
+    """The front edge does not move outward while the scoop rolls (following the wall up
+    shovelled food over the rim), and stays ``margin`` inside the wall prior."""
+    (_, scoop), lifted = scoop_spoon_frames(_rest(), BOWL, FLOOR, np.radians(yaw_deg), margin)
     c, R = BOWL.centre, BOWL.radius
     lip = SCOOP_LEN / 2 + SCOOP_WALL
     edges = np.array([T[:3, 3] - T[:3, 0] * lip for T in scoop])
@@ -95,7 +97,9 @@ def test_the_roll_rises_straight_up_off_the_far_wall(yaw_deg):
     assert np.max(rho) <= drag_end + 0.004
     for e, r in zip(edges, rho, strict=True):
         if c[2] - 0.002 > e[2] > FLOOR:                   # below the rim: inside the wall prior
-            assert r <= bowl_wall_radius(R, c[2] - FLOOR, e[2] - FLOOR) - WALL_MARGIN + 0.004
+            assert r <= bowl_wall_radius(R, c[2] - FLOOR, e[2] - FLOOR) - margin + 0.004
+    wall = bowl_wall_radius(R, c[2] - FLOOR, float(np.min(edges[:, 2])) - FLOOR)
+    assert drag_end > wall - margin - 0.004     # the drag does reach out to the margin
     assert np.allclose(lifted[:3, 2], [0, 0, 1]) and lifted[2, 3] > c[2] + 0.05
     assert np.allclose(level_frame(lifted[:3, 3], lifted[:3, 0]), lifted)
 
