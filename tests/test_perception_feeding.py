@@ -107,14 +107,18 @@ def _held(backend, err=(0.0, 0.0, 0.0), tilt=(0.0, 0.0)) -> HeldObject:
 
 
 def _put_food(backend, n: int, at: str = "centre") -> None:
-    """``n`` pieces on the scoop: in a row along it through the centre, or (``at="back"``)
-    side by side against the back rim, where food slides when the spoon tilts back."""
+    """``n`` pieces on the scoop: in a row along it through the centre, (``at="back"``) side
+    by side against the back rim, where food slides when the spoon tilts back, or
+    (``at="layer"``) in two rows covering the floor, which then is not seen."""
     fd = backend.feeding
     T = spoon_frame(backend)
     r = fd.spec.food_radius
     for k, b in enumerate(fd.food[:n]):
         if at == "back":
             local = np.array([SCOOP_LEN / 2 - r - 0.001, (k - (n - 1) / 2) * 2.2 * r,
+                              r + 0.002])
+        elif at == "layer":   # one layer covering the floor: 2 rows across, side by side
+            local = np.array([(k // 2 - (n // 2 - 1) / 2) * 2.05 * r, (k % 2 - 0.5) * 2.3 * r,
                               r + 0.002])
         else:
             local = np.array([(k - (n - 1) / 2) * 2.2 * r, 0.0, r + 0.002])
@@ -126,10 +130,11 @@ def _put_food(backend, n: int, at: str = "centre") -> None:
 
 def _clear_food(backend) -> None:
     fd = backend.feeding
-    for k, b in enumerate(fd.food[:3]):  # back into the bowl, on top of the heap
+    for k, b in enumerate(fd.food[:8]):  # back into the bowl, on top of the heap
         c = fd.bowl["centre"]
-        p.resetBasePositionAndOrientation(b, [c[0] + 0.02 * (k - 1), c[1], c[2] + 0.05],
-                                          [0, 0, 0, 1], physicsClientId=backend.client)
+        p.resetBasePositionAndOrientation(
+            b, [c[0] + 0.02 * (k % 4 - 1.5), c[1] + 0.02 * (k // 4 - 0.5), c[2] + 0.05],
+            [0, 0, 0, 1], physicsClientId=backend.client)
     backend.advance(0.5)
 
 
@@ -161,6 +166,21 @@ def test_food_on_spoon_found(spoon_over_bowl, pieces, at):
         assert chk.est_pieces >= 1 and 3 < chk.height_mm < 25, chk.to_log()
         assert abs(chk.shift_mm[0] + 1000 * err[0]) < 3.0, (err, chk.to_log())
     _clear_food(backend)
+
+
+@pytest.mark.parametrize("err", [e for e in HAND_SPOON_ERRORS if e[0][2] <= 0])
+def test_one_layer_of_food_hiding_the_floor_is_found(spoon_over_bowl, err):
+    """8 pieces in two rows cover the floor (seed 232's bite 2: 9 pieces read as 0 points).
+    Known limit: with the floor hidden the offset along the normal is not measured, so a spoon
+    sitting 5 mm lower in the hand than estimated (err z > 0) still hides such a layer."""
+    backend, ctx = spoon_over_bowl
+    if int(backend.feeding.on_spoon().sum()) != 8:
+        _clear_food(backend)
+        _put_food(backend, 8, "layer")
+    assert int(backend.feeding.on_spoon().sum()) == 8
+    res = run_skill(IsFoodOnSpoon, ctx, held=_held(backend, *err))
+    assert res.status is Status.SUCCESS, (err, res.reason)
+    assert res.outputs["check"].est_pieces >= 2, res.outputs["check"].to_log()
 
 
 def test_empty_spoon_fails_with_reason(spoon_over_bowl):

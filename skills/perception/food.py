@@ -45,6 +45,9 @@ FLOOR_CLEAR = SCOOP_RIM + 0.002  # m above the scoop floor as seen: above the ri
 #   few mm of hand-spoon error that slides a wall into the box is not food (seen from above,
 #   ~3/4 of a 15 mm piece's visible surface is higher than this)
 FLOOR_SEARCH = 0.007  # m, the floor is looked for this far either side of the estimate
+FLOOR_UNSEEN_MAX = 0.0  # m: with no floor seen the low band is food, so it is not taken
+#   higher than this: one layer of pieces covering the scoop (seed 232: 9) has its low band on
+#   the pieces' flanks 7 mm up, which put their tops (15 mm) under the rim-wall cut: 0 points
 TOP = 0.025          # m above the scoop floor
 MIN_POINTS = 15      # points in the box that mean food ...
 MIN_FOOD_TOP = 0.0135  # m: ... reaching this high over the floor (95th percentile): a 15 mm
@@ -107,6 +110,7 @@ def floor_surface(foot: np.ndarray) -> tuple[Callable[[np.ndarray, np.ndarray], 
         if (np.hypot(coef[1], coef[2]) < np.tan(MAX_FLOOR_TILT) and float(np.std(resid)) < 0.002
                 and abs(coef[0]) < FLOOR_SEARCH):
             return (lambda x, y: coef[0] + coef[1] * x + coef[2] * y), True
+    low = min(low, FLOOR_UNSEEN_MAX)
     return (lambda x, y: np.full_like(x, low)), False
 
 
