@@ -318,7 +318,7 @@ def feed_reachable(motion: MotionService, held: HeldObject, mouth: Any,
                    q_seed: np.ndarray) -> bool:
     """Look-ahead for a grasp: some feeding yaw has collision-free IK at the mouth."""
     for yaw in FEED_YAWS_DEG:
-        T = tcp_for(feed_goal(mouth, MOUTH_STANDOFF + APPROACH, np.radians(yaw)), held)
+        T = tcp_for(feed_goal(mouth, feed_standoff(held) + APPROACH, np.radians(yaw)), held)
         seeds = motion.ik_seeds(T, q_seed, np.random.default_rng(0))
         if motion.solve_ik(T, seeds) is not None:
             return True
@@ -530,10 +530,10 @@ class IsFeedPossible(_FeedingSkill):
         level = Constraints("level", float(np.radians(LEVEL_TOL_DEG)),
                             tool_axis=held.T_tcp_obj[:3, 2], free_yaw=False)
         why = ""
+        standoff = feed_standoff(held)
         for yaw in FEED_YAWS_DEG:   # the handle straight out from the face first
-            T_pre = tcp_for(feed_goal(mouth, feed_standoff(held) + APPROACH, np.radians(yaw)),
-                            held)
-            T_at = tcp_for(feed_goal(mouth, feed_standoff(held), np.radians(yaw)), held)
+            T_pre = tcp_for(feed_goal(mouth, standoff + APPROACH, np.radians(yaw)), held)
+            T_at = tcp_for(feed_goal(mouth, standoff, np.radians(yaw)), held)
             try:
                 transport, _ = motion.plan_constrained(q0, T_pre, level)
                 approach = _servo(motion, transport.q[-1], T_at, AT_MOUTH, "approach")
@@ -665,11 +665,8 @@ def _retreat_level(motion: MotionService, q0: np.ndarray, distance: float) -> Tr
     if mouth is not None:
         x = np.asarray(mouth.face_dir, float)
     else:
-        held_axis = None
-        for name, (_, T_part) in motion.scene.attached.items():
-            if name == "spoon:tip":
-                held_axis = T_part[:3, 0]
-        x = T0[:3, :3] @ held_axis if held_axis is not None else -T0[:3, 2]
+        tip = motion.scene.attached.get("spoon:tip")
+        x = T0[:3, :3] @ tip[1][:3, 0] if tip is not None else -T0[:3, 2]
     x = unit(np.array([x[0], x[1], 0.0]))
     goal = T0.copy()
     goal[:3, 3] += x * distance + np.array([0, 0, 0.01])

@@ -95,8 +95,9 @@ def floor_surface(foot: np.ndarray) -> tuple[Callable[[np.ndarray, np.ndarray], 
     points (N, 3): the hand-spoon estimate may be a few mm off along the normal and a few
     degrees tilted.  A plane through the low band (the floor between the food) when enough of
     it is seen and it is nearly level in the estimate (MAX_FLOOR_TILT); else a constant height
-    at the band's 20th percentile; both within FLOOR_SEARCH of the estimate's floor.  The flag
-    says whether the plane was fitted, i.e. the floor itself was seen (not only food tops)."""
+    at the band's 20th percentile, no higher than FLOOR_UNSEEN_MAX (that band is food); both
+    within FLOOR_SEARCH of the estimate's floor.  The flag says whether the plane was fitted,
+    i.e. the floor itself was seen (not only food tops)."""
     z = foot[:, 2]
     band = foot[(z > -FLOOR_SEARCH) & (z < TOP)]
     if len(band) < 10:
