@@ -13,9 +13,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+from adl_exec.confine import ENV_ALLOW, AllowedRoots, active_roots, default_roots
 from adl_exec.errors import SpecError, SpecErrors
 from adl_exec.registry import SkillRegistry, signature
 from adl_exec.triggers import NoTaskMatch, default_trees_dir, discover_tasks, match_task
+
+
+def _allow_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow", action="append", default=[], metavar="DIR",
+                   help="a folder spec files may also be loaded from (repeatable); allowed "
+                   "already: the project's trees/ domains/ worlds/ faults/ and the folders "
+                   "of files named on the command line")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -40,6 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="params",
                      type=_param, help="a task parameter the tree declares under params, e.g. "
                      "bites=2 (repeatable)")
+    _allow_option(run)
     camp = sub.add_parser("campaign", help="run many seeded trials with faults, in parallel")
     camp.add_argument("task", help="a task name, command phrase or tree file")
     camp.add_argument("--trials", type=int, default=10)
@@ -52,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--trial-timeout", type=float, default=600.0,
                       help="wall seconds before a trial is killed and counted as a hang")
     camp.add_argument("--trees", help="folder of task trees")
+    _allow_option(camp)
     srv = sub.add_parser("serve", help="wait for commands on stdin and a local socket")
     srv.add_argument("--socket", help="UNIX socket path (default /tmp/adl-exec-<uid>.sock)")
     srv.add_argument("--tcp", type=int, metavar="PORT",
@@ -71,35 +81,52 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def cmd_validate(files: list[str], registry: SkillRegistry) -> int:
+    _allow_option(val)
+def validate_file(f: str, registry: SkillRegistry, roots: AllowedRoots) -> str:
+    """Validate one file of any kind under ``roots``; its kind, or SpecErrors."""
     from adl_exec.faultspec import load_faults
     from adl_exec.schema import detect_kind, load_domain, load_subtree, load_task, load_world
     from adl_exec.yamlpos import load_yaml
-    bad = False
+    data = load_yaml(f, roots).data
+    kind = "faults" if isinstance(data, list) or (
+        isinstance(data, dict) and "faults" in data) else detect_kind(data)
+    if kind == "faults":
+        load_faults(f, roots)
+    elif kind == "tree":
+        load_task(f, registry, roots=roots)
+    elif kind == "domain":
+        load_domain(f, registry, roots)
+    elif kind == "world":
+        load_world(f, roots)
+    elif kind == "subtree":
+        load_subtree(f, registry, roots)
+    else:
+        raise SpecErrors([SpecError(f, 1, 1, "a file of unknown kind", "top-level keys "
+                                    "task/tree, domain/actions, world/backend, subtree "
+                                    "or faults")])
+    return kind
+
+
+def cmd_validate(files: list[str], registry: SkillRegistry, allow: list[str] | None = None
+                 ) -> int:
+    """Validate every file (never stopping at a bad one): exit 0, 2 if any file is bad, 3 if
+    validating one failed inside (a bug: reported unpositioned so it is not mistaken)."""
+    roots = default_roots(files, allow or [])
+    status = 0
     for f in files:
         try:
-            data = load_yaml(f).data
-            kind = "faults" if isinstance(data, list) or (
-                isinstance(data, dict) and "faults" in data) else detect_kind(data)
-            if kind == "faults":
-                load_faults(f)
-            elif kind == "tree":
-                load_task(f, registry)
-            elif kind == "domain":
-                load_domain(f, registry)
-            elif kind == "world":
-                load_world(f)
-            elif kind == "subtree":
-                load_subtree(f, registry)
-            else:
-                raise SpecErrors([SpecError(f, 1, 1, "a file of unknown kind", "top-level keys "
-                                            "task/tree, domain/actions, world/backend, subtree "
-                                            "or faults")])
+            kind = validate_file(f, registry, roots)
             print(f"ok: {f} ({kind})")
         except SpecErrors as exc:
-            bad = True
+            status = max(status, 2)
             print(str(exc), file=sys.stderr)
-    return 2 if bad else 0
+        except Exception as exc:
+            if os.environ.get("ADL_EXEC_DEBUG"):
+                raise
+            status = 3
+            print(f"error: internal error validating {f}: {type(exc).__name__}: {exc} "
+                  "(set ADL_EXEC_DEBUG=1 for the traceback)", file=sys.stderr)
+    return status
 
 
 def cmd_skills(registry: SkillRegistry) -> int:
@@ -165,18 +192,25 @@ def _param(text: str) -> tuple[str, str]:
 
 
 def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
-    from adl_exec.console import ConsoleReporter
-    from adl_exec.runner import run_task
     tasks = discover_tasks(args.trees or default_trees_dir())
     entry = match_task(args.text, tasks)
     faults = faults_for_run([args.faults] if args.faults else [], args.fault, args.seed)
-    summary = run_task(entry.path, world_path=args.world, seed=args.seed, out_dir=args.out,
+    summary = run_task(tree, world_path=args.world, seed=args.seed, out_dir=args.out,
                        gui=args.gui, registry=registry, sim_limit=args.sim_limit,
                        wall_limit=args.wall_limit, faults=faults,
                        skill_deadline_s=args.skill_deadline, hard_exit_on_stall=True,
                        console=ConsoleReporter(None) if args.quiet else None,
                        params=dict(args.params))
     if args.json:
+    roots = default_roots([entry.path, args.world, args.faults],
+                          [*args.allow, *([args.trees] if args.trees else [])])
+    with active_roots(roots):
+        return _run(args, registry, entry.path)
+
+
+def _run(args: argparse.Namespace, registry: SkillRegistry, tree: Path) -> int:
+    from adl_exec.console import ConsoleReporter
+    from adl_exec.runner import run_task
         print(json.dumps(summary, default=str))
     if summary.get("interrupted"):
         return 130
@@ -187,8 +221,16 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     from adl_exec.campaign import run_campaign
     from adl_exec.faultspec import load_faults
     entry = match_task(args.task, discover_tasks(args.trees or default_trees_dir()))
-    if args.faults:
-        load_faults(args.faults)      # bad input fails here, positioned, not in 100 trials
+    if args.allow:   # the trials are child processes: they inherit the folders this way
+        os.environ[ENV_ALLOW] = os.pathsep.join(
+            [*filter(None, os.environ.get(ENV_ALLOW, "").split(os.pathsep)),
+             *(os.path.abspath(d) for d in args.allow)])
+    roots = default_roots([entry.path, args.faults], args.allow)
+    with active_roots(roots):
+        if args.faults:
+            load_faults(args.faults)  # bad input fails here, positioned, not in 100 trials
+        from adl_exec.schema import load_task
+        load_task(entry.path, SkillRegistry(), check_types=False)  # likewise the task's files
     report = run_campaign(entry.path, entry.task, args.trials, args.faults, args.workers,
                           args.seed, args.out, args.backend, args.trial_timeout)
     o, lat = report["outcomes"], report["stop_latency_s"]
@@ -216,7 +258,7 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
     try:
         registry = registry or SkillRegistry()
         if args.cmd == "validate":
-            return cmd_validate(args.files, registry)
+            return cmd_validate(args.files, registry, args.allow)
         if args.cmd == "skills":
             return cmd_skills(registry)
         if args.cmd == "tree":

@@ -26,12 +26,14 @@ Command line (``--fault SPEC``, repeatable)::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from adl_exec.confine import AllowedRoots, current_roots
 from adl_exec.errors import SpecError, SpecErrors, did_you_mean
 from adl_exec.yamlpos import Doc, PathKey, load_yaml
 
@@ -102,6 +104,10 @@ FAULT_TYPES: dict[str, FaultType] = {t.name: t for t in (
     _t("skill.hang", "skill", "hang", (), {}, "a skill never returns from start (give `skill:`)"),
 )}
 COMMON_KEYS = ("fault", "at", "times", "skill", "weight", "name")
+MAX_TIMES = 1_000_000        # a fault firing more often than this is a typo (times: 10**23)
+MAX_CALL = 1_000_000         # the n-th call of a skill; no run makes a million calls
+MAX_SIM_TIME = 1e6           # seconds of sim time (11 days); larger is a typo
+MAX_PARAM = 1e9              # magnitude of a numeric fault parameter
 TRIGGER_KEYS = ("call", "probability", "sim_time")
 
 
@@ -199,23 +205,24 @@ def _check(entry: Any, err: Any, path: PathKey, where: str) -> Fault | None:
     trig = Trigger()
     at = entry.get("at", {"call": 1})
     if not isinstance(at, dict) or len(at) != 1:
-        err(path + ("at",), repr(at), "one trigger: {call: N}, {probability: P} or {sim_time: T}")
+        err(path + ("at",), _short(at), "one trigger: {call: N}, {probability: P} or {sim_time: T}")
         ok = False
     else:
         (k, v), = at.items()
-        num = isinstance(v, int | float) and not isinstance(v, bool)
+        num = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
         if k not in TRIGGER_KEYS:
             err(path + ("at", k), f"unknown trigger {k!r}", "call, probability or sim_time",
                 did_you_mean(str(k), TRIGGER_KEYS), True)
             ok = False
-        elif k == "call" and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
-            err(path + ("at", k), repr(v), "a call number >= 1")
+        elif k == "call" and (not isinstance(v, int) or isinstance(v, bool)
+                              or not 1 <= v <= MAX_CALL):
+            err(path + ("at", k), _short(v), f"a call number from 1 to {MAX_CALL}")
             ok = False
         elif k == "probability" and (not num or not 0 <= v <= 1):
-            err(path + ("at", k), repr(v), "a probability between 0 and 1")
+            err(path + ("at", k), _short(v), "a probability between 0 and 1")
             ok = False
-        elif k == "sim_time" and (not num or v < 0):
-            err(path + ("at", k), repr(v), "a sim time >= 0 (seconds)")
+        elif k == "sim_time" and (not num or not 0 <= v <= MAX_SIM_TIME):
+            err(path + ("at", k), _short(v), f"a sim time from 0 to {MAX_SIM_TIME:g} seconds")
             ok = False
         else:
             setattr(trig, k, v)
@@ -224,8 +231,8 @@ def _check(entry: Any, err: Any, path: PathKey, where: str) -> Fault | None:
             "{sim_time: T}: user commands come at a sim time")
         ok = False
     times = entry.get("times", 1)
-    if isinstance(times, bool) or not isinstance(times, int) or times < 1:
-        err(path + ("times",), repr(times), "a positive integer")
+    if isinstance(times, bool) or not isinstance(times, int) or not 1 <= times <= MAX_TIMES:
+        err(path + ("times",), _short(times), f"a whole number from 1 to {MAX_TIMES}")
         ok = False
     skills = entry.get("skill", ())
     if isinstance(skills, str):
@@ -237,28 +244,42 @@ def _check(entry: Any, err: Any, path: PathKey, where: str) -> Fault | None:
         err(path, f"{name} without 'skill:'", "the name of the skill that should misbehave")
         ok = False
     weight = entry.get("weight", 1.0)
-    if isinstance(weight, bool) or not isinstance(weight, int | float) or weight <= 0:
-        err(path + ("weight",), repr(weight), "a positive number")
+    if isinstance(weight, bool) or not isinstance(weight, int | float) \
+            or not 0 < weight <= MAX_PARAM:
+        err(path + ("weight",), _short(weight), f"a positive number up to {MAX_PARAM:g}")
         ok = False
     params = {k: v for k, v in entry.items() if k in ftype.params}
     for k, v in params.items():
         default = ftype.params[k]
         if isinstance(default, list):
             good = isinstance(v, list) and len(v) == len(default) and all(
-                isinstance(x, int | float) and not isinstance(x, bool) for x in v)
+                _bounded_number(x) for x in v)
             want = f"a list of {len(default)} numbers"
         elif isinstance(default, int | float) and not isinstance(default, bool):
-            good = isinstance(v, int | float) and not isinstance(v, bool)
+            good = _bounded_number(v)
             want = "a number"
         else:
             good = isinstance(v, str)
             want = "text"
         if not good:
-            err(path + (k,), repr(v), f"{want} for {k}")
+            err(path + (k,), _short(v), f"{want} for {k}",
+                f"finite, at most {MAX_PARAM:g} in size" if want != "text" else "")
             ok = False
     if not ok:
         return None
     return Fault(ftype, trig, times, params, tuple(skills), float(weight), where)
+
+
+def _bounded_number(v: Any) -> bool:
+    """A real number (not a bool) that is finite and at most ``MAX_PARAM`` in size."""
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) \
+        and abs(v) <= MAX_PARAM
+
+
+def _short(value: Any) -> str:
+    """``repr`` for a message, cut to 40 characters (a 5 000-digit number stays one line)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:30]}... ({len(text)} characters)"
 
 
 def check_faults(doc: Doc, errors: SpecErrors) -> FaultPlan:
@@ -289,10 +310,11 @@ def check_faults(doc: Doc, errors: SpecErrors) -> FaultPlan:
     return plan
 
 
-def load_faults(path: str | Path) -> FaultPlan:
-    """Load and validate a fault file (raises SpecErrors with file:line:col)."""
+def load_faults(path: str | Path, roots: AllowedRoots | None = None) -> FaultPlan:
+    """Load and validate a fault file (raises SpecErrors with file:line:col); it must lie
+    under ``roots`` (default ``confine.current_roots``, which allow a file named directly)."""
     errors = SpecErrors()
-    plan = check_faults(load_yaml(path), errors)
+    plan = check_faults(load_yaml(path, roots or current_roots([path])), errors)
     errors.raise_if_any()
     return plan
 
@@ -357,6 +379,6 @@ def _scalar(text: str) -> Any:
         return [_scalar(t) for t in text.split(",")]
     try:
         value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
+    except (yaml.YAMLError, ValueError, TypeError, AttributeError, RecursionError):
+        return text   # not a YAML scalar (bad YAML, 2001-13-45, a 5 000-digit number): text
     return value if isinstance(value, int | float | str | bool) else text

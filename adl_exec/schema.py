@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from adl_exec.confine import AllowedRoots, UnreadableFile, current_roots, refusal
 from adl_exec.errors import SpecError, SpecErrors, did_you_mean
 from adl_exec.grammar import Arg, Call, GrammarError, Lit, Sym, parse_arg, parse_call
 from adl_exec.registry import SkillRegistry
@@ -27,6 +28,9 @@ LEAF_SIBLINGS = {"action": ("name",), "skill": ("in", "out", "name"), "condition
                  "wait": ("name",)}
 SCOPES = ("cleanup", "reset_state")   # scoped cleanup; reset the symbolic state
 NODE_KINDS = (*COMPOSITES, *DECORATORS, "include", *SCOPES, *LEAF_SIBLINGS)
+MAX_INCLUDE_DEPTH = 8      # nested includes; the shipped trees nest one level
+MAX_INCLUDES = 256         # include expansions per task (a fan-out without a cycle stops here)
+MAX_TREE_NODES = 20_000    # tree nodes per task, includes expanded
 
 
 def _tname(value: Any) -> str:
@@ -345,12 +349,16 @@ class TreeLoader:
     """Parses tree nodes (following includes) for one task."""
 
     def __init__(self, domain: Domain | None, registry: SkillRegistry, errors: SpecErrors,
-                 task_params: dict[str, Any] | None = None):
+                 task_params: dict[str, Any] | None = None, roots: AllowedRoots | None = None):
         self.domain = domain
         self.registry = registry
         self.errors = errors
         self.include_stack: list[str] = []
         self.task_params = task_params or {}
+        self.roots = roots or current_roots()
+        self.includes = 0            # include expansions so far (bounded by MAX_INCLUDES)
+        self.nodes = 0               # tree nodes so far (bounded by MAX_TREE_NODES)
+        self.loaded: dict[str, Doc | None] = {}   # subtree files, parsed once per task
 
     def _option(self, ck: Checker, path: PathKey, value: Any) -> Any:
         """A decorator's number, or ``$name`` of a task parameter (the tree's ``params``)."""
@@ -448,6 +456,12 @@ class TreeLoader:
     # -- nodes
     def node(self, ck: Checker, path: PathKey, value: Any, params: dict[str, Arg]) -> Node | None:
         """Parse one node; ``params`` renames symbols inside an included subtree."""
+        self.nodes += 1
+        if self.nodes > MAX_TREE_NODES:
+            if self.nodes == MAX_TREE_NODES + 1:
+                ck.err(path, f"a tree of more than {MAX_TREE_NODES} nodes (includes expanded)",
+                       f"at most {MAX_TREE_NODES} nodes")
+            return None
         if not isinstance(value, dict) or not value:
             ck.err(path, _show(value), "a node: a one-key mapping such as {sequence: [...]}")
             return None
@@ -585,19 +599,29 @@ class TreeLoader:
             if m is not None and "file" in m:
                 ck.err(kpath + ("file",), _show(m["file"]), "a file path")
             return None
-        sub_path = (Path(ck.doc.file).parent / m["file"]).resolve()
-        if str(sub_path) in self.include_stack:
-            ck.err(kpath + ("file",), f"include cycle through {m['file']}", "no recursion")
+        fpath = kpath + ("file",)
+        if len(self.include_stack) >= MAX_INCLUDE_DEPTH:
+            ck.err(fpath, f"includes nested more than {MAX_INCLUDE_DEPTH} deep",
+                   f"at most {MAX_INCLUDE_DEPTH} nested includes")
             return None
-        try:
-            sub = load_yaml(sub_path)
-        except SpecErrors as exc:
-            first = exc.errors[0]
-            if first.line == 0:  # unreadable: point at the include
-                ck.err(kpath + ("file",), f"subtree file {m['file']!r}: {first.found}",
-                       "an existing subtree file")
-            else:
-                self.errors.extend(exc.errors)
+        self.includes += 1
+        if self.includes > MAX_INCLUDES:
+            if self.includes == MAX_INCLUDES + 1:
+                ck.err(fpath, f"more than {MAX_INCLUDES} includes in one task",
+                       f"at most {MAX_INCLUDES} (includes expanded)")
+            return None
+        sub_path = ref_path(ck, fpath, m["file"])
+        if sub_path is not None and str(sub_path.resolve()) in self.include_stack:
+            ck.err(fpath, f"include cycle through {m['file']}", "no recursion")
+            return None
+        if sub_path is None:
+            return None
+        key = str(sub_path.resolve())
+        if key not in self.loaded:
+            self.loaded[key] = load_ref(ck, fpath, sub_path, "subtree file", self.roots,
+                                        self.errors)
+        sub = self.loaded[key]
+        if sub is None:
             return None
         sck = Checker(sub, self.errors)
         top = sck.mapping((), sub.data, "a subtree file", ("subtree", "tree"),
@@ -626,7 +650,7 @@ class TreeLoader:
                        "every parameter of the subtree: " + ", ".join(formals))
         if "tree" not in top:
             return None
-        self.include_stack.append(str(sub_path))
+        self.include_stack.append(key)
         try:
             child = self.node(sck, ("tree",), top["tree"], mapping)
         finally:
@@ -752,41 +776,63 @@ class TypeFlow:
 # ---------------------------------------------------------------- entry points
 
 
-def load_domain(path: str | Path, registry: SkillRegistry) -> Domain:
-    """Load and validate a domain file (raises SpecErrors)."""
+def ref_path(ck: Checker, path: PathKey, rel: str) -> Path | None:
+    """The file a reference at ``path`` names, relative to the referring file; a NUL in it
+    is an error at the reference."""
+    if "\0" in rel:
+        ck.err(path, "a file path with a NUL character", "a plain file path")
+        return None
+    return Path(os.path.normpath(Path(ck.doc.file).parent / rel))
+
+
+def load_ref(ck: Checker, path: PathKey, target: Path, what: str, roots: AllowedRoots,
+             errors: SpecErrors) -> Doc | None:
+    """Load the file a reference at ``path`` names: refused outside ``roots`` and unreadable
+    files are errors at the reference (never quoting the file); its own errors are kept."""
+    at = ck.loc(path)
+    refused = refusal(at.file, at.line, at.col, target, roots, what)
+    if refused is not None:
+        errors.add(refused)
+        return None
+    try:
+        return load_yaml(target)
+    except UnreadableFile as exc:
+        ck.err(path, f"{what} {str(target)!r} that cannot be read ({exc.reason})",
+               f"an existing {what}")
+    except SpecErrors as exc:
+        errors.extend(exc.errors)
+    return None
+
+
+def load_domain(path: str | Path, registry: SkillRegistry,
+                roots: AllowedRoots | None = None) -> Domain:
+    """Load and validate a domain file (raises SpecErrors); ``roots``: allowed folders."""
     errors = SpecErrors()
-    dom = check_domain(load_yaml(path), registry, errors)
+    dom = check_domain(load_yaml(path, roots or current_roots([path])), registry, errors)
     errors.raise_if_any()
     assert dom is not None
     return dom
 
 
-def load_world(path: str | Path) -> WorldSpec:
-    """Load and validate a world file (raises SpecErrors)."""
+def load_world(path: str | Path, roots: AllowedRoots | None = None) -> WorldSpec:
+    """Load and validate a world file (raises SpecErrors); ``roots``: allowed folders."""
     errors = SpecErrors()
-    world = check_world(load_yaml(path), errors)
+    world = check_world(load_yaml(path, roots or current_roots([path])), errors)
     errors.raise_if_any()
     assert world is not None
     return world
 
 
-def _sub_doc(ck: Checker, top: dict[str, Any], key: str, errors: SpecErrors) -> Doc | None:
+def _sub_doc(ck: Checker, top: dict[str, Any], key: str, errors: SpecErrors,
+             roots: AllowedRoots) -> Doc | None:
     """Load the file a tree refers to under ``key`` (domain/world), relative to the tree."""
     rel = top.get(key)
     if not isinstance(rel, str):
         if key in top:
             ck.err((key,), _show(rel), f"a path to the {key} file")
         return None
-    path = Path(os.path.normpath(Path(ck.doc.file).parent / rel))
-    try:
-        return load_yaml(path)
-    except SpecErrors as exc:
-        if exc.errors[0].line == 0:
-            ck.err((key,), f"{key} file {rel!r} that cannot be read ({exc.errors[0].found})",
-                   f"an existing {key} file")
-        else:
-            errors.extend(exc.errors)
-        return None
+    path = ref_path(ck, (key,), rel)
+    return None if path is None else load_ref(ck, (key,), path, f"{key} file", roots, errors)
 
 
 def task_params(ck: Checker, top: dict, overrides: dict[str, str] | None) -> dict[str, Any]:
@@ -821,12 +867,16 @@ def task_params(ck: Checker, top: dict, overrides: dict[str, str] | None) -> dic
 
 
 def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path | None = None,
-              check_types: bool = True, overrides: dict[str, str] | None = None) -> TaskSpec:
+              check_types: bool = True, overrides: dict[str, str] | None = None,
+              roots: AllowedRoots | None = None) -> TaskSpec:
     """Load a tree file, its domain and world, validating all three (raises SpecErrors).
 
-    ``overrides`` set task parameters declared under the tree's ``params``."""
+    ``overrides`` set task parameters declared under the tree's ``params``.  Every file must
+    lie under ``roots`` (default: ``confine.current_roots`` with the folders of ``path`` and
+    ``world_path``, the files the caller named)."""
     errors = SpecErrors()
-    doc = load_yaml(path)
+    roots = roots or current_roots([path, world_path])
+    doc = load_yaml(path, roots)
     ck = Checker(doc, errors)
     top = ck.mapping((), doc.data, "a task tree", ("task", "domain", "tree"),
                      ("description", "triggers", "world", "init", "params"))
@@ -836,18 +886,18 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
     task = ck.string(("task",), top["task"], "the task name") if "task" in top else None
     triggers = ck.str_list(("triggers",), top.get("triggers", []), "triggers")
     domain = None
-    ddoc = _sub_doc(ck, top, "domain", errors)
+    ddoc = _sub_doc(ck, top, "domain", errors, roots)
     if ddoc is not None:
         domain = check_domain(ddoc, registry, errors)
     world, wpath = None, None
     if world_path is not None:
         wpath = Path(world_path)
         try:
-            world = check_world(load_yaml(wpath), errors)
+            world = check_world(load_yaml(wpath, roots), errors)
         except SpecErrors as exc:
             errors.extend(exc.errors)
     else:
-        wdoc = _sub_doc(ck, top, "world", errors)
+        wdoc = _sub_doc(ck, top, "world", errors, roots)
         if wdoc is not None:
             wpath = Path(wdoc.file)
             world = check_world(wdoc, errors)
@@ -860,7 +910,8 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
     params = task_params(ck, top, overrides)
     root = None
     if "tree" in top:
-        root = TreeLoader(domain, registry, errors, params).node(ck, ("tree",), top["tree"], {})
+        root = TreeLoader(domain, registry, errors, params, roots).node(ck, ("tree",),
+                                                                        top["tree"], {})
     # type flow only on a structurally sound task: otherwise one typo cascades into many errors
     if check_types and root is not None and domain is not None and not errors:
         types = {name: "JointConfig" for name in (world.named_configs if world else {})}
@@ -887,15 +938,18 @@ def detect_kind(data: Any) -> str | None:
     return None
 
 
-def load_subtree(path: str | Path, registry: SkillRegistry) -> Node:
+def load_subtree(path: str | Path, registry: SkillRegistry,
+                 roots: AllowedRoots | None = None) -> Node:
     """Validate a subtree file on its own (actions and atoms are checked where included)."""
     errors = SpecErrors()
-    doc = load_yaml(path)
+    roots = roots or current_roots([path])
+    doc = load_yaml(path, roots)
     wrapper = Doc(doc.file, {"include": {"file": Path(doc.file).name, "params": {
         p: p for p in (doc.data.get("params") or []) if isinstance(p, str)}
         if isinstance(doc.data, dict) and isinstance(doc.data.get("params"), list) else {}}},
         doc.values, doc.keys)
-    node = TreeLoader(None, registry, errors).node(Checker(wrapper, errors), (), wrapper.data, {})
+    node = TreeLoader(None, registry, errors, roots=roots).node(Checker(wrapper, errors), (),
+                                                               wrapper.data, {})
     errors.raise_if_any()
     assert node is not None
     return node

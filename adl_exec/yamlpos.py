@@ -3,16 +3,23 @@
 Validation needs file:line:col for each offending node; pyyaml's composer keeps marks on its
 node graph, so we compose, convert to dicts/lists/scalars and keep a side table of positions
 keyed by the path of the value (a tuple of mapping keys and list indices).
+
+Whatever a file holds, loading it ends in data or a positioned ``SpecErrors``: control
+characters, bad scalars (``2001-13-45``, ``!!timestamp soon``), complex keys, duplicate keys,
+non-finite or huge numbers, and the bounds on nesting (``MAX_DEPTH``) and on values after
+alias expansion (``MAX_NODES``, so an alias bomb stops early), all point at file:line:col.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from adl_exec.confine import AllowedRoots, check_path, read_text_bounded
 from adl_exec.errors import SpecError, SpecErrors
 
 PathKey = tuple[Any, ...]
@@ -87,33 +94,157 @@ def _rejoin_calls(node: yaml.SequenceNode, text: str) -> list[yaml.Node]:
     return items
 
 
-def _convert(node: yaml.Node, path: PathKey, doc: Doc, loader: yaml.SafeLoader,
-             text: str) -> Any:
-    doc.values[path] = Mark(node.start_mark.line + 1, node.start_mark.column + 1,
-                            isinstance(node, yaml.ScalarNode) and node.style in ("'", '"'))
-    if isinstance(node, yaml.MappingNode):
+MAX_DEPTH = 64          # levels of nested mappings/lists; the shipped files use under 20
+MAX_NODES = 50_000      # values after expanding aliases; the shipped files have under 1 000
+MAX_INT = 2 ** 53       # larger integers are not exact as floats and mean nothing in a spec
+
+
+class _Limit(Exception):
+    """A bound was crossed; carries the positioned error and ends the load."""
+
+    def __init__(self, error: SpecError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """pyyaml's safe loader whose composer (recursive) stops at ``MAX_DEPTH`` levels."""
+
+    def __init__(self, text: str, file: str) -> None:
+        super().__init__(text)
+        self.file = file
+        self.depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH:
+                m = self.peek_event().start_mark
+                raise _Limit(SpecError(self.file, m.line + 1, m.column + 1,
+                                       f"nesting deeper than {MAX_DEPTH} levels",
+                                       f"at most {MAX_DEPTH} nested mappings or lists"))
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+
+def _at(file: str, node: yaml.Node) -> tuple[str, int, int]:
+    return file, node.start_mark.line + 1, node.start_mark.column + 1
+
+
+class _Converter:
+    """Node graph -> plain values with positions, bounded: every alias use counts its nodes
+    again (so an alias bomb stops at ``MAX_NODES``), an alias inside itself is an error, and
+    bad scalars, duplicate keys and non-finite or huge numbers are positioned errors."""
+
+    def __init__(self, doc: Doc, loader: yaml.SafeLoader, text: str) -> None:
+        self.doc, self.loader, self.text = doc, loader, text
+        self.errors = SpecErrors()
+        self.count = 0
+        self.open: set[int] = set()
+
+    def err(self, node: yaml.Node, found: str, expected: str = "", hint: str = "") -> None:
+        self.errors.add(SpecError(*_at(self.doc.file, node), found, expected, hint))
+
+    def scalar(self, node: yaml.Node) -> Any:
+        """The constructed scalar (None after a positioned error)."""
+        try:
+            value = self.loader.construct_object(node, deep=True)
+        except yaml.MarkedYAMLError as exc:
+            self.err(node, f"invalid YAML value: {exc.problem or exc.context or 'bad value'}")
+            return None
+        except Exception as exc:  # constructors raise anything on bad text (2001-13-45)
+            tag = node.tag.rsplit(":", 1)[-1]
+            why = f" ({str(exc)[:80]})" if isinstance(exc, ValueError) else ""
+            self.err(node, f"a value that is not a valid {tag}{why}",
+                     f"a valid {tag} or quoted text")
+            return None
+        if isinstance(value, float) and not math.isfinite(value):
+            self.err(node, f"the non-finite number {value}", "a finite number")
+            return None
+        if isinstance(value, int) and not isinstance(value, bool) and abs(value) > MAX_INT:
+            self.err(node, f"an integer of {len(str(abs(value)))} digits",
+                     f"an integer of at most {MAX_INT} in size")
+            return None
+        return value
+
+    def key(self, knode: yaml.Node) -> Any:
+        if not isinstance(knode, yaml.ScalarNode):
+            self.err(knode, f"a {'list' if isinstance(knode, yaml.SequenceNode) else 'mapping'}"
+                     " as a mapping key", "a plain name or number as the key")
+            return None
+        return self.scalar(knode)
+
+    def convert(self, node: yaml.Node, path: PathKey) -> Any:
+        self.count += 1
+        if self.count > MAX_NODES:
+            raise _Limit(SpecError(*_at(self.doc.file, node), f"more than {MAX_NODES} values "
+                                   "(aliases expanded)", f"at most {MAX_NODES}",
+                                   "an alias bomb? use fewer aliases"))
+        if len(path) > MAX_DEPTH:
+            raise _Limit(SpecError(*_at(self.doc.file, node), f"nesting deeper than "
+                                   f"{MAX_DEPTH} levels (aliases expanded)",
+                                   f"at most {MAX_DEPTH} nested mappings or lists"))
+        self.doc.values[path] = Mark(node.start_mark.line + 1, node.start_mark.column + 1,
+                                     isinstance(node, yaml.ScalarNode)
+                                     and node.style in ("'", '"'))
+        if isinstance(node, yaml.ScalarNode):
+            return self.scalar(node)
+        if id(node) in self.open:
+            raise _Limit(SpecError(*_at(self.doc.file, node), "an alias inside its own anchor",
+                                   "an alias to a value defined before it"))
+        self.open.add(id(node))
+        try:
+            if isinstance(node, yaml.MappingNode):
+                return self.mapping(node, path)
+            items = _rejoin_calls(node, self.text) if node.flow_style else node.value
+            return [self.convert(n, path + (i,)) for i, n in enumerate(items)]
+        finally:
+            self.open.discard(id(node))
+
+    def mapping(self, node: yaml.MappingNode, path: PathKey) -> dict[Any, Any]:
         out: dict[Any, Any] = {}
+        first: dict[Any, yaml.Node] = {}
         for knode, vnode in node.value:
-            key = loader.construct_object(knode, deep=True)
-            if isinstance(key, list | dict):
-                key = str(key)
-            doc.keys[path + (key,)] = Mark(knode.start_mark.line + 1, knode.start_mark.column + 1)
-            out[key] = _convert(vnode, path + (key,), doc, loader, text)
+            key = self.key(knode)
+            if key in first:
+                m = first[key].start_mark
+                self.err(knode, f"duplicate key {key!r} (first at line {m.line + 1})",
+                         "each key once per mapping")
+                continue
+            first[key] = knode
+            self.doc.keys[path + (key,)] = Mark(knode.start_mark.line + 1,
+                                                knode.start_mark.column + 1)
+            out[key] = self.convert(vnode, path + (key,))
         return out
-    if isinstance(node, yaml.SequenceNode):
-        items = _rejoin_calls(node, text) if node.flow_style else node.value
-        return [_convert(n, path + (i,), doc, loader, text) for i, n in enumerate(items)]
-    return loader.construct_object(node, deep=True)
+
+
+def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> SpecError:
+    """A ReaderError (a control character) at its line and column."""
+    pos = min(max(exc.position, 0), len(text))
+    line = text.count("\n", 0, pos) + 1
+    col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+    char = exc.character if isinstance(exc.character, str) else chr(exc.character)
+    return SpecError(file, line, col, f"the control character U+{ord(char):04X}",
+                     "printable text (write it as an escape in double quotes)")
 
 
 def parse_yaml(text: str, file: str) -> Doc:
-    """Parse YAML text; a syntax error becomes a positioned SpecErrors."""
+    """Parse YAML text; every problem (syntax, bad value, a bound) is a positioned SpecErrors."""
     doc = Doc(file, None)
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = _BoundedLoader(text, file)
+    except yaml.reader.ReaderError as exc:
+        raise SpecErrors([_reader_error(exc, text, file)]) from None
+    conv = _Converter(doc, loader, text)
     try:
         node = loader.get_single_node()
         if node is not None:
-            doc.data = _convert(node, (), doc, loader, text)
+            doc.data = conv.convert(node, ())
+    except _Limit as exc:
+        raise SpecErrors([exc.error]) from None
+    except yaml.reader.ReaderError as exc:
+        raise SpecErrors([_reader_error(exc, text, file)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -123,17 +254,22 @@ def parse_yaml(text: str, file: str) -> Doc:
         raise SpecErrors([SpecError(file, line, col, f"invalid YAML: {problem}")]) from None
     except yaml.YAMLError as exc:
         raise SpecErrors([SpecError(file, 1, 1, f"invalid YAML: {exc}")]) from None
+    except RecursionError:  # a backstop: the bounds above should make this unreachable
+        raise SpecErrors([SpecError(file, 1, 1, "nesting too deep to read",
+                                    f"at most {MAX_DEPTH} levels")]) from None
     finally:
         loader.dispose()
+    conv.errors.raise_if_any()
     return doc
 
 
-def load_yaml(path: str | Path) -> Doc:
-    """Read and parse a YAML file; a missing or unreadable file is a positioned error too."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SpecErrors([SpecError(str(p), 0, 0, f"cannot read file: {exc.strerror or exc}")]) \
-            from None
-    return parse_yaml(text, str(p))
+def load_yaml(path: str | Path, roots: AllowedRoots | None = None) -> Doc:
+    """Read (bounded, regular files only) and parse a YAML file.
+
+    With ``roots`` the path must lie under one of them.  A refused, missing or unreadable
+    file raises ``UnreadableFile`` (at the file's 1:1) so a referring file can point at its
+    reference instead."""
+    if roots is not None:
+        check_path(path, roots)
+    name = str(path)
+    return parse_yaml(read_text_bounded(name), name)
