@@ -65,8 +65,16 @@ def _parser() -> argparse.ArgumentParser:
     srv = sub.add_parser("serve", help="wait for commands on stdin and a local socket")
     srv.add_argument("--socket", help="UNIX socket path (default /tmp/adl-exec-<uid>.sock)")
     srv.add_argument("--tcp", type=int, metavar="PORT",
-                     help="listen on TCP 127.0.0.1:PORT instead (needs --token or prints one)")
-    srv.add_argument("--token", help="token a TCP client must send first: auth TOKEN")
+                     help="listen on TCP 127.0.0.1:PORT instead (a token is generated into a "
+                     "0600 file unless --token or --token-file gives one)")
+    srv.add_argument("--token", help="token (>= 16 bytes) a client must send first: auth "
+                     "TOKEN; visible to other users in ps, prefer --token-file")
+    srv.add_argument("--token-file", metavar="FILE", help="read the token from FILE (mode "
+                     "0600), or generate one into it when it does not exist")
+    srv.add_argument("--allow", action="append", default=[], metavar="DIR",
+                     help="a further folder task files may be loaded from (repeatable)")
+    srv.add_argument("--idle-timeout", type=float, default=300.0, metavar="S",
+                     help="close a socket connection silent for S wall seconds")
     srv.add_argument("--seed", type=int, default=0)
     srv.add_argument("--faults", help="fault file injected into every task")
     srv.add_argument("--trees", help="folder of task trees")
@@ -244,12 +252,29 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    """Files load only from the project's folders, the --trees folder, the --faults file's
+    folder and --allow folders; a bad token or folder is exit 2 before anything listens."""
+    from adl_exec.confine import active_roots, default_roots
     from adl_exec.console import ConsoleReporter
-    from adl_exec.serve import Executive, serve
-    faults = faults_for_run([args.faults] if args.faults else [], [], args.seed)
-    exe = Executive(args.trees or default_trees_dir(), registry, seed=args.seed, faults=faults,
-                    console=ConsoleReporter(sys.stderr if args.verbose else None))
-    return serve(exe, unix_path=args.socket, tcp_port=args.tcp, token=args.token)
+    from adl_exec.serve import Executive, Limits, serve
+    from adl_exec.serve_auth import check_token
+    if args.token is not None:
+        check_token(args.token)
+    if args.tcp is not None and not 0 <= args.tcp <= 65535:
+        raise ValueError(f"--tcp {args.tcp}: expected a port number 0..65535")
+    if not args.idle_timeout > 0:
+        raise ValueError(f"--idle-timeout {args.idle_timeout}: expected a positive number")
+    for d in args.allow:
+        if not Path(d).is_dir():
+            raise ValueError(f"--allow {d}: not a folder")
+    trees = args.trees or default_trees_dir()
+    roots = default_roots([args.faults], [*args.allow, trees])
+    with active_roots(roots):
+        faults = faults_for_run([args.faults] if args.faults else [], [], args.seed)
+        exe = Executive(trees, registry, seed=args.seed, faults=faults, roots=roots,
+                        console=ConsoleReporter(sys.stderr if args.verbose else None))
+        return serve(exe, unix_path=args.socket, tcp_port=args.tcp, token=args.token,
+                     token_file=args.token_file, limits=Limits(idle_timeout_s=args.idle_timeout))
 
 
 def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -> int:

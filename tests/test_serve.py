@@ -75,7 +75,7 @@ def test_start_status_refuse_stop(served):
 
 def test_tcp_needs_the_token(tmp_path):
     exe = Executive(ROOT / "trees", runs_root=tmp_path / "runs")
-    server, where = open_listener(exe, tcp_port=0, token="s3cret")
+    server, where = open_listener(exe, tcp_port=0, token="s3cret-s3cret-s3cret")
     try:
         host, port = server.server_address
         assert host == "127.0.0.1"
@@ -83,7 +83,7 @@ def test_tcp_needs_the_token(tmp_path):
         assert not c.ask("status")["ok"]
         c.close()
         c = Client(socket.AF_INET, (host, port))
-        assert c.ask("auth s3cret")["ok"] and c.ask("status")["running"] is False
+        assert c.ask("auth s3cret-s3cret-s3cret")["ok"] and c.ask("status")["running"] is False
         c.close()
     finally:
         server.shutdown()
