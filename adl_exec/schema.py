@@ -252,94 +252,18 @@ def check_domain(doc: Doc, registry: SkillRegistry, errors: SpecErrors) -> Domai
 # ---------------------------------------------------------------- world
 
 
-WORLD_REQUIRED = ("world", "backend", "physics", "robot", "camera")
-WORLD_OPTIONAL = ("description", "faults", "objects")
-
-
-def _check_ranges(ck: Checker, path: PathKey, value: Any) -> None:
-    if isinstance(value, dict):
-        if "nominal" in value or "range" in value:
-            for k in ("nominal", "range"):
-                if k not in value:
-                    ck.err(path, "a randomised value without '" + k + "'",
-                           "{nominal: number, range: number}")
-                else:
-                    ck.number(path + (k,), value[k], k, nonneg=(k == "range"))
-            for k in value:
-                if k not in ("nominal", "range"):
-                    ck.err(path + (k,), f"unknown key {k!r} in a randomised value",
-                           "nominal, range", did_you_mean(k, ("nominal", "range")), key=True)
-            return
-        for k, v in value.items():
-            _check_ranges(ck, path + (k,), v)
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            _check_ranges(ck, path + (i,), v)
-
-
-def _vector(ck: Checker, path: PathKey, value: Any, n: int | None, what: str) -> None:
-    ok = isinstance(value, list) and all(isinstance(v, int | float) and not isinstance(v, bool)
-                                         for v in value)
-    if not ok or (n is not None and len(value) != n):
-        ck.err(path, _show(value), f"a list of {n or 'some'} numbers for {what}")
-
-
 def check_world(doc: Doc, errors: SpecErrors) -> WorldSpec | None:
-    """Validate a world document (object sections are free-form, passed to the backend)."""
-    ck = Checker(doc, errors)
+    """Validate a world document against the world schema (``adl_exec.worlds``); the data is
+    passed unchanged to the backend, whose defaults the schema shares."""
+    from adl_exec.worlds import validate_world
+
+    errors.extend(validate_world(doc))
     top = doc.data
     if not isinstance(top, dict):
-        ck.err((), _show(top), "a world mapping")
         return None
-    known = (*WORLD_REQUIRED, *WORLD_OPTIONAL)
-    suggested = set()
-    for k, v in top.items():
-        if k in known:
-            continue
-        hint = did_you_mean(k, known)
-        if hint or not isinstance(v, dict):
-            suggested.add(hint.split("'")[1] if hint else "")
-            ck.err((k,), f"unknown top-level key {k!r}",
-                   "world, backend, physics, robot, camera or an object section (a mapping)",
-                   hint, key=True)
-    for k in WORLD_REQUIRED:
-        if k not in top and k not in suggested:
-            ck.err((), f"a world without '{k}'", f"a '{k}:' key")
-    name = ck.string(("world",), top["world"], "the world name") if "world" in top else None
-    backend = ck.string(("backend",), top["backend"], "the backend") if "backend" in top else None
-    if "physics" in top and ck.mapping(("physics",), top["physics"], "physics", strict=False):
-        phys = top["physics"]
-        if "rate_hz" in phys:
-            ck.number(("physics", "rate_hz"), phys["rate_hz"], "rate_hz", positive=True)
-        if "gravity" in phys:
-            ck.number(("physics", "gravity"), phys["gravity"], "gravity")
-    if "robot" in top:
-        robot = ck.mapping(("robot",), top["robot"], "robot", ("model", "base", "named_configs"),
-                           strict=False)
-        if robot:
-            if "model" in robot:
-                ck.string(("robot", "model"), robot["model"], "the robot model")
-            base = robot.get("base")
-            if base is not None and ck.mapping(("robot", "base"), base, "robot base",
-                                               ("position",), strict=False):
-                if "position" in base:
-                    _vector(ck, ("robot", "base", "position"), base["position"], 3, "position")
-            cfgs = robot.get("named_configs")
-            if cfgs is not None and ck.mapping(("robot", "named_configs"), cfgs,
-                                               "named configs", strict=False):
-                for cname, cval in cfgs.items():
-                    _vector(ck, ("robot", "named_configs", cname), cval, None, str(cname))
-    if "camera" in top:
-        cam = ck.mapping(("camera",), top["camera"], "camera", ("width", "height"), strict=False)
-        if cam:
-            for k in ("width", "height"):
-                if k in cam:
-                    ck.pos_int(("camera", k), cam[k], f"camera {k}")
-            for k in ("vertical_fov_deg", "near", "far"):
-                if k in cam:
-                    ck.number(("camera", k), cam[k], f"camera {k}", positive=True)
-    _check_ranges(ck, (), top)
-    return WorldSpec(name or "?", backend or "?", doc.file, top)
+    name, backend = top.get("world"), top.get("backend")
+    return WorldSpec(name if isinstance(name, str) else "?",
+                     backend if isinstance(backend, str) else "?", doc.file, top)
 
 
 # ---------------------------------------------------------------- tree
