@@ -65,6 +65,8 @@ CASES = [
     ("door", "  near: 0.3\n", "  near: 5.0\n", "far:",
      r"far 4 not beyond near 5, expected near < far"),
     ("door", "vertical_fov_deg: 45.0", "vertical_fov_deg: 200", "vertical_fov_deg", r"< 180"),
+    ("door", "    home: [", "    hoem: [", "hoem", r"named configs without 'home'.*did you mean "
+     r"'home'"),
     ("door", "position: [-0.35, 0.0, 1.55]", "position: [-0.35, 0.0]", "position:",
      r"a list of 2 numbers, expected a list of 3 numbers"),
     ("door", "position: [-0.35, 0.0, 1.55]", "position: [0.75, 0.0, 0.95]", "look_at:",

@@ -6,6 +6,7 @@ skills/sim/camera.py), so a world validated here is the world that gets built.
 
 from __future__ import annotations
 
+import difflib
 import math
 from typing import Literal
 
@@ -29,6 +30,7 @@ JOINT_LIMITS: dict[str, tuple[tuple[float, float], ...]] = {
                      (-2.9671, 2.9671), (-0.0873, 3.8223), (-2.9671, 2.9671)),
 }
 LIMIT_SLACK = 1e-6   # rad: a value written with the limit's own digits is inside it
+START_CONFIG = "home"  # skills/sim/backend.py starts the arm at this named configuration
 MIN_UP_ANGLE = 1e-3  # |sin| of the angle between the view and the vertical (image up = world z)
 
 
@@ -65,6 +67,12 @@ class Robot(Section):
     def _configs_fit_the_arm(self) -> Robot:
         limits = JOINT_LIMITS[self.model]
         found: list[Problem] = []
+        if START_CONFIG not in self.named_configs:   # the backend starts the arm there
+            close = difflib.get_close_matches(START_CONFIG, list(self.named_configs), 1, 0.6)
+            at = ("named_configs", close[0]) if close else ("named_configs",)
+            found.append(Problem(at, f"named configs without '{START_CONFIG}'",
+                                 f"a '{START_CONFIG}' configuration: the arm starts there",
+                                 f"did you mean '{START_CONFIG}'?" if close else ""))
         for name, q in self.named_configs.items():
             if len(q) != len(limits):
                 found.append(Problem(("named_configs", name),
