@@ -270,3 +270,11 @@ def test_a_minimal_door_world_builds_a_door_and_nothing_else():
         assert backend._truth["door"].spec.distance == Door().distance
     finally:
         backend.close()
+
+
+def test_every_missing_section_is_named(tmp_path, capsys):
+    path = tmp_path / "w.yaml"
+    path.write_text("world: test\nbackend: fake\n")
+    rc, lines = validate(path, capsys)
+    assert rc == 2 and len(lines) == 1
+    assert "a world without 'physics', 'robot', 'camera'" in lines[0]

@@ -119,22 +119,28 @@ class Translator:
                 out.append(error)
                 if suggestion:
                     suggested.add(loc[:-1] + (suggestion,))
+        missing: dict[PathKey, list[str]] = {}   # parent -> required keys it lacks
         for loc, raw, e in entries:
-            if e["type"] == "extra_forbidden":
-                continue
-            if e["type"] == "missing" and loc in suggested:
-                continue          # reported once, as the misspelt key
-            out.extend(self.one(loc, raw, e))
+            if e["type"] == "missing":
+                if loc not in suggested:          # else reported once, as the misspelt key
+                    missing.setdefault(loc[:-1], []).append(str(loc[-1]))
+            elif e["type"] != "extra_forbidden":
+                out.extend(self.one(loc, raw, e))
+        out.extend(self.missing(parent, keys) for parent, keys in missing.items())
         return out
+
+    def missing(self, parent: PathKey, keys: list[str]) -> SpecError:
+        """One error per mapping for all the required keys it lacks (one position each)."""
+        what = "a world" if not parent else label(parent)
+        names = ", ".join(f"'{k}'" for k in keys)
+        wanted = ", ".join(f"'{k}:'" for k in keys)
+        return self.err(parent, f"{what} without {names}",
+                        f"a {wanted} key" if len(keys) == 1 else f"the keys {wanted}")
 
     def one(self, loc: PathKey, raw: PathKey, e: dict[str, Any]) -> list[SpecError]:
         kind, ctx, value = e["type"], e.get("ctx") or {}, e.get("input")
         if kind == PROBLEM:
             return [self.problem(loc, p) for p in ctx.get("problems", ())]
-        if kind == "missing":
-            parent, key = loc[:-1], loc[-1]
-            what = "a world" if not parent else label(parent)
-            return [self.err(parent, f"{what} without '{key}'", f"a '{key}:' key")]
         if kind == "invalid_key":    # a mapping key that is not text (``1: x``)
             return [self.err(loc, f"key {short(loc[-1])}", "a key written as text"
                              + (f" in {label(loc[:-1])}" if loc[:-1] else ""), key=True)]
