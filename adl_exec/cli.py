@@ -97,7 +97,8 @@ def validate_file(f: str, registry: SkillRegistry, roots: AllowedRoots) -> str:
     from adl_exec.yamlpos import load_yaml
     data = load_yaml(f, roots).data
     kind = "faults" if isinstance(data, list) or (
-        isinstance(data, dict) and "faults" in data) else detect_kind(data)
+        isinstance(data, dict) and "faults" in data and detect_kind(data) != "world") \
+        else detect_kind(data)
     if kind == "faults":
         load_faults(f, roots)
     elif kind == "tree":

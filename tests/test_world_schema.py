@@ -174,12 +174,13 @@ def test_variants_the_tests_and_benchmarks_build_still_validate():
         assert errors_of(w) == [], w
 
 
-def test_a_world_fault_section_is_checked_as_a_fault_plan():
+def test_a_world_fault_section_is_refused_with_where_faults_go():
+    """Nothing reads a world's faults (runs take --faults FILE): refused, not ignored."""
     data = yaml.safe_load(WORLDS["door"])
-    data["faults"] = [{"fault": "perception.offst"}]
-    assert any("did you mean 'perception.offset'?" in e for e in errors_of(data))
-    data["faults"] = {"pick": "one", "faults": [{"fault": "none", "weight": 2}]}
-    assert errors_of(data) == []
+    data["faults"] = [{"fault": "none"}]
+    problems = errors_of(data)
+    assert len(problems) == 1 and "unknown top-level key 'faults'" in problems[0]
+    assert "--faults FILE" in problems[0]
 
 
 @settings(max_examples=200, deadline=None, derandomize=True)

@@ -88,8 +88,10 @@ def _bound(kind: str, ctx: dict[str, Any]) -> str:
 class Translator:
     """Turns one ValidationError into SpecErrors for one document."""
 
-    def __init__(self, doc: Doc, root: type[BaseModel], base: PathKey = ()) -> None:
+    def __init__(self, doc: Doc, root: type[BaseModel], not_read: dict[str, str] | None = None,
+                 base: PathKey = ()) -> None:
         self.doc, self.root, self.base = doc, root, base
+        self.not_read = not_read or {}    # top-level key -> why it is refused (a hint)
 
     def err(self, path: PathKey, found: str, expected: str = "", hint: str = "",
             key: bool = False) -> SpecError:
@@ -100,10 +102,13 @@ class Translator:
         section = section_at(self.root, parent)
         allowed = list(section.model_fields) if section else []
         hint = did_you_mean(str(key), allowed)
+        if not parent and key in self.not_read:
+            hint = self.not_read[key]
         where = "unknown top-level key" if not parent else "unknown key"
         found = f"{where} {short(key)}" + (f" in {label(parent)}" if parent else "")
         expected = "one of " + ", ".join(allowed) if allowed else "no other keys"
-        return self.err(loc, found, expected, hint, key=True), hint.split("'")[1] if hint else ""
+        suggestion = hint.split("'")[1] if hint.startswith("did you mean") else ""
+        return self.err(loc, found, expected, hint, key=True), suggestion
 
     def translate(self, exc: ValidationError) -> list[SpecError]:
         out: list[SpecError] = []

@@ -17,7 +17,6 @@ from adl_exec.worlds.fields import (
     Name,
     Problem,
     Section,
-    describe_bounds,
     problems,
     unit_direction,
     vector,
@@ -170,4 +169,4 @@ class Camera(Section):
         return self
 
 
-__all__ = ["JOINT_LIMITS", "Camera", "Noise", "Physics", "Robot", "View", "describe_bounds"]
+__all__ = ["JOINT_LIMITS", "Camera", "Noise", "Physics", "Robot", "View"]

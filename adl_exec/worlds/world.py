@@ -15,6 +15,10 @@ from adl_exec.worlds.scenes import Door, Feeding
 from adl_exec.worlds.sections import Camera, Physics, Robot
 
 SCENES = ("door", "feeding")   # the scene sections; the backend picks its builder by key
+# Top-level sections a world once allowed that nothing reads: an error, with where they belong.
+NOT_READ = {"faults": "a world's faults are not read: give a fault file to run, campaign or "
+                      "serve with --faults FILE",
+            "objects": "no builder reads an objects section"}
 
 
 class World(Section):
@@ -28,7 +32,6 @@ class World(Section):
     camera: Camera
     door: Door | None = None
     feeding: Feeding | None = None
-    faults: Any = None          # a fault plan, checked by adl_exec.faultspec (see validate_world)
 
 
 def scene_problems(data: dict[str, Any]) -> list[Problem]:
