@@ -16,10 +16,14 @@ from adl_exec.state import WorldState
 
 
 def failure_reason(node: py_trees.behaviour.Behaviour) -> str:
-    """The most specific reason a failed (sub)tree gives: its own message or a failed child's."""
+    """The most specific reason a failed (sub)tree gives: its own message or a failed child's
+    -- for a fallback the last option's (it failed because its last option did)."""
     if node.feedback_message and node.status == PT.FAILURE:
         return node.feedback_message
-    for child in node.children:
+    children = node.children
+    if isinstance(node, py_trees.composites.Selector):
+        children = list(reversed(children))
+    for child in children:
         if child.status == PT.FAILURE:
             why = failure_reason(child)
             if why:

@@ -257,6 +257,17 @@ class _Run:
                 self.rt.pending_cleanups.remove(scope)
 
 
+def _with_last_failed_action(reason: str, actions: list[dict[str, Any]]) -> str:
+    """An abort's reason also names the last action that failed and why (the abort says
+    which phase gave up, the action what went wrong)."""
+    if "aborted:" not in reason:
+        return reason
+    failed = [a for a in actions if a.get("status") == "failure" and a.get("reason")]
+    if not failed:
+        return reason
+    return f"{reason}; last failed action: {failed[-1]['name']}: {failed[-1]['reason']}"
+
+
 def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: int = 0,
              out_dir: str | Path | None = None, gui: bool = False,
              console: ConsoleReporter | None = None, registry: SkillRegistry | None = None,
@@ -415,6 +426,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
             _safe(lambda: come_to_rest(backend, rt), events, "settle")
         stall.stop()
         success = root.status == PT.SUCCESS and not reason
+        reason = _with_last_failed_action(reason, rt.actions)
         summary.update(success=success, reason="" if success else (reason or "the tree failed"),
                        actions=list(rt.actions), sim_s=round(clock()[0], 4),
                        state=rt.state.describe(), stop=run.stop)

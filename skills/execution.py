@@ -1,8 +1,13 @@
 """execute(traj): track a time-stamped trajectory in the simulator, watching for trouble.
 
-The trajectory is tracked at the physics rate by the robot's controller; each tick this skill
-checks the tracking error and unexpected contacts (any arm link touching anything; the gripper
-may touch things only when the trajectory allows contacts).  On trouble, or when halted, the
+The trajectory is tracked at the physics rate by the robot's controller.  Unexpected contacts
+(any arm link touching anything; the gripper may touch things only when the trajectory allows
+contacts) are watched by the controller's contact reflex at every physics step
+(skills/sim/robot.py ContactGuard): above CONTACT_FORCE_LIMIT N, or rising fast, the arm stops
+at once and backs off a few centimetres along the path it came; this skill then waits for the
+arm to rest, marks the contact in the planning scene for a few seconds
+(skills/motion/contact_marks.py, so the way out is planned around it) and fails with the
+reason.  Each tick it also checks the tracking error.  On other trouble, or when halted, the
 arm brakes (ruckig, jerk-limited) to a stop.  Paused, it brakes too; resumed, it re-times the
 rest of the path from where the arm stopped, so a pause never shows up as a tracking error.
 """
@@ -14,16 +19,18 @@ from typing import Any
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.contact_marks import mark_contact
 from skills.motion.service import ACC_SCALE, CARTESIAN_SPEED, FREE_SPEED, motion_service
 from skills.motion.timing import parameterise
 from skills.motion.types import Trajectory
-from skills.sim.robot import TrackController
+from skills.sim.robot import ContactGuard, TrackController
 
 START_TOLERANCE = 0.05       # rad
 TRACKING_LIMIT = 0.10        # rad: beyond this the arm is not where the plan says
 CONTACT_FORCE_LIMIT = 5.0    # N: an unexpected contact above this stops the arm
 SETTLE_SPEED = 0.02          # rad/s: at rest when every joint is slower than this
 SETTLE_TIMEOUT = 2.0         # s of sim time after the trajectory's end to come to rest
+RETRACT_TIMEOUT = 1.5        # s of sim time for the contact reflex's back-off to come to rest
 
 
 class Execute(Skill):
@@ -43,8 +50,14 @@ class Execute(Skill):
         self.ctrl = TrackController(traj, self.t0)
         self.max_error = 0.0
         backend.robot.allowed_contacts = frozenset(traj.allowed)
+        self._arm_guard()
         backend.robot.set_controller(self.ctrl)
         return SkillResult.running(duration_s=round(traj.duration, 3))
+
+    def _arm_guard(self) -> None:
+        self.guard = ContactGuard(self.ctrl, bool(self.traj.allowed),
+                                  limit_n=CONTACT_FORCE_LIMIT)
+        self.ctx.backend.robot.guard = self.guard
 
     def pause(self) -> None:
         self.ctx.backend.brake()
@@ -65,10 +78,13 @@ class Execute(Skill):
         traj.end_pose = self.traj.end_pose
         self.traj, self.t0 = traj, backend.time
         self.ctrl = TrackController(traj, self.t0)
+        self._arm_guard()
         backend.robot.set_controller(self.ctrl)
 
     def tick(self) -> SkillResult:
         backend = self.ctx.backend
+        if self.guard.hit is not None:
+            return self._after_reflex()
         q, qd = backend.robot.joint_state()
         q_des, _ = self.traj.sample(backend.time - self.t0)
         err = float(np.max(np.abs(q - q_des)))
@@ -82,6 +98,7 @@ class Execute(Skill):
             return self._stop(f"unexpected contact on link {link} ({force:.1f} N)")
         elapsed = backend.time - self.t0
         if self.ctrl.done and float(np.max(np.abs(qd))) < SETTLE_SPEED:
+            backend.robot.guard = None
             backend.robot.allowed_contacts = frozenset()
             return SkillResult.success(f"done in {elapsed:.2f} s, max tracking error "
                                        f"{self.max_error:.4f} rad")
@@ -89,11 +106,34 @@ class Execute(Skill):
             return self._stop(f"arm did not settle {SETTLE_TIMEOUT} s after the trajectory")
         return SkillResult.running()
 
+    def _after_reflex(self) -> SkillResult:
+        """The reflex stopped the arm on a contact: once it rests, remember the place in the
+        planning scene and fail with what was felt."""
+        backend, hit = self.ctx.backend, self.guard.hit
+        retract = self.guard.retract
+        resting = retract is not None and retract.done and backend.arm_speed() < SETTLE_SPEED
+        if not resting and backend.time - hit.t < RETRACT_TIMEOUT:
+            return SkillResult.running()
+        if not resting:
+            backend.brake()
+        backend.robot.guard = None
+        backend.robot.allowed_contacts = frozenset()
+        mark = mark_contact(motion_service(backend), hit.point, hit.normal, backend.time,
+                            backend.robot.joint_state()[0])
+        return SkillResult.failure(
+            f"unexpected contact on link {hit.link} ({hit.force_n:.1f} N): stopped and backed "
+            f"off along the path", max_tracking_error=round(self.max_error, 4),
+            contact={"link": hit.link, "force_n": round(hit.force_n, 1),
+                     "rate_n_s": round(hit.rate_n_s, 1), "t": round(hit.t, 4),
+                     "point": [round(float(v), 4) for v in hit.point], "mark": mark})
+
     def _stop(self, reason: str) -> SkillResult:
         self.ctx.backend.brake()
+        self.ctx.backend.robot.guard = None
         self.ctx.backend.robot.allowed_contacts = frozenset()
         return SkillResult.failure(reason, max_tracking_error=round(self.max_error, 4))
 
     def halt(self) -> None:
         self.ctx.backend.brake()
+        self.ctx.backend.robot.guard = None
         self.ctx.backend.robot.allowed_contacts = frozenset()

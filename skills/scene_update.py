@@ -56,6 +56,14 @@ def handle_parts(handle: Any) -> list[tuple[str, Pose, float, float]]:
     return parts
 
 
+def place_door(motion: Any, door: Any, handle: Any) -> None:
+    """Put (or move) the door slab and the handle's bar and stem in the planning scene."""
+    slab, half = door_slab_pose(door)
+    motion.scene.add_box("door", slab, half)
+    for name, pose, radius, length in handle_parts(handle):
+        motion.scene.add_cylinder(name, pose, radius, length)
+
+
 class UpdatePlanningScene(Skill):
     name = "updatePlanningScene"
     description = "Add the perceived door slab and handle to the planning scene as obstacles."
@@ -65,10 +73,8 @@ class UpdatePlanningScene(Skill):
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion = motion_service(self.ctx.backend)
         door, handle = inputs["door"], inputs["handle"]
-        slab, half = door_slab_pose(door)
-        motion.scene.add_box("door", slab, half)
-        for name, pose, radius, length in handle_parts(handle):
-            motion.scene.add_cylinder(name, pose, radius, length)
+        place_door(motion, door, handle)
         motion.notes["door"] = door
+        motion.notes["perceived_door"] = (door, handle)   # what senseDoor re-senses against
         return SkillResult.success(f"scene: door {door.width:.2f} m wide, handle "
                                    f"{handle.length:.2f} m")

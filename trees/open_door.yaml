@@ -6,8 +6,13 @@
 #   home from where the arm is), so a failed grasp, a slip, a collision or a stalled joint is
 #   retried with fresh perception and fresh plans (re-perceive, replan, re-grasp);
 # - perception is retried on its own (a camera dropout, nothing found);
+# - after the pull and after letting go the door is re-sensed in the depth image (senseDoor:
+#   its plane about the perceived hinge) and the planning scene's door and handle are moved to
+#   where it stands, before any motion near it (the way home is planned around the real door);
 # - once the door is open, letting go falls back to a plain retreat home;
-# - when the attempts run out, the arm retreats and the task aborts with a report;
+# - each phase aborts with its own reason: when the attempts run out, the arm retreats and
+#   the task aborts as "the door could not be opened"; once the door is open, a way home that
+#   fails every retreat aborts as "returning home failed after the door was opened";
 # - `cleanup` guarantees, whatever happens (also on a stop or a watchdog halt), that the
 #   gripper ends open and the allowed-collision set empty.
 task: open_door
@@ -20,11 +25,11 @@ tree:
   cleanup:
     name: open door safely
     child:
-      fallback:
-        name: open door or abort
+      sequence:
+        name: open door and go home
         children:
-          - sequence:
-              name: open door
+          - fallback:
+              name: open door or abort
               children:
                 - retry:
                     times: 3
@@ -43,6 +48,26 @@ tree:
                           - action: grasp(handle, gripper, home, pose2, traj1)
                           - action: turn(handle, gripper, pose2, pose3, traj2, 45)
                           - action: pull(door, handle, gripper, pose3, pose4, traj3, 25)
+                          - fallback:
+                              name: re-sense the door after the pull
+                              children:
+                                - skill: senseDoor
+                                  out: {door_now: door_now, angle: door_angle}
+                                - wait: 0
+                - sequence:
+                    name: abort unopened
+                    children:
+                      - fallback:
+                          children:
+                            - retry:
+                                times: 2
+                                child: {include: {file: subtrees/safe_retreat.yaml}}
+                            - wait: 0
+                      - skill: abort
+                        in: {message: "'the door could not be opened'"}
+          - fallback:
+              name: go home or abort
+              children:
                 - fallback:
                     name: let go and go home
                     children:
@@ -51,22 +76,19 @@ tree:
                           children:
                             - action: returnHandle(handle, gripper, pose4, pose5, traj4)
                             - action: release(handle, gripper, pose5, pose6, traj5)
+                            - fallback:
+                                name: re-sense the door after release
+                                children:
+                                  - skill: senseDoor
+                                    out: {door_now: door_now, angle: door_angle}
+                                  - wait: 0
                             - action: moveTo(gripper, pose6, home, traj6)
                       - retry:
                           times: 3
                           name: retreat home
                           child: {include: {file: subtrees/safe_retreat.yaml}}
-          - sequence:
-              name: abort
-              children:
-                - fallback:
-                    children:
-                      - retry:
-                          times: 2
-                          child: {include: {file: subtrees/safe_retreat.yaml}}
-                      - wait: 0
                 - skill: abort
-                  in: {message: "'the door could not be opened'"}
+                  in: {message: "'returning home failed after the door was opened'"}
     finally:
       sequence:
         name: reset gripper and contacts

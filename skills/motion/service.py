@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
 from skills.motion.constraints import Constraints
+from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.kinematics import PandaKinematics
 from skills.motion.optimizer import PoseTarget, Problem, TrajectoryOptimiser
 from skills.motion.planner import plan_joint_path, seed_ompl
@@ -27,6 +28,7 @@ from skills.motion.types import Trajectory
 FREE_SPEED = 0.45        # fraction of the joint velocity limits for free motion near people
 CARTESIAN_SPEED = 0.12   # fraction for motions in contact (approach, turn, pull, retreat)
 ACC_SCALE = 0.25
+AFTER_CONTACT_SPEED = 0.4  # share of FREE_SPEED while a contact mark is in the scene
 FREE_MARGIN = 0.01       # m: free motions keep this far from everything they may not touch
 MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
@@ -155,8 +157,11 @@ class MotionService:
     def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str) -> Trajectory:
         """toppra at the free-motion speed; the spline must stay collision free too.  If it
         cuts a corner of the checked polyline, the path is densified so the spline hugs it."""
+        # right after an unexpected contact (a live mark), move slower: a second touch of
+        # whatever is there builds a force in proportion to the speed it is met at
+        speed = FREE_SPEED * (AFTER_CONTACT_SPEED if self.notes.get("contact_marks") else 1.0)
         for max_step in (0.05, 0.01):
-            traj = parameterise(path, self.kin.vel_limits * FREE_SPEED,
+            traj = parameterise(path, self.kin.vel_limits * speed,
                                 self.kin.acc_limits * ACC_SCALE, dt=self.dt, kind=kind,
                                 allowed=allowed, max_step=max_step)
             try:
@@ -337,8 +342,12 @@ def rotation_error_deg(Ta: np.ndarray, Tb: np.ndarray) -> float:
 
 
 def motion_service(backend: object, seed: int = 0) -> MotionService:
-    """The backend's motion service, created on first use with the robot's mounting."""
+    """The backend's motion service, created on first use with the robot's mounting.  Each
+    use first forgets the contact marks whose time is over (skills/motion/contact_marks.py)."""
     services = backend.services  # type: ignore[attr-defined]
+    if "motion" in services:
+        forget_stale_marks(services["motion"], float(getattr(backend, "time", 0.0)))
+        return services["motion"]
     if "motion" not in services:
         seed_ompl(seed)
         robot = backend.robot  # type: ignore[attr-defined]

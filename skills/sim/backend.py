@@ -112,7 +112,7 @@ class PybulletBackend:
         p.stepSimulation(physicsClientId=self.client)
         self._time += self.dt
         self.steps += 1
-        self.robot.after_step()
+        self.robot.after_step(self._time)
         self.monitor.step(self._time, self.robot._last_qd)
         if self.feeding is not None:
             self.feeding.update(self._time, float(np.max(np.abs(self.robot._last_qd))))

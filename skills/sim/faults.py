@@ -110,26 +110,48 @@ class Collision(_OnTrajectory):
         self.body = -1
         if self.ctrl is None:
             return
-        robot, client = self.backend.robot, self.backend.client
+        client = self.backend.client
         self.mode = str(self.params.get("mode", "obstacle"))
         if self.mode == "push":
             self.force = float(self.params.get("force", 80.0))
             self.note = f"the elbow is pushed with {self.force:.0f} N"
             return
-        traj = self.ctrl.traj
-        q_ahead, _ = traj.sample(t - self.ctrl.t0 + float(self.params.get("ahead", 0.35)))
-        where = robot.kin.fk(q_ahead, frame="panda_link7")[:3, 3]
         half = float(self.params.get("size", 0.06)) / 2
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3, physicsClientId=client)
         visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[half] * 3,
                                      rgbaColor=[0.9, 0.2, 0.2, 1], physicsClientId=client)
         self.mass = 15.0     # heavy enough that the arm is stopped, not brushing it aside
+        where = self._place_ahead(t, float(self.params.get("ahead", 0.35)), half)
+        if where is None:
+            self.ctrl = None
+            self.note = "no free place ahead on the arm's path: no obstacle"
+            return
         self.body = p.createMultiBody(self.mass, shape, visual, where.tolist(),
                                       physicsClientId=client)
         p.changeDynamics(self.body, -1, linearDamping=0.9, angularDamping=0.9,
                          physicsClientId=client)
         self.backend.obstacles.add(self.body)
         self.note = f"an obstacle appears at {np.round(where, 3).tolist()} in the arm's path"
+
+    def _place_ahead(self, t: float, ahead: float, half: float) -> np.ndarray | None:
+        """Where the wrist will be ``ahead`` s later -- or later still, if a box there would
+        overlap the arm as it is now (a hand held in the way, never one inside the arm)."""
+        robot, client, traj = self.backend.robot, self.backend.client, self.ctrl.traj
+        probe = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3,
+                                       physicsClientId=client)
+        body = p.createMultiBody(0, probe, -1, [0, 0, -5], physicsClientId=client)
+        try:
+            rel = t - self.ctrl.t0
+            for extra in np.arange(0.0, max(traj.duration - rel - ahead, 0.0) + 1e-9, 0.05):
+                q_ahead, _ = traj.sample(rel + ahead + extra)
+                where = robot.kin.fk(q_ahead, frame="panda_link7")[:3, 3]
+                p.resetBasePositionAndOrientation(body, where.tolist(), [0, 0, 0, 1],
+                                                  physicsClientId=client)
+                if not p.getClosestPoints(body, robot.body, 0.01, physicsClientId=client):
+                    return where
+            return None
+        finally:
+            p.removeBody(body, physicsClientId=client)
 
     def active(self, t: float) -> bool:
         # the obstacle stays its full duration even after the arm stopped
@@ -142,9 +164,11 @@ class Collision(_OnTrajectory):
                 p.applyExternalForce(self.backend.robot.body, 3, [0.0, self.force, 0.0],
                                      [0.0, 0.0, 0.0], p.LINK_FRAME, physicsClientId=client)
             return
-        # floating: cancel gravity (a hand held in the way, not a falling brick)
-        p.applyExternalForce(self.body, -1, [0.0, 0.0, self.mass * GRAVITY], [0.0, 0.0, 0.0],
-                             p.LINK_FRAME, physicsClientId=client)
+        # floating: cancel gravity (a hand held in the way, not a falling brick) -- upward in
+        # the world at the centre of mass, whichever way a knock has turned the box
+        pos, _ = p.getBasePositionAndOrientation(self.body, physicsClientId=client)
+        p.applyExternalForce(self.body, -1, [0.0, 0.0, self.mass * GRAVITY], list(pos),
+                             p.WORLD_FRAME, physicsClientId=client)
 
     def end(self, t: float) -> None:
         if self.body >= 0:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as p
 from ruckig import ControlInterface, InputParameter, OutputParameter, Ruckig
+from ruckig import Result as RuckigResult
 
 from adl_exec.geometry import Pose
 from skills.motion.kinematics import PANDA_URDF, PandaKinematics
@@ -75,6 +76,70 @@ class BrakeController:
         return self.q[i], self.qd[i]
 
 
+class RetractController:
+    """Hold at once, then back off along the path just travelled.  The command stops dead at
+    the measured position of ``t0`` (the joints' own velocity loop brakes with their full
+    torque: a jerk-limited stop would drive on into the contact for tens of milliseconds),
+    then a jerk-limited move (ruckig, position interface) goes back to ``q_back``, an earlier
+    point of the trajectory that met the contact."""
+
+    def __init__(self, q: np.ndarray, q_back: np.ndarray, t0: float, dt: float,
+                 vmax: np.ndarray, amax: np.ndarray, jmax: np.ndarray) -> None:
+        dof = len(q)
+        otg, inp, out = Ruckig(dof, dt), InputParameter(dof), OutputParameter(dof)
+        inp.current_position = [float(v) for v in q]
+        inp.current_velocity = [0.0] * dof
+        inp.current_acceleration = [0.0] * dof
+        inp.target_position = [float(v) for v in q_back]
+        inp.target_velocity = [0.0] * dof
+        inp.target_acceleration = [0.0] * dof
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
+            [float(v) for v in vmax], [float(v) for v in amax], [float(v) for v in jmax])
+        self.q, self.qd, result = ruckig_rollout(otg, inp, out, np.asarray(q, float),
+                                                 np.zeros(dof), 10_000)
+        if result not in (RuckigResult.Finished, RuckigResult.Working):
+            self.q, self.qd = np.asarray(q, float)[None], np.zeros((1, dof))
+        self.t0, self.dt = t0, dt
+        self.done = False
+
+    def command(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        i = min(int(round((t - self.t0) / self.dt)), len(self.q) - 1)
+        self.done = i >= len(self.q) - 1
+        return self.q[i], self.qd[i]
+
+
+@dataclass
+class ContactHit:
+    """What the contact reflex felt: the link, the force (N), where on the link (world, m) and
+    the contact normal pointing from the thing hit toward the robot."""
+
+    link: int
+    force_n: float
+    rate_n_s: float
+    point: np.ndarray
+    normal: np.ndarray
+    t: float
+
+
+@dataclass
+class ContactGuard:
+    """The controller's contact reflex, armed for one tracked trajectory and checked every
+    physics step (240 Hz), not every tree tick: a contact that is not allowed and pushes
+    harder than ``limit_n`` N -- or is rising faster than ``rate_n_s`` N/s past ``onset_n`` N
+    (a hit, not a brush) -- switches the arm at once to a retract controller."""
+
+    track: TrackController
+    gripper_allowed: bool
+    limit_n: float = 5.0
+    onset_n: float = 2.0
+    rate_n_s: float = 400.0
+    back_off_rad: float = 0.08      # joint travel to back off along the path (max over joints)
+    back_off_m: float = 0.03        # ... or TCP travel, whichever comes first
+    hit: ContactHit | None = None
+    retract: RetractController | None = None
+    _last_force: float = 0.0
+
+
 @dataclass
 class SimRobot:
     """Panda in the simulated world.  Everything here is what a real robot could sense."""
@@ -97,6 +162,7 @@ class SimRobot:
     patch: tuple[float, tuple[float, float]] | None = None
     ignore_next_close: bool = False                   # the next close command does nothing
     allowed_contacts: frozenset = frozenset()         # what the running motion may touch
+    guard: ContactGuard | None = None                 # the contact reflex (set by execute)
     _last_qd: np.ndarray = field(init=False)
     _qdd: np.ndarray = field(init=False)
 
@@ -147,6 +213,18 @@ class SimRobot:
             bad.append((int(c[3]), float(c[9])))
         return bad
 
+    def external_contact_points(self, gripper_allowed: bool
+                                ) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
+        """(link, force N, point on the link, normal toward the robot) of the contacts that
+        are not allowed right now -- what a skin or joint-torque sensing would localise."""
+        out = []
+        for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
+            if c[2] == self.body or (gripper_allowed and c[3] in GRIPPER_LINKS):
+                continue
+            out.append((int(c[3]), float(c[9]), np.asarray(c[5], float),
+                        np.asarray(c[7], float)))
+        return out
+
     def tcp_pose(self) -> np.ndarray:
         return self.kin.fk(self.joint_state()[0])
 
@@ -188,7 +266,39 @@ class SimRobot:
             targetPositions=[width / 2] * 2, forces=[self.gripper_force] * 2,
             positionGains=[0.05] * 2, physicsClientId=self.client)
 
-    def after_step(self) -> None:
-        _, qd = self.joint_state()
+    def after_step(self, t: float = 0.0) -> None:
+        q, qd = self.joint_state()
         self._qdd = (qd - self._last_qd) / self.dt
         self._last_qd = qd
+        guard = self.guard
+        if guard is not None and guard.hit is None and self.controller is guard.track:
+            self._check_contacts(guard, q, qd, t)
+
+    def _check_contacts(self, guard: ContactGuard, q: np.ndarray, qd: np.ndarray,
+                        t: float) -> None:
+        hits = self.external_contact_points(guard.gripper_allowed)
+        force = max((h[1] for h in hits), default=0.0)
+        rate = (force - guard._last_force) / self.dt
+        guard._last_force = force
+        if not (force > guard.limit_n or (force > guard.onset_n and rate > guard.rate_n_s)):
+            return
+        link, f, point, normal = max(hits, key=lambda h: h[1])
+        guard.hit = ContactHit(link, f, rate, point, normal, t)
+        q_back = self._back_along_path(guard, q, t)
+        guard.retract = RetractController(q, q_back, t, self.dt, self.kin.vel_limits * 0.3,
+                                          self.kin.acc_limits * 0.5, self.kin.jerk_limits * 0.5)
+        self.controller = guard.retract
+
+    def _back_along_path(self, guard: ContactGuard, q: np.ndarray, t: float) -> np.ndarray:
+        """The trajectory's configuration some way back from the arm's: ``back_off_rad`` of
+        joint travel or ``back_off_m`` of TCP travel, or its start."""
+        traj = guard.track.traj
+        k = int(np.clip(np.searchsorted(traj.t, t - guard.track.t0), 0, len(traj.q) - 1))
+        # start from the sample nearest the arm (a hit may have pushed it behind the plan)
+        k = int(np.argmin(np.max(np.abs(traj.q[:k + 1] - q), axis=1)))
+        tcp = self.kin.fk(q)[:3, 3]
+        for i in range(k, -1, -2):
+            if (np.max(np.abs(traj.q[i] - q)) >= guard.back_off_rad
+                    or np.linalg.norm(self.kin.fk(traj.q[i])[:3, 3] - tcp) >= guard.back_off_m):
+                return traj.q[i].copy()
+        return traj.q[0].copy()
