@@ -42,7 +42,7 @@ from adl_exec.console import ConsoleReporter
 from adl_exec.controls import COMMANDS, Controls
 from adl_exec.errors import SpecErrors
 from adl_exec.registry import SkillRegistry
-from adl_exec.serve_io import MAX_LINE_BYTES, Limits, encode_reply, stream_lines
+from adl_exec.serve_io import Limits, encode_reply, stream_lines
 from adl_exec.serve_socket import close_listener, open_listener
 from adl_exec.triggers import NoTaskMatch, discover_tasks, match_task
 from adl_exec.watchdog import StopRequested
@@ -214,7 +214,7 @@ class Executive:
         from adl_exec.schema import load_task
         try:
             with active_roots(self.roots):
-                load_task(tree, self.registry)
+                load_task(tree, self.registry, roots=self.roots)
         except Exception as exc:
             return load_problem(tree, exc)
         return None
@@ -270,7 +270,7 @@ def serve(executive: Executive, stdin: TextIO = sys.stdin, stdout: TextIO = sys.
                                f"files from {executive.roots.describe()}; " + HELP}))
     stdout.flush()
     try:
-        if not _stdin_loop(executive, stdin, stdout, limits.max_line_bytes or MAX_LINE_BYTES):
+        if not _stdin_loop(executive, stdin, stdout, limits.max_line_bytes):
             executive.closed.wait()    # stdin closed: keep serving the socket until quit
     except KeyboardInterrupt:
         executive.handle("stop")

@@ -177,15 +177,18 @@ def open_listener(executive: Handles, unix_path: str | None = None,
     generated token file."""
     limits = limits or Limits()
     server: Any
-    if tcp_port is not None:
-        tokens = TokenSource(token, token_file, generate=True)
-        server = TCPServer(("127.0.0.1", tcp_port), _Handler)
-        where = f"tcp 127.0.0.1:{server.server_address[1]}"
-    else:
-        tokens = TokenSource(token, token_file)
-        path = Path(unix_path or f"/tmp/adl-exec-{os.getuid()}.sock")
-        server = _bind_unix(path)
-        where = f"unix {path}"
+    tokens = TokenSource(token, token_file, generate=tcp_port is not None)
+    try:
+        if tcp_port is not None:
+            server = TCPServer(("127.0.0.1", tcp_port), _Handler)
+            where = f"tcp 127.0.0.1:{server.server_address[1]}"
+        else:
+            path = Path(unix_path or f"/tmp/adl-exec-{os.getuid()}.sock")
+            server = _bind_unix(path)
+            where = f"unix {path}"
+    except BaseException:
+        tokens.cleanup()            # no generated token file left behind by a failed bind
+        raise
     server.tokens, server.token = tokens, tokens.token
     server.limits, server.executive = limits, executive
     server.slots = threading.BoundedSemaphore(limits.max_clients)

@@ -310,3 +310,39 @@ def test_stdin_as_bytes_with_bad_utf8_and_nul(tmp_path):
     replies = [json.loads(line) for line in out.getvalue().splitlines()]
     assert replies[1]["ok"] is False and replies[2]["running"] is False
     assert "longer than" in replies[3]["error"] and replies[4]["message"] == "bye"
+
+
+def test_a_long_socket_line_is_never_buffered_whole():
+    from adl_exec.serve_io import LineTooLong, SocketLines
+    a, b = socket.socketpair()
+    try:
+        def send():
+            try:
+                a.sendall(b"z" * 300_000)
+            except OSError:                  # the reader stopped and closed: expected
+                pass
+
+        sender = threading.Thread(target=send, daemon=True)
+        sender.start()
+        lines = SocketLines(b, max_line_bytes=1000)
+        with pytest.raises(LineTooLong):
+            lines.readline(30)
+        assert len(lines.buffer) <= 1000 + SocketLines.CHUNK
+    finally:
+        b.close()
+        sender.join(30)
+        a.close()
+
+
+def test_a_long_stdin_line_is_read_in_bounded_pieces():
+    from adl_exec.serve_io import stream_lines
+    sizes = []
+
+    class Spy(io.BytesIO):
+        def readline(self, size=-1):
+            sizes.append(size)
+            return super().readline(size)
+
+    got = list(stream_lines(Spy(b"q" * 1_000_000 + b"\nstatus\n"), max_line=1000))
+    assert got == [None, "status"]
+    assert sizes and all(0 < s <= 1001 for s in sizes)
