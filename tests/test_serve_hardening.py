@@ -346,3 +346,24 @@ def test_a_long_stdin_line_is_read_in_bounded_pieces():
     got = list(stream_lines(Spy(b"q" * 1_000_000 + b"\nstatus\n"), max_line=1000))
     assert got == [None, "status"]
     assert sizes and all(0 < s <= 1001 for s in sizes)
+
+
+def test_no_command_line_makes_handle_raise(tmp_path):
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+    (tmp_path / "trees").mkdir()               # no tasks: nothing random can start one
+    exe = Executive(tmp_path / "trees", runs_root=tmp_path / "runs")
+
+    @settings(max_examples=200, deadline=None, derandomize=True)
+    @given(st.text(max_size=300) | st.binary(max_size=300).map(
+        lambda b: b.decode("utf-8", "replace")) | st.sampled_from(
+        ["a.yaml", "../../etc/passwd.yaml", "/dev/zero.yaml", "x\x00.yaml", "a" * 5000 + ".yml",
+         "status", "stop", "pause", "help"]))
+    def check(line):
+        reply = exe.handle(line)
+        assert isinstance(reply["ok"], bool)
+        assert len(json.dumps(reply)) < 2000
+        assert not exe.closed.is_set() or line.strip().lower() in ("quit", "exit")
+        exe.closed.clear()
+
+    check()
