@@ -63,8 +63,11 @@ class Execute(Skill):
         self.ctx.backend.brake()
 
     def resume(self) -> None:
-        """Continue along the rest of the path from the nearest point, re-timed from rest."""
+        """Continue along the rest of the path from the nearest point, re-timed from rest
+        (not after a contact: the reflex's back-off ends this motion)."""
         backend = self.ctx.backend
+        if self.guard.hit is not None:
+            return
         q, _ = backend.robot.joint_state()
         done = min(max(backend.time - self.t0, 0.0), self.traj.duration)
         i0 = int(np.searchsorted(self.traj.t, done))

@@ -8,6 +8,7 @@ import numpy as np
 
 from adl_exec.geometry import Pose, unit
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.service import motion_service
 
 DOOR_THICKNESS = 0.04      # prior: interior doors are about 4 cm thick
@@ -74,6 +75,9 @@ class UpdatePlanningScene(Skill):
         motion = motion_service(self.ctx.backend)
         door, handle = inputs["door"], inputs["handle"]
         place_door(motion, door, handle)
+        # a fresh look starts a new attempt: the contact marks of the last one (a hand that was
+        # in the way) would otherwise block the re-grasp for seconds after the retreat home
+        forget_stale_marks(motion, float("inf"))
         motion.notes["door"] = door
         motion.notes["perceived_door"] = (door, handle)   # what senseDoor re-senses against
         return SkillResult.success(f"scene: door {door.width:.2f} m wide, handle "

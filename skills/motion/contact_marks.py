@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 MARK_RADIUS = 0.04        # m: about the size of a hand or a forearm's cross-section
-MARK_LIFETIME_S = 4.0     # s of sim time a mark stays in the planning scene
+MARK_LIFETIME_S = 2.5     # s of sim time a mark stays in the planning scene (the retreat
+#   plans within it; a re-grasp after the retreat home, seconds later, no longer sees it)
 PREFIX = "contact:"
 CLEARANCE = 0.015         # m: the arm where it stopped stays this clear of its mark
 MAX_SHIFT = 0.06          # m: how far out a mark may be pushed to keep that clearance
