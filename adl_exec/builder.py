@@ -68,4 +68,7 @@ def build(node: Node, rt: Runtime) -> py_trees.behaviour.Behaviour:
         return ConditionLeaf(name, rt, o["call"])
     if k == "wait":
         return WaitLeaf(name, rt, o["seconds"])
+    if k == "plan":
+        from adl_exec.planning.replan import PlanBehaviour
+        return PlanBehaviour(name, rt, o["plan"])
     raise ValueError(f"unknown node kind {k!r}")

@@ -25,7 +25,7 @@ COMPOSITES = ("sequence", "fallback", "selector", "parallel", "reactive_sequence
               "reactive_fallback")
 DECORATORS = {"retry": "times", "timeout": "seconds", "repeat": "times", "guard": "condition"}
 LEAF_SIBLINGS = {"action": ("name",), "skill": ("in", "out", "name"), "condition": ("name",),
-                 "wait": ("name",)}
+                 "wait": ("name",), "plan": ("name",)}
 SCOPES = ("cleanup", "reset_state")   # scoped cleanup; reset the symbolic state
 NODE_KINDS = (*COMPOSITES, *DECORATORS, "include", *SCOPES, *LEAF_SIBLINGS)
 MAX_INCLUDE_DEPTH = 8      # nested includes; the shipped trees nest one level
@@ -189,6 +189,26 @@ def _check_skill_call(ck: Checker, path: PathKey, call: Call, registry: SkillReg
     return cls
 
 
+def _action_defaults(ck: Checker, path: PathKey, value: Any, params: list[str]
+                     ) -> dict[str, Any]:
+    """An action's ``defaults: {param: literal}``: the value a planner gives a param that is
+    in no atom and bound by no skill (``angle`` of turn)."""
+    if value is None:
+        return {}
+    if ck.mapping(path, value, "action defaults", strict=False) is None:
+        return {}
+    out: dict[str, Any] = {}
+    for k, v in value.items():
+        if k not in params:
+            ck.err(path + (k,), f"default for {k!r}", "one of the action's params",
+                   did_you_mean(str(k), params), key=True)
+        elif isinstance(v, bool) or not isinstance(v, int | float | str):
+            ck.err(path + (k,), _show(v), f"a number or text as the default of {k}")
+        else:
+            out[str(k)] = v
+    return out
+
+
 def check_domain(doc: Doc, registry: SkillRegistry, errors: SpecErrors) -> Domain | None:
     """Validate a domain document; errors go to ``errors``."""
     ck = Checker(doc, errors)
@@ -223,7 +243,8 @@ def check_domain(doc: Doc, registry: SkillRegistry, errors: SpecErrors) -> Domai
     for aname, aval in (actions or {}).items():
         path = ("actions", aname)
         av = ck.mapping(path, aval, f"action {aname}", ("params",),
-                        ("pre", "checks", "run", "verify", "effects", "description"))
+                        ("pre", "checks", "run", "verify", "effects", "defaults",
+                         "description"))
         if av is None:
             continue
         params = ck.str_list(path + ("params",), av.get("params", []), "params", ident=True)
@@ -245,7 +266,9 @@ def check_domain(doc: Doc, registry: SkillRegistry, errors: SpecErrors) -> Domai
                 if ok:
                     good.append(c)
             parts[part] = tuple(good)
-        dom.actions[str(aname)] = ActionDef(str(aname), tuple(params), **parts)
+        defaults = _action_defaults(ck, path + ("defaults",), av.get("defaults"), params)
+        dom.actions[str(aname)] = ActionDef(str(aname), tuple(params), **parts,
+                                            defaults=defaults)
     return dom
 
 
@@ -486,6 +509,9 @@ class TreeLoader:
                     atoms.append(c.substitute(params))
             node.opts["atoms"] = atoms
             return node
+        if kind == "plan":          # goal -> planner -> action leaves (adl_exec.planning)
+            from adl_exec.planning.loader import plan_node
+            return plan_node(self, ck, kpath, body, node, params)
         if kind == "skill":
             self._skill_leaf(ck, path, value, node)
             if "skill" in node.opts:

@@ -42,6 +42,7 @@ class ActionDef:
     run: tuple[Call, ...] = ()
     verify: tuple[Call, ...] = ()
     effects: tuple[Call, ...] = ()
+    defaults: dict[str, Any] = field(default_factory=dict)  # param -> literal, for planning
 
     def mapping(self, args: tuple[Arg, ...]) -> dict[str, Arg]:
         """Formal params -> actual args of one call."""

@@ -10,6 +10,7 @@ predicates:
   DoorOpen: {params: [door], sensor: doorOpened}
   ArmAt: {params: [pose], sensor: armAt}      # the arm is at a joint configuration (encoders)
   FoodOnSpoon: {params: [held], sensor: isFoodOnSpoon}   # seen by the camera
+  Known: {params: [obj]}     # perception (or a skill) bound a value to it; for the planner
 actions:
   grasp:
     params: [obj, gripper, p1, p2, traj]
@@ -23,6 +24,7 @@ actions:
     pre: [In(obj, gripper), At(gripper, p1)]
     checks: [isTurnPossible(traj, p2, obj, p1, angle)]
     run: [execute(traj)]
+    defaults: {angle: 45}      # deg, when a planner puts turn in a plan
     verify: [In(obj, gripper), Turned(obj)]
     effects: [Turned(obj), At(gripper, p2), not At(gripper, p1)]
   pull:
@@ -30,6 +32,7 @@ actions:
     pre: [In(obj, gripper), Turned(obj), At(gripper, p1)]
     checks: [isPullPossible(traj, p2, door, p1, angle)]
     run: [execute(traj)]
+    defaults: {angle: 25}      # deg, when a planner puts pull in a plan
     verify: [In(obj, gripper), DoorOpen(door)]
     effects: [DoorOpen(door), At(gripper, p2), not At(gripper, p1)]
   returnHandle:
@@ -74,3 +77,30 @@ actions:
     run: [execute(traj)]
     verify: [In(spoon, gripper)]
     effects: [not FoodOnSpoon(held), At(gripper, p2), not At(gripper, p4)]
+  # --- perception and recovery, so a planner (a `plan:` node) can put them in a plan.  A
+  # perception action names the objects it finds by its params and declares them Known.
+  perceiveDoor:
+    params: [handle, door]
+    run: [detect_handle(handle, door), updatePlanningScene(door, handle)]
+    effects: [Known(handle), Known(door)]
+  perceiveMouth:
+    params: [mouth]
+    run: [lookAt('user'), detect_mouth(mouth)]
+    effects: [Known(mouth)]
+  perceiveSpoon:
+    params: [spoon, bowl, mouth]
+    pre: [Known(mouth)]
+    run: [lookAt('table'), detect_spoon_in_bowl(spoon, bowl), updateFeedingScene(bowl, mouth),
+          lookAt('scoop')]
+    effects: [Known(spoon), Known(bowl)]
+  holdSpoon:        # after a verified grasp: the spoon in the hand joins the planning scene
+    params: [spoon, held, gripper, p]
+    pre: [In(spoon, gripper), At(gripper, p)]
+    run: [holdObject(held, p)]
+    effects: [Known(held)]
+  letGo:            # the grasp was lost (a slip) or failed: open the hand and back off from
+    params: [gripper, p1, p2, here, traj]    # wherever the arm stopped
+    pre: [At(gripper, p1), not Empty(gripper)]
+    checks: [currentPose(here), isRetreatPossible(traj, p2, here, 0.06)]
+    run: [openGripper(gripper), execute(traj)]
+    effects: [Empty(gripper), At(gripper, p2), not At(gripper, p1)]

@@ -1,0 +1,85 @@
+"""Solve a planning task with a real planner through unified-planning, in-process.
+
+The engine is pyperplan (GPL-3, through up-pyperplan) with breadth-first search, so a plan is
+as short as any (the domains are small; a call takes milliseconds).  Pyperplan rejects
+negative preconditions, so they are compiled away first with unified-planning's
+``NEGATIVE_CONDITIONS_REMOVING`` compiler and the plan is mapped back through it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
+from unified_planning.shortcuts import Compiler, OneshotPlanner
+
+from adl_exec.grammar import Arg, Call
+from adl_exec.planning.model import DomainModel
+from adl_exec.planning.problem import PlanTask, build_problem
+
+ENGINE = "pyperplan"
+SEARCH = "bfs"          # breadth-first: shortest plans (pyperplan's default is weighted A*)
+
+
+@dataclass
+class PlannedStep:
+    """One step of a plan: the domain action and its full argument tuple."""
+
+    action: str
+    args: tuple[Arg, ...]
+    chosen: dict[str, str]
+
+    @property
+    def call(self) -> Call:
+        return Call(self.action, self.args)
+
+    def __str__(self) -> str:
+        return str(self.call)
+
+
+@dataclass
+class PlanResult:
+    """The planner's answer; ``steps`` is None when no plan exists."""
+
+    steps: list[PlannedStep] | None
+    status: str
+    engine: str
+    plan_s: float                      # wall seconds: build + compile + solve + map back
+    solve_s: float                     # wall seconds in the engine alone
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def found(self) -> bool:
+        return self.steps is not None
+
+
+def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH) -> PlanResult:
+    """Plan ``task`` over the domain model; never raises for an unsolvable goal."""
+    t0 = time.perf_counter()
+    built = build_problem(dm, task)
+    problem = built.problem
+    kind = CompilationKind.NEGATIVE_CONDITIONS_REMOVING
+    compiled = None
+    if problem.kind.has_negative_conditions():
+        with Compiler(problem_kind=problem.kind, compilation_kind=kind) as compiler:
+            compiled = compiler.compile(problem, kind)
+        problem = compiled.problem
+    t1 = time.perf_counter()
+    with OneshotPlanner(name=ENGINE, params={"search": search}) as planner:
+        result = planner.solve(problem)
+    solve_s = time.perf_counter() - t1
+    status = result.status
+    if status not in (PlanGenerationResultStatus.SOLVED_SATISFICING,
+                      PlanGenerationResultStatus.SOLVED_OPTIMALLY) or result.plan is None:
+        return PlanResult(None, status.name.lower(), ENGINE, time.perf_counter() - t0, solve_s)
+    steps = []
+    for ai in result.plan.actions:
+        if compiled is not None:
+            ai = compiled.map_back_action_instance(ai)
+        am = built.models[ai.action.name]
+        chosen = {p: str(v.object().name) for p, v in zip(am.choose, ai.actual_parameters,
+                                                           strict=True)}
+        steps.append(PlannedStep(am.name, am.call_args(chosen), chosen))
+    return PlanResult(steps, status.name.lower(), ENGINE, time.perf_counter() - t0, solve_s)
