@@ -30,7 +30,12 @@ def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="adl-exec", description="behaviour-tree task executive")
     sub = ap.add_subparsers(dest="cmd", required=True)
     run = sub.add_parser("run", help="run the task a command names")
-    run.add_argument("text", help='a command ("open the door"), a task name or a tree file')
+    run.add_argument("text", nargs="?", help='a command ("open the door"), a task name or a '
+                     "tree file (with --goal: optional, default the task of --world)")
+    run.add_argument("--goal", action="append", default=[], metavar="ATOMS",
+                     help='plan for these atoms instead of running the hand-written tree, e.g. '
+                     '"DoorOpen(door)" (repeatable)')
+    run.add_argument("--replans", type=int, default=3, help="with --goal: replans allowed")
     run.add_argument("--world", help="world file (default: the tree's world)")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--gui", action="store_true")
@@ -87,6 +92,8 @@ def _parser() -> argparse.ArgumentParser:
     tree.add_argument("file")
     tree.add_argument("--dot", help="write Graphviz DOT here")
     tree.add_argument("--svg", help="write an SVG here (needs graphviz 'dot')")
+    from adl_exec.planning.commands import add_pddl_parser
+    add_pddl_parser(sub)
     return ap
 
 
@@ -202,10 +209,21 @@ def _param(text: str) -> tuple[str, str]:
 
 def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
     tasks = discover_tasks(args.trees or default_trees_dir())
-    entry = match_task(args.text, tasks)
-    roots = default_roots([entry.path, args.world, args.faults],
-                          [*args.allow, *([args.trees] if args.trees else [])])
+    if args.goal and not args.text:       # plan from a goal: the task of --world
+        from adl_exec.planning.commands import task_for_world
+        entry = task_for_world(tasks, args.world)
+    elif not args.text:
+        raise NoTaskMatch("run needs a command, a task name or a tree file")
+    else:
+        entry = match_task(args.text, tasks)
+    allow = [*args.allow, *([args.trees] if args.trees else [])]
+    roots = default_roots([entry.path, args.world, args.faults], allow)
     with active_roots(roots):
+        if args.goal:     # a generated tree with one plan: node (adl_exec.planning.commands)
+            from adl_exec.planning.commands import goal_tree
+            tree = goal_tree(entry.path, args.goal, args.replans, registry)
+            with active_roots(default_roots([tree, entry.path, args.world, args.faults], allow)):
+                return _run(args, registry, tree)
         return _run(args, registry, entry.path)
 
 
@@ -293,6 +311,9 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
             return cmd_campaign(args)
         if args.cmd == "serve":
             return cmd_serve(args, registry)
+        if args.cmd == "pddl":
+            from adl_exec.planning.commands import cmd_pddl
+            return cmd_pddl(args, registry)
         return cmd_run(args, registry)
     except SpecErrors as exc:
         print(str(exc), file=sys.stderr)

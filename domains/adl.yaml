@@ -98,9 +98,11 @@ actions:
     pre: [In(spoon, gripper), At(gripper, p)]
     run: [holdObject(held, p)]
     effects: [Known(held)]
-  letGo:            # the grasp was lost (a slip) or failed: open the hand and back off from
-    params: [gripper, p1, p2, here, traj]    # wherever the arm stopped
-    pre: [At(gripper, p1), not Empty(gripper)]
-    checks: [currentPose(here), isRetreatPossible(traj, p2, here, 0.06)]
-    run: [openGripper(gripper), execute(traj)]
+  letGo:            # after a lost grasp (a slip) or a failed motion: open the hand, back off
+    params: [gripper, p1, p2, here, back, traj, home_traj]   # from where the arm stopped, go to p2
+    pre: [not Empty(gripper)]
+    checks: [currentPose(here), isRetreatPossible(traj, back, here, 0.06)]
+    run: [openGripper(gripper), execute(traj), currentPose(here), isMotionPossible(home_traj, here, p2),
+          execute(home_traj)]
+    verify: [ArmAt(p2)]
     effects: [Empty(gripper), At(gripper, p2), not At(gripper, p1)]

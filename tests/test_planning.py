@@ -36,15 +36,24 @@ class CurrentPose(Skill):
         return SkillResult.success(pose=[0.0] * 7)
 
 
+class ArmAt(Skill):
+    name = "armAt"
+    description = "fake: the arm is at a configuration"
+    params = (Param("pose", "JointConfig"),)
+
+    def start(self, inputs):
+        return SkillResult.success()
+
+
 @pytest.fixture
 def preg(script: Script) -> SkillRegistry:
-    return SkillRegistry([*make_skills(script), CurrentPose], discover=False)
+    return SkillRegistry([*make_skills(script), CurrentPose, ArmAt], discover=False)
 
 
 def plan(registry, goal, atoms=INIT, bound=None):
     dm = model_domain(load_domain(PLANNING / "domain.yaml", registry), registry)
     return solve(dm, PlanTask(set(atoms), [parse_call(g) for g in goal],
-                              bound or {"home": "JointConfig"}))
+                              bound or {"home": "JointConfig"}, ["gripper"]))
 
 
 def run_plan(tmp_path, preg, backend, tree=PLANNING / "plan_task.yaml"):
@@ -75,8 +84,9 @@ def test_known_objects_are_not_perceived_again(preg):
 
 
 def test_lost_grasp_plans_let_go_and_regrasp(preg):
-    """After a slip: the arm is where the grasp left it, the hand holds nothing."""
-    atoms = {("At", ("gripper", "grasp_p2")), ("Known", ("handle",)), ("Known", ("door",))}
+    """After a slip during turn: the hand holds nothing, and the arm is not where any
+    symbol says (the turn's body moved it): let go, go home, grasp again."""
+    atoms = {("Known", ("handle",)), ("Known", ("door",))}
     bound = {"home": "JointConfig", "handle": "HandleEstimate", "door": "DoorEstimate",
              "grasp_p2": "Grasp"}
     result = plan(preg, ["DoorOpen(door)"], atoms, bound)
@@ -103,10 +113,11 @@ def test_unreachable_goal(preg):
 def test_plan_node_runs_the_plan(tmp_path, preg, backend, script):
     summary = run_plan(tmp_path, preg, backend)
     assert summary["success"], summary["reason"]
+    # release + moveTo home: letGo (open, back off, plan home from where the arm is)
     assert [a["name"].split("(")[0] for a in summary["actions"]] == [
-        "perceiveDoor", "grasp", "turn", "pull", "release", "moveTo"]
+        "perceiveDoor", "grasp", "turn", "pull", "letGo"]
     (p,) = events(tmp_path, "plan")
-    assert p["status"].startswith("solved") and len(p["steps"]) == 6
+    assert p["status"].startswith("solved") and len(p["steps"]) == 5
     assert "DoorOpen(door)" in summary["state"] and "At(gripper, home)" in summary["state"]
     # the steps run the domain's lifecycle: checks, run, verify sensors
     names = [c[0] for c in script.calls]
@@ -207,4 +218,4 @@ def test_pddl_written_parses_back_and_solves(tmp_path, preg):
         compiled = c.compile(problem, kind).problem
     with OneshotPlanner(name="pyperplan", params={"search": "bfs"}) as planner:
         result = planner.solve(compiled)
-    assert len(result.plan.actions) == 6
+    assert len(result.plan.actions) == 5

@@ -45,7 +45,7 @@ class ActionModel:
     create: dict[str, str] = field(default_factory=dict)     # param -> constant name
     scratch: dict[str, str] = field(default_factory=dict)    # param -> run-time symbol
     defaults: dict[str, Any] = field(default_factory=dict)   # param -> literal value
-    wants: dict[str, str] = field(default_factory=dict)      # chosen param -> input type
+    wants: dict[str, list[str]] = field(default_factory=dict)  # chosen param -> input types
     created_types: dict[str, str] = field(default_factory=dict)   # constant -> value type
     needs_known: list[str] = field(default_factory=list)     # chosen params read by skills
     pre: list[Call] = field(default_factory=list)            # with constants substituted
@@ -124,12 +124,12 @@ def model_action(action: ActionDef, registry: SkillRegistry, domain: Domain,
     known_effects = {a.name for c in action.effects if c.name == KNOWN and not c.negated
                      for a in c.args if isinstance(a, Sym)}
     bound: dict[str, str] = {}            # param -> the type of the first output binding it
-    read_first: dict[str, str] = {}       # param -> the type of an input read before binding
+    read_first: dict[str, list[str]] = {}  # param -> input types read before any binding
     for param, direction, type_name in uses:
         if direction == "out":
             bound.setdefault(param, type_name)
-        elif param not in bound and type_name != "Symbol":
-            read_first.setdefault(param, type_name)
+        elif param not in bound:
+            read_first.setdefault(param, []).append(type_name)
     for p in action.params:
         if p in bound and p not in in_pre:
             if p in in_atoms:
@@ -144,7 +144,7 @@ def model_action(action: ActionDef, registry: SkillRegistry, domain: Domain,
             am.choose.append(p)
             if p in read_first:
                 am.wants[p] = read_first[p]
-                if has_known:
+                if has_known and any(t != "Symbol" for t in read_first[p]):
                     am.needs_known.append(p)
         else:
             raise PlanningError(

@@ -131,16 +131,16 @@ def build_problem(dm: DomainModel, task: PlanTask, name: str = "task") -> BuiltP
     return BuiltProblem(pb, objects, models)
 
 
-def _fits(type_name: str | None, want: str | None) -> bool:
-    """Whether an object of value type ``type_name`` (None: a bare name) may feed a skill
-    input of type ``want`` (None: no skill reads the param)."""
-    if want is None:
-        return True
-    if want == "Symbol":
-        return type_name is None
-    if type_name is None:
-        return False
-    return types_compatible(type_name, want)
+def _fits(type_name: str | None, wants: list[str] | None) -> bool:
+    """Whether an object of value type ``type_name`` (None: a bare name) may feed every skill
+    input that reads the param (types ``wants``; None: no skill reads it)."""
+    for want in wants or ():
+        if want == "Symbol":
+            if type_name is not None:
+                return False
+        elif type_name is None or not types_compatible(type_name, want):
+            return False
+    return True
 
 
 def param_domains(dm: DomainModel, objects: dict[str, Any], task: PlanTask,

@@ -5,11 +5,12 @@ No plan: it fails at once, before anything moves, naming the goal and the state.
 its child becomes a sequence of the plan's ``action:`` leaves (the same behaviours a
 hand-written tree gets).  When a step fails (a check, the body, a precondition, or a verified
 effect not observed), the atoms that step relied on or expected (its ``pre`` and ``verify``
-atoms) are sensed again through their predicates' sensor skills and the state corrected;
-then it replans from there, up to ``replans`` times, and finally fails with a report (the
-runner then brakes and brings the arm to a standstill).  Every plan, failure, re-sensing and
-replan goes to the event log; the plan's sequence is named after its steps, so the console
-shows each plan as it starts.
+atoms) are sensed again through their predicates' sensor skills and the state corrected
+(after a failure in the body, the atoms the step deletes and no sensor can confirm are
+dropped: the arm left its start); then it replans from there, up to ``replans`` times,
+and finally fails with a report (the runner then brakes and brings the arm to a
+standstill).  Every plan, failure, re-sensing and replan goes to the event log; the plan's
+sequence is named after its steps, so the console shows each plan as it starts.
 """
 
 from __future__ import annotations
@@ -113,6 +114,24 @@ def _sense_list(step: PlannedStep, rt: Runtime) -> list[Call]:
     return out
 
 
+def _moved_away(step: PlannedStep, reason: str, rt: Runtime) -> list[str]:
+    """When a step failed after its body started (in ``run`` or ``verify``), the atoms its
+    effects delete may no longer hold (the arm left ``At(gripper, p1)``; the hand may have
+    opened) and no sensor can say: drop them, so the plan starts by re-anchoring (letGo)."""
+    if not reason.startswith(("run:", "verify:")):
+        return []
+    act = rt.domain.actions[step.action]
+    mapping = act.mapping(step.args)
+    dropped = []
+    for c in act.effects:
+        pred = rt.domain.predicates.get(c.name)
+        atom = ground(c, mapping)
+        if c.negated and not (pred and pred.sensor) and atom in rt.state.atoms:
+            rt.state.atoms.discard(atom)
+            dropped.append(atom_str(atom))
+    return dropped
+
+
 class PlanBehaviour(py_trees.decorators.Decorator):
     """Plans on entry, runs the plan, replans on failure (see the module docstring)."""
 
@@ -126,6 +145,7 @@ class PlanBehaviour(py_trees.decorators.Decorator):
         self.replans = 0
         self.plans = 0
         self.pending_why = ""
+        self.seen: set[str] = set()
 
     # -- child management
     def _swap(self, child: py_trees.behaviour.Behaviour) -> None:
@@ -140,9 +160,14 @@ class PlanBehaviour(py_trees.decorators.Decorator):
         return all(self.rt.state.holds(g) for g in self.options.goal)
 
     def _task(self) -> PlanTask:
+        """The planning task now; objects once named in the state stay objects (a dropped
+        ``At(gripper, p)`` must not make the gripper vanish)."""
         b = self.rt.bindings
+        for _, args in self.rt.state.atoms:
+            self.seen.update(a for a in args if isinstance(a, str))
         return PlanTask(set(self.rt.state.atoms), list(self.options.goal),
-                        {s: b.type_of(s) or "Any" for s in b.names()}, list(self.options.objects))
+                        {s: b.type_of(s) or "Any" for s in b.names()},
+                        [*self.options.objects, *sorted(self.seen)])
 
     def _make_plan(self, why: str) -> bool:
         """Plan from the current state; the child becomes the plan (or a verdict leaf)."""
@@ -239,8 +264,9 @@ class PlanBehaviour(py_trees.decorators.Decorator):
         self.replans += 1
         self.pending_why = f"{step} failed: {reason}"
         atoms = _sense_list(step, self.rt)
+        dropped = _moved_away(step, reason, self.rt)
         self._log("replan", replan=self.replans, of=self.options.replans, why=self.pending_why,
-                  sensing=[str(a) for a in atoms])
+                  sensing=[str(a) for a in atoms], dropped=dropped)
         self._swap(Resense(f"re-sense after {step.action} failed: "
                            + ", ".join(str(a) for a in atoms), self.rt, atoms))
         return PT.RUNNING
