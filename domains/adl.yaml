@@ -100,7 +100,7 @@ actions:
     effects: [Known(held)]
   letGo:            # after a lost grasp (a slip) or a failed motion: open the hand, back off
     params: [gripper, p1, p2, here, back, traj, home_traj]   # from where the arm stopped, go to p2
-    pre: [not Empty(gripper)]
+    pre: [At(gripper, p1)]                  # p1 may be `somewhere`: a motion failed half-way
     checks: [currentPose(here), isRetreatPossible(traj, back, here, 0.06)]
     run: [openGripper(gripper), execute(traj), currentPose(here), isMotionPossible(home_traj, here, p2),
           execute(home_traj)]

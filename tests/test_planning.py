@@ -86,11 +86,14 @@ def test_known_objects_are_not_perceived_again(preg):
 def test_lost_grasp_plans_let_go_and_regrasp(preg):
     """After a slip during turn: the hand holds nothing, and the arm is not where any
     symbol says (the turn's body moved it): let go, go home, grasp again."""
-    atoms = {("Known", ("handle",)), ("Known", ("door",))}
+    atoms = {("At", ("gripper", "somewhere")), ("Known", ("handle",)), ("Known", ("door",))}
     bound = {"home": "JointConfig", "handle": "HandleEstimate", "door": "DoorEstimate",
              "grasp_p2": "Grasp"}
     result = plan(preg, ["DoorOpen(door)"], atoms, bound)
-    assert [s.action for s in result.steps] == ["letGo", "grasp", "turn", "pull"]
+    assert [str(s) for s in result.steps][:2] == [
+        "letGo(gripper, somewhere, home, letGo_here, letGo_back, letGo_traj, letGo_home_traj)",
+        "grasp(handle, gripper, home, grasp_p2, grasp_traj)"]
+    assert [s.action for s in result.steps][2:] == ["turn", "pull"]
 
 
 def test_causal_links_tell_which_steps_a_failure_invalidates(preg):
@@ -154,6 +157,7 @@ def test_failing_step_resenses_and_replans(tmp_path, preg, backend, script):
     assert after[:3] == ["letGo", "grasp", "turn"]
     (rp,) = events(tmp_path, "replan")
     assert "turn(" in rp["why"] and "In(handle, gripper)" in rp["sensing"]
+    assert rp["dropped"] == ["At(gripper, grasp_p2) -> At(gripper, somewhere)"]
     plans = events(tmp_path, "plan")
     assert len(plans) == 2 and plans[1]["why"] == rp["why"]
     (failed,) = events(tmp_path, "plan_step_failed")

@@ -72,6 +72,9 @@ def _atom_names(atoms: Iterable[Atom]) -> list[str]:
 def build_problem(dm: DomainModel, task: PlanTask, name: str = "task") -> BuiltProblem:
     """The UP problem for ``task`` over the domain model ``dm``."""
     thing = UserType("thing")
+    scratch = {s for am in dm.actions.values() for s in am.scratch.values()}
+    bound = {s: t for s, t in task.bound.items() if s not in scratch}   # never objects
+    task = PlanTask(task.atoms, task.goal, bound, task.objects)
     types: dict[str, str] = {c: t for c, t in dm.constants().items()}
     types.update(task.bound)
     goal_atoms = [(c.name, tuple(a.name if isinstance(a, Sym) else a for a in c.args))

@@ -6,8 +6,8 @@ its child becomes a sequence of the plan's ``action:`` leaves (the same behaviou
 hand-written tree gets).  When a step fails (a check, the body, a precondition, or a verified
 effect not observed), the atoms that step relied on or expected (its ``pre`` and ``verify``
 atoms) are sensed again through their predicates' sensor skills and the state corrected
-(after a failure in the body, the atoms the step deletes and no sensor can confirm are
-dropped: the arm left its start); then it replans from there, up to ``replans`` times,
+(after a failure in the body, what the step deletes and no sensor can confirm is unknown:
+``At(gripper, somewhere)``); then it replans from there, up to ``replans`` times,
 and finally fails with a report (the runner then brakes and brings the arm to a
 standstill).  Every plan, failure, re-sensing and replan goes to the event log; the plan's
 sequence is named after its steps, so the console shows each plan as it starts.
@@ -114,22 +114,36 @@ def _sense_list(step: PlannedStep, rt: Runtime) -> list[Call]:
     return out
 
 
+UNKNOWN = "somewhere"     # the value of a fluent a failed body left half-way (never bound)
+
+
 def _moved_away(step: PlannedStep, reason: str, rt: Runtime) -> list[str]:
     """When a step failed after its body started (in ``run`` or ``verify``), the atoms its
-    effects delete may no longer hold (the arm left ``At(gripper, p1)``; the hand may have
-    opened) and no sensor can say: drop them, so the plan starts by re-anchoring (letGo)."""
+    effects delete may no longer hold and no sensor can say.  An atom the step moves (it
+    deletes ``At(gripper, p1)`` and adds ``At(gripper, p2)``) now has an unknown value:
+    ``At(gripper, somewhere)``, which nothing can start from but a step that reads no
+    value of it (letGo); any other such atom is dropped (``Empty(gripper)``)."""
     if not reason.startswith(("run:", "verify:")):
         return []
     act = rt.domain.actions[step.action]
     mapping = act.mapping(step.args)
-    dropped = []
+    added = {c.name for c in act.effects if not c.negated}
+    changed = []
     for c in act.effects:
         pred = rt.domain.predicates.get(c.name)
         atom = ground(c, mapping)
-        if c.negated and not (pred and pred.sensor) and atom in rt.state.atoms:
-            rt.state.atoms.discard(atom)
-            dropped.append(atom_str(atom))
-    return dropped
+        if not c.negated or (pred and pred.sensor) or atom not in rt.state.atoms:
+            continue
+        rt.state.atoms.discard(atom)
+        if c.name in added:
+            adds = [ground(e, mapping) for e in act.effects if e.name == c.name and not e.negated]
+            new = (atom[0], tuple(UNKNOWN if a != b else a for a, b in zip(atom[1], adds[0][1],
+                                                                         strict=True)))
+            rt.state.atoms.add(new)
+            changed.append(f"{atom_str(atom)} -> {atom_str(new)}")
+        else:
+            changed.append(f"{atom_str(atom)} dropped")
+    return changed
 
 
 class PlanBehaviour(py_trees.decorators.Decorator):
