@@ -108,6 +108,7 @@ MAX_TIMES = 1_000_000        # a fault firing more often than this is a typo (ti
 MAX_CALL = 1_000_000         # the n-th call of a skill; no run makes a million calls
 MAX_SIM_TIME = 1e6           # seconds of sim time (11 days); larger is a typo
 MAX_PARAM = 1e9              # magnitude of a numeric fault parameter
+SIGNED_PARAMS = ("offset", "shift")  # the numeric parameters that may be negative (m, rad)
 TRIGGER_KEYS = ("call", "probability", "sim_time")
 
 
@@ -261,6 +262,10 @@ def _check(entry: Any, err: Any, path: PathKey, where: str) -> Fault | None:
         else:
             good = isinstance(v, str)
             want = "text"
+        if good and want == "a number" and k not in SIGNED_PARAMS and (
+                v < 0 or (isinstance(default, int) and not isinstance(v, int))):
+            good, want = False, "a whole number >= 0" if isinstance(default, int) \
+                else "a number >= 0"
         if not good:
             err(path + (k,), _short(v), f"{want} for {k}",
                 f"finite, at most {MAX_PARAM:g} in size" if want != "text" else "")
