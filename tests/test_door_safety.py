@@ -14,6 +14,7 @@ import math
 
 import pybullet as p
 import pytest
+import yaml
 from sim_helpers import ROOT, door_world, make_backend, run_skill
 
 from adl_exec.console import ConsoleReporter
@@ -85,3 +86,22 @@ def test_a_failed_way_home_after_opening_says_so(tmp_path):
     assert "returning home failed after the door was opened" in s["reason"]
     assert "could not be opened" not in s["reason"]
     assert "moveTo" in s["reason"]                 # the last failed action and its reason
+
+
+@pytest.mark.slow
+def test_noisier_depth_door_swung_past_home_stops_safe_and_says_why(tmp_path):
+    """The issue's world: depth noise 4x.  At seed 306 the released door swings on to ~27
+    degrees, where its handle reaches into the arm's home posture (the simulator agrees: the
+    hand at home would touch it).  The re-sensed door puts the handle there in the planning
+    scene, so no way home is planned through it: a safe stop that names the phase, no strike."""
+    world = door_world()
+    world["camera"]["noise"]["depth_sigma_at_1m"] = 0.006
+    path = tmp_path / "door_noisy.yaml"
+    path.write_text(yaml.safe_dump(world))
+    s = run_task(TREE, world_path=path, seed=306, out_dir=tmp_path / "seed306",
+                 console=ConsoleReporter(io.StringIO()))
+    assert s["outcome"] in ("success", "safe_stop"), (s["outcome"], s.get("unsafe_reason"))
+    assert s["safety"]["violations"] == [] and s["safety"]["env_peak_force_n"] < 30.0
+    assert s["measures"]["door_angle_deg"] >= 20.0
+    if s["outcome"] == "safe_stop":
+        assert "returning home failed after the door was opened" in s["reason"]
