@@ -88,7 +88,6 @@ def test_a_failed_way_home_after_opening_says_so(tmp_path):
     assert "moveTo" in s["reason"]                 # the last failed action and its reason
 
 
-@pytest.mark.slow
 def test_noisier_depth_door_swung_past_home_stops_safe_and_says_why(tmp_path):
     """The issue's world: depth noise 4x.  At seed 306 the released door swings on to ~27
     degrees, where its handle reaches into the arm's home posture (the simulator agrees: the
