@@ -7,7 +7,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
+from adl_exec.errors import SpecErrors
+from adl_exec.yamlpos import load_yaml
 
 
 def default_trees_dir() -> Path:
@@ -42,9 +43,9 @@ def discover_tasks(trees_dir: str | Path) -> list[TaskEntry]:
     """Task trees (files with ``task:`` and ``tree:``) in ``trees_dir``; others are skipped."""
     out = []
     for p in sorted(Path(trees_dir).glob("*.y*ml")):
-        try:
-            data = yaml.safe_load(p.read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError):
+        try:   # bounded and non-blocking: a FIFO, a huge or malformed file is skipped
+            data = load_yaml(p).data
+        except SpecErrors:
             continue
         if isinstance(data, dict) and "task" in data and "tree" in data:
             trig = data.get("triggers") or []
