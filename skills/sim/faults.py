@@ -116,16 +116,17 @@ class Collision(_OnTrajectory):
             self.force = float(self.params.get("force", 80.0))
             self.note = f"the elbow is pushed with {self.force:.0f} N"
             return
-        half = float(self.params.get("size", 0.06)) / 2
+        placed = self._place_ahead(t, float(self.params.get("ahead", 0.35)),
+                                   float(self.params.get("size", 0.06)) / 2)
+        if placed is None:
+            self.ctrl = None
+            self.note = "no free place ahead on the arm's path: no obstacle"
+            return
+        where, half = placed
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3, physicsClientId=client)
         visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[half] * 3,
                                      rgbaColor=[0.9, 0.2, 0.2, 1], physicsClientId=client)
         self.mass = 15.0     # heavy enough that the arm is stopped, not brushing it aside
-        where = self._place_ahead(t, float(self.params.get("ahead", 0.35)), half)
-        if where is None:
-            self.ctrl = None
-            self.note = "no free place ahead on the arm's path: no obstacle"
-            return
         self.body = p.createMultiBody(self.mass, shape, visual, where.tolist(),
                                       physicsClientId=client)
         p.changeDynamics(self.body, -1, linearDamping=0.9, angularDamping=0.9,
@@ -133,25 +134,34 @@ class Collision(_OnTrajectory):
         self.backend.obstacles.add(self.body)
         self.note = f"an obstacle appears at {np.round(where, 3).tolist()} in the arm's path"
 
-    def _place_ahead(self, t: float, ahead: float, half: float) -> np.ndarray | None:
+    def _place_ahead(self, t: float, ahead: float, half: float
+                     ) -> tuple[np.ndarray, float] | None:
         """Where the wrist will be ``ahead`` s later -- or later still, if a box there would
-        overlap the arm as it is now (a hand held in the way, never one inside the arm)."""
+        overlap the arm as it is now (a hand held in the way, never one inside the arm): the
+        first free place with 1 cm clearance, else with 2 mm, else a box of 60 % the size;
+        failing all, the same on the forearm's path (link 5) and the hand's.
+        Returns (centre, half size)."""
         robot, client, traj = self.backend.robot, self.backend.client, self.ctrl.traj
-        probe = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3,
-                                       physicsClientId=client)
-        body = p.createMultiBody(0, probe, -1, [0, 0, -5], physicsClientId=client)
-        try:
-            rel = t - self.ctrl.t0
-            for extra in np.arange(0.0, max(traj.duration - rel - ahead, 0.0) + 1e-9, 0.05):
-                q_ahead, _ = traj.sample(rel + ahead + extra)
-                where = robot.kin.fk(q_ahead, frame="panda_link7")[:3, 3]
-                p.resetBasePositionAndOrientation(body, where.tolist(), [0, 0, 0, 1],
-                                                  physicsClientId=client)
-                if not p.getClosestPoints(body, robot.body, 0.01, physicsClientId=client):
-                    return where
-            return None
-        finally:
-            p.removeBody(body, physicsClientId=client)
+        rel = t - self.ctrl.t0
+        extras = np.arange(0.0, max(traj.duration - rel - ahead, 0.0) + 1e-9, 0.05)
+        tries = [(frame, scale, clearance) for frame in ("panda_link7", "panda_link5", "panda_hand")
+                 for scale, clearance in ((1.0, 0.01), (1.0, 0.002), (0.6, 0.002))]
+        for frame, scale, clearance in tries:
+            probe = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half * scale] * 3,
+                                           physicsClientId=client)
+            body = p.createMultiBody(0, probe, -1, [0, 0, -5], physicsClientId=client)
+            try:
+                for extra in extras:
+                    q_ahead, _ = traj.sample(rel + ahead + extra)
+                    where = robot.kin.fk(q_ahead, frame=frame)[:3, 3]
+                    p.resetBasePositionAndOrientation(body, where.tolist(), [0, 0, 0, 1],
+                                                      physicsClientId=client)
+                    if not p.getClosestPoints(body, robot.body, clearance,
+                                              physicsClientId=client):
+                        return where, half * scale
+            finally:
+                p.removeBody(body, physicsClientId=client)
+        return None
 
     def active(self, t: float) -> bool:
         # the obstacle stays its full duration even after the arm stopped
