@@ -223,3 +223,39 @@ def test_pddl_written_parses_back_and_solves(tmp_path, preg):
     with OneshotPlanner(name="pyperplan", params={"search": "bfs"}) as planner:
         result = planner.solve(compiled)
     assert len(result.plan.actions) == 5
+
+
+def test_cli_pddl_writes_files_and_rejects_bad_goals(tmp_path, preg, capsys):
+    from adl_exec.cli import main
+    out = tmp_path / "pddl"
+    assert main(["pddl", str(PLANNING / "domain.yaml"), "--tree",
+                 str(PLANNING / "plan_task.yaml"), "-o", str(out)], registry=preg) == 0
+    assert (out / "domain.pddl").is_file() and (out / "problem.pddl").is_file()
+    assert pddl.parse_problem(out / "problem.pddl").name
+    assert main(["pddl", str(PLANNING / "domain.yaml"), "-o", str(tmp_path / "d")],
+                registry=preg) == 0
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == ["domain.pddl"]
+    capsys.readouterr()
+    assert main(["pddl", str(PLANNING / "domain.yaml"), "--tree",
+                 str(PLANNING / "plan_task.yaml"), "--goal", "DoorOpen(door), Turned(x, y)",
+                 "-o", str(out)], registry=preg) == 2
+    err = capsys.readouterr().err
+    assert "--goal:1:17: error: found Turned(x, y) with 2 argument(s), expected 1" in err
+
+
+def test_cli_run_goal_plans_with_the_task_of_the_world(tmp_path, preg, backend, monkeypatch,
+                                                        capsys):
+    from adl_exec import runner
+    from adl_exec.cli import main
+    monkeypatch.setattr(runner, "load_backend_factory", lambda name: lambda *a: backend)
+    code = main(["run", "--goal", "DoorOpen(door)", "--world", str(PLANNING / "world.yaml"),
+                 "--trees", str(PLANNING), "--out", str(tmp_path / "run"), "--json"],
+                registry=preg)
+    out = capsys.readouterr().out
+    assert code == 0, out
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["task"] == "test_plan_door_goal"
+    assert [a["name"].split("(")[0] for a in summary["actions"]] == [
+        "perceiveDoor", "grasp", "turn", "pull"]
+    (p,) = events(tmp_path, "plan")
+    assert p["goal"] == "DoorOpen(door)" and len(p["steps"]) == 4

@@ -1,9 +1,11 @@
 """Solve a planning task with a real planner through unified-planning, in-process.
 
-The engine is pyperplan (GPL-3, through up-pyperplan) with breadth-first search, so a plan is
-as short as any (the domains are small; a call takes milliseconds).  Pyperplan rejects
-negative preconditions, so they are compiled away first with unified-planning's
-``NEGATIVE_CONDITIONS_REMOVING`` compiler and the plan is mapped back through it.
+The engine is pyperplan (GPL-3, through up-pyperplan) with A* and the admissible h_max
+heuristic, so a plan is as short as any, and a goal that is unreachable even with deletes
+ignored is refused at the root (breadth-first search took 19-30 s to exhaust the door
+domain's states for such a goal; A*/h_max 0.5 s; measured in benchmarks/planning.py).
+Pyperplan rejects negative preconditions, so they are compiled away first with
+unified-planning's ``NEGATIVE_CONDITIONS_REMOVING`` compiler and the plan is mapped back.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from adl_exec.planning.model import DomainModel
 from adl_exec.planning.problem import PlanTask, build_problem
 
 ENGINE = "pyperplan"
-SEARCH = "bfs"          # breadth-first: shortest plans (pyperplan's default is weighted A*)
+SEARCH = "astar"        # with HEURISTIC: optimal (pyperplan's default, wA*/h_add, is not)
+HEURISTIC = "hmax"
 
 
 @dataclass
@@ -55,7 +58,8 @@ class PlanResult:
         return self.steps is not None
 
 
-def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH) -> PlanResult:
+def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH,
+          heuristic: str | None = HEURISTIC) -> PlanResult:
     """Plan ``task`` over the domain model; never raises for an unsolvable goal."""
     t0 = time.perf_counter()
     built = build_problem(dm, task)
@@ -67,7 +71,8 @@ def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH) -> PlanResult:
             compiled = compiler.compile(problem, kind)
         problem = compiled.problem
     t1 = time.perf_counter()
-    with OneshotPlanner(name=ENGINE, params={"search": search}) as planner:
+    params = {"search": search, **({"heuristic": heuristic} if heuristic else {})}
+    with OneshotPlanner(name=ENGINE, params=params) as planner:
         result = planner.solve(problem)
     solve_s = time.perf_counter() - t1
     status = result.status
