@@ -2,7 +2,7 @@
 
 Each goal is planned ``--repeats`` times on the real domain (domains/adl.yaml) from the
 tasks' initial state, as the ``plan:`` node does it: build the unified-planning problem,
-compile away negative preconditions, solve with pyperplan (A*, h_max), map the plan back.
+compile away negative preconditions, solve with pyperplan (breadth-first), map the plan back.
 Writes benchmarks/results/planning.json (median and max per goal, plan length, the plan).
 
     python benchmarks/planning.py [--repeats 20]
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -70,7 +71,8 @@ def main() -> None:
                             text=True, cwd=ROOT).stdout.strip()
     out = {"engine": f"pyperplan ({SEARCH}, {HEURISTIC}) via unified-planning",
            "repeats": args.repeats,
-           "commit": commit, "python": platform.python_version(), "goals": rows}
+           "commit": commit, "python": platform.python_version(),
+           "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()], "goals": rows}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
     print(f"wrote {args.out}")

@@ -1,9 +1,12 @@
 """Solve a planning task with a real planner through unified-planning, in-process.
 
-The engine is pyperplan (GPL-3, through up-pyperplan) with A* and the admissible h_max
-heuristic, so a plan is as short as any, and a goal that is unreachable even with deletes
-ignored is refused at the root (breadth-first search took 19-30 s to exhaust the door
-domain's states for such a goal; A*/h_max 0.5 s; measured in benchmarks/planning.py).
+The engine is pyperplan (GPL-3, through up-pyperplan) with breadth-first search, so a plan is
+as short as any.  Before searching, a goal atom whose objects can never stand at its places
+(a relaxed reachability over the predicates' argument places, see ``problem.param_domains``)
+is refused at once: breadth-first search took 19-30 s to exhaust the door domain's states for
+``Turned(door)``.  A* with h_max (``search="astar", heuristic="hmax"``) refuses every
+relaxed-unreachable goal at its root, but took ~3.5 times longer on solvable door goals in a
+campaign (benchmarks/results/planning*.json), so it is the option, not the default.
 Pyperplan rejects negative preconditions, so they are compiled away first with
 unified-planning's ``NEGATIVE_CONDITIONS_REMOVING`` compiler and the plan is mapped back.
 """
@@ -22,8 +25,8 @@ from adl_exec.planning.model import DomainModel
 from adl_exec.planning.problem import PlanTask, build_problem
 
 ENGINE = "pyperplan"
-SEARCH = "astar"        # with HEURISTIC: optimal (pyperplan's default, wA*/h_add, is not)
-HEURISTIC = "hmax"
+SEARCH = "bfs"          # optimal, like A*/h_max; pyperplan's default, wA*/h_add, is not
+HEURISTIC: str | None = None
 
 
 @dataclass
@@ -63,6 +66,10 @@ def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH,
     """Plan ``task`` over the domain model; never raises for an unsolvable goal."""
     t0 = time.perf_counter()
     built = build_problem(dm, task)
+    if built.unreachable:
+        return PlanResult(None, "unreachable: no action can make "
+                          + ", ".join(built.unreachable) + " true", ENGINE,
+                          time.perf_counter() - t0, 0.0)
     problem = built.problem
     kind = CompilationKind.NEGATIVE_CONDITIONS_REMOVING
     compiled = None

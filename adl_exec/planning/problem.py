@@ -51,6 +51,7 @@ class BuiltProblem:
     problem: upm.Problem
     objects: dict[str, upm.Object]
     models: dict[str, ActionModel]          # UP action name -> model
+    unreachable: list[str] = field(default_factory=list)   # goal atoms no step can reach
 
 
 def _ident(name: str) -> str:
@@ -92,7 +93,7 @@ def build_problem(dm: DomainModel, task: PlanTask, name: str = "task") -> BuiltP
     for f in fluents.values():
         pb.add_fluent(f, default_initial_value=False)
     models: dict[str, ActionModel] = {}
-    domains = param_domains(dm, objects, task, types)
+    domains, reach = param_domains(dm, objects, task, types)
     for am in dm.actions.values():
         act = InstantaneousAction(am.name, **{p: thing for p in am.choose})
         params = {p: act.parameter(p) for p in am.choose}
@@ -131,7 +132,10 @@ def build_problem(dm: DomainModel, task: PlanTask, name: str = "task") -> BuiltP
                                 f"{dm.domain.name!r}")
         atom = fluents[pred](*[objects[a] for a in args])
         pb.add_goal(Not(atom) if c.negated else atom)
-    return BuiltProblem(pb, objects, models)
+    unreachable = [str(c) for c, (pred, args) in zip(task.goal, goal_atoms, strict=True)
+                   if not c.negated and (pred, args) not in task.atoms
+                   and any(a not in reach.get((pred, i), set()) for i, a in enumerate(args))]
+    return BuiltProblem(pb, objects, models, unreachable)
 
 
 def _fits(type_name: str | None, wants: list[str] | None) -> bool:
@@ -147,10 +151,12 @@ def _fits(type_name: str | None, wants: list[str] | None) -> bool:
 
 
 def param_domains(dm: DomainModel, objects: dict[str, Any], task: PlanTask,
-                  types: dict[str, str]) -> dict[tuple[str, str], set[str]]:
+                  types: dict[str, str]
+                  ) -> tuple[dict[tuple[str, str], set[str]], dict[tuple[str, int], set[str]]]:
     """The objects each chosen param may take: those of a fitting value type that can ever
     stand at the param's place in its precondition atoms (a relaxed reachability from the
-    initial atoms through the effects, to a fixpoint).  It keeps the grounding small."""
+    initial atoms through the effects, to a fixpoint).  It keeps the grounding small.  Also
+    returns, per (predicate, argument place), the objects that can ever stand there."""
     reach: dict[tuple[str, int], set[str]] = {}
     init = set(task.atoms) | ({(KNOWN, (b,)) for b in task.bound} if dm.has_known else set())
     for pred, args in init:
@@ -188,7 +194,7 @@ def param_domains(dm: DomainModel, objects: dict[str, Any], task: PlanTask,
                     if not new <= have:
                         have |= new
                         changed = True
-    return doms
+    return doms, reach
 
 
 def atoms_text(atoms: Iterable[Atom]) -> list[str]:
