@@ -259,3 +259,22 @@ def test_cli_run_goal_plans_with_the_task_of_the_world(tmp_path, preg, backend, 
         "perceiveDoor", "grasp", "turn", "pull"]
     (p,) = events(tmp_path, "plan")
     assert p["goal"] == "DoorOpen(door)" and len(p["steps"]) == 4
+
+
+def test_pyperplans_own_parser_solves_a_written_strips_problem(tmp_path, preg):
+    """Without negative goals the files are plain STRIPS + typing: the pyperplan command
+    (its own PDDL parser, not unified-planning's) solves them."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from adl_exec.planning.pddl_writer import write_pddl
+    spec = load_task(PLANNING / "plan_task.yaml", preg)
+    write_pddl(spec.domain, preg, tmp_path, spec, [parse_call("DoorOpen(door)")])
+    exe = Path(sys.executable).parent / "pyperplan"
+    done = subprocess.run([str(exe), str(tmp_path / "domain.pddl"), str(tmp_path / "problem.pddl")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    plan = (tmp_path / "problem.pddl.soln").read_text().split("\n")
+    assert [p.strip("()").split()[0] for p in plan if p.strip()] == [
+        "perceivedoor", "grasp", "turn", "pull"]
