@@ -42,15 +42,18 @@ def seed_ompl(seed: int) -> None:
 def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
                     lower: np.ndarray, upper: np.ndarray, *, allowed: frozenset[str] = frozenset(),
                     budget_s: float = 2.0, attempts: int = 3,
-                    margin: float = 0.0) -> PlanResult:
+                    margin: float = 0.0, exact_margin: bool = False) -> PlanResult:
     """Plan a joint path from ``start`` to ``goal`` within ``budget_s`` seconds that keeps
-    ``margin`` metres from every obstacle (the allowed ones excepted)."""
+    ``margin`` metres from every obstacle (the allowed ones excepted; all of it with
+    ``exact_margin``, see ``PlanningScene.collisions``)."""
+    em = exact_margin
     checks0 = scene.checks
     for name, q in (("start", start), ("goal", goal)):
-        hits = scene.collisions(q, allowed, margin)
+        hits = scene.collisions(q, allowed, margin, em)
         if hits:
             return PlanResult(None, f"{name} configuration is in collision: {hits[0]}", 0, 0, 0)
-    if scene.first_collision_on_path(np.array([start, goal]), allowed, margin=margin) is None:
+    if scene.first_collision_on_path(np.array([start, goal]), allowed, margin=margin,
+                                    exact_margin=em) is None:
         return PlanResult(np.array([start, goal]), "direct", 0.0, 0.0, scene.checks - checks0)
     n = len(start)
     space = ob.RealVectorStateSpace(n)
@@ -61,7 +64,7 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(
-        lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed, margin))
+        lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed, margin, em))
     # a fraction of the space extent (~10 rad for the Panda): 0.003 checks every ~0.03 rad;
     # coarser lets simplified paths cut corners (facts-measured.md), finer costs seconds
     setup.getSpaceInformation().setStateValidityCheckingResolution(0.003)
@@ -91,7 +94,7 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
         sol = setup.getSolutionPath()
         path = np.array([[sol.getState(k)[i] for i in range(n)]
                          for k in range(sol.getStateCount())])
-        bad = scene.first_collision_on_path(path, allowed, margin=margin)
+        bad = scene.first_collision_on_path(path, allowed, margin=margin, exact_margin=em)
         if bad is None:
             return PlanResult(path, "ok", plan_ms, simplify_ms, scene.checks - checks0)
         reason = f"simplified path cuts an obstacle at segment {bad[0]}: {bad[1]}"

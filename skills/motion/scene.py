@@ -210,8 +210,12 @@ class PlanningScene:
                                    [[float(v)] for v in q], physicsClientId=self.client)
 
     def collisions(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
-                   margin: float = 0.0) -> list[Collision]:
-        """Contacts of the robot at ``q`` closer than ``margin`` (m), minus the allowed ones."""
+                   margin: float = 0.0, exact_margin: bool = False) -> list[Collision]:
+        """Contacts of the robot at ``q`` closer than ``margin`` (m), minus the allowed ones.
+
+        pybullet's contact pass reports pairs only up to ~1 mm apart, so ``margin`` alone is
+        nearly a contact test; ``exact_margin`` adds a distance query that keeps the whole
+        margin from every obstacle the robot may not touch (free motions use it)."""
         self.checks += 1
         self.set_arm(q)
         self._place_attached()
@@ -231,7 +235,20 @@ class PlanningScene:
             if link_a in GRIPPER_LINKS and _is_allowed(name, allowed):
                 continue
             found.append(Collision(link_a, name, link_b, dist))
+        if exact_margin and margin > 0.0 and not found:
+            found = self._within_margin(allowed, margin)
         return found
+
+    def _within_margin(self, allowed: frozenset[str], margin: float) -> list[Collision]:
+        """Robot links nearer than ``margin`` (m) to an obstacle they may not touch: one
+        distance query against the compound of those obstacles."""
+        compound = self._compound(frozenset(n for n in self.obstacles
+                                            if not _is_allowed(n, allowed)))
+        if compound is None:
+            return []
+        return [Collision(c[3], "the planning scene (inside the margin)", c[4], float(c[8]))
+                for c in p.getClosestPoints(self.robot, compound, margin,
+                                            physicsClientId=self.client) if c[8] < margin]
 
     def closest(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
                 distance: float = 0.05) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
@@ -251,18 +268,18 @@ class PlanningScene:
         return out
 
     def is_free(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
-                margin: float = 0.0) -> bool:
-        return not self.collisions(q, allowed, margin)
+                margin: float = 0.0, exact_margin: bool = False) -> bool:
+        return not self.collisions(q, allowed, margin, exact_margin)
 
     def first_collision_on_path(self, path: np.ndarray, allowed: frozenset[str] = frozenset(),
-                                resolution: float = 0.01,
-                                margin: float = 0.0) -> tuple[int, Collision] | None:
+                                resolution: float = 0.01, margin: float = 0.0,
+                                exact_margin: bool = False) -> tuple[int, Collision] | None:
         """Densely re-check a joint path (max joint step ``resolution`` rad between checks)."""
         for i in range(len(path) - 1):
             steps = max(1, int(np.ceil(np.max(np.abs(path[i + 1] - path[i])) / resolution)))
             for s in range(steps + (1 if i == len(path) - 2 else 0)):
                 q = path[i] + (path[i + 1] - path[i]) * (s / steps)
-                hits = self.collisions(q, allowed, margin)
+                hits = self.collisions(q, allowed, margin, exact_margin)
                 if hits:
                     return i, hits[0]
         return None

@@ -30,6 +30,7 @@ CARTESIAN_SPEED = 0.12   # fraction for motions in contact (approach, turn, pull
 ACC_SCALE = 0.25
 AFTER_CONTACT_SPEED = 0.4  # share of FREE_SPEED while a contact mark is in the scene
 FREE_MARGIN = 0.01       # m: free motions keep this far from everything they may not touch
+SPLINE_SLACK = 0.003     # m: how far the timed spline may cut into the margin its polyline kept
 MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 
@@ -58,11 +59,12 @@ class MotionService:
         not pass the dense collision re-check, the seed path is kept (and the stats say so).
         """
         margin = FREE_MARGIN
-        if not (self.scene.is_free(start, allowed, margin) and self.scene.is_free(goal, allowed,
-                                                                                   margin)):
+        if not (self.scene.is_free(start, allowed, margin, True)
+                and self.scene.is_free(goal, allowed, margin, True)):
             margin = 0.0   # starting (or ending) close to something: plan without the margin
         res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
-                              allowed=allowed, budget_s=self.budget_s, margin=margin)
+                              allowed=allowed, budget_s=self.budget_s, margin=margin,
+                              exact_margin=True)
         if res.path is None:
             raise MotionError(f"no collision-free path: {res.reason}")
         stats: dict = {"seed_waypoints": len(res.path), "margin_m": margin,
@@ -75,8 +77,8 @@ class MotionService:
                            allowed=allowed, safety=self._safety(start, goal, allowed))
             opt = self.optimiser().optimise(prob, res.path)
             stats.update(opt.stats())
-            if opt.success and self.scene.first_collision_on_path(opt.q, allowed,
-                                                                  margin=margin) is None:
+            if opt.success and self.scene.first_collision_on_path(
+                    opt.q, allowed, margin=margin, exact_margin=True) is None:
                 path = opt.q
                 stats["optimised"] = True
             else:
@@ -85,7 +87,8 @@ class MotionService:
                     f"optimised path comes closer than {margin * 100:.0f} cm; kept the seed"
             stats["optimise_ms"] = round((time.perf_counter() - t0) * 1e3, 1)
         t1 = time.perf_counter()
-        traj = self._timed_free(path, allowed, kind="free")
+        traj = self._timed_free(path, allowed, kind="free",
+                                clearance=max(0.0, margin - SPLINE_SLACK))
         t2 = time.perf_counter()
         stats.update({"waypoints": len(path), "parameterise_ms": round((t2 - t1) * 1e3, 1),
                       "validate_ms": round((time.perf_counter() - t2) * 1e3, 1),
@@ -154,29 +157,36 @@ class MotionService:
             self.notes["optimiser"] = TrajectoryOptimiser(self.kin, self.scene)
         return self.notes["optimiser"]
 
-    def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str) -> Trajectory:
-        """toppra at the free-motion speed; the spline must stay collision free too.  If it
-        cuts a corner of the checked polyline, the path is densified so the spline hugs it."""
+    def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str,
+                    clearance: float = 0.0) -> Trajectory:
+        """toppra at the free-motion speed; the spline must keep ``clearance`` (m) too.  If it
+        cuts a corner of the checked polyline, the path is densified so the spline hugs it.
+
+        A free path is planned ``FREE_MARGIN`` clear of the perceived scene because perception
+        is a few mm off; a spline that cuts that margin away again (down to 3 mm, measured)
+        puts the arm on the real object, so the spline keeps all but ``SPLINE_SLACK``."""
         # right after an unexpected contact (a live mark), move slower: a second touch of
         # whatever is there builds a force in proportion to the speed it is met at
         speed = FREE_SPEED * (AFTER_CONTACT_SPEED if self.notes.get("contact_marks") else 1.0)
-        for max_step in (0.05, 0.01):
+        steps = (0.05, 0.01, 0.004)
+        for max_step in steps:
             traj = parameterise(path, self.kin.vel_limits * speed,
                                 self.kin.acc_limits * ACC_SCALE, dt=self.dt, kind=kind,
                                 allowed=allowed, max_step=max_step)
             try:
-                self._check_samples(traj, allowed)
+                self._check_samples(traj, allowed, clearance)
                 return traj
             except MotionError:
-                if max_step == 0.01:
+                if max_step == steps[-1]:
                     raise
         raise AssertionError("unreachable")
 
-    def _check_samples(self, traj: Trajectory, allowed: frozenset[str]) -> None:
-        """The splined trajectory must stay collision free too: every sample (10 ms apart, a
-        few mm of TCP motion at these speeds) is checked."""
+    def _check_samples(self, traj: Trajectory, allowed: frozenset[str],
+                       clearance: float = 0.0) -> None:
+        """The splined trajectory must stay collision free too (``clearance`` m from what it
+        may not touch): every sample (10 ms apart, a few mm of TCP motion) is checked."""
         for k in range(len(traj.q)):
-            hits = self.scene.collisions(traj.q[k], allowed)
+            hits = self.scene.collisions(traj.q[k], allowed, clearance, clearance > 0.0)
             if hits:
                 raise MotionError(f"time-parameterised path collides at t={traj.t[k]:.2f} s: "
                                   f"{hits[0]}")
