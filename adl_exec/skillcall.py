@@ -9,6 +9,7 @@ wall-clock deadline, so neither trees nor skills know about either.
 
 from __future__ import annotations
 
+import contextlib
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -70,6 +71,7 @@ class SkillCall:
         self._t0 = (0.0, 0.0)
         self.fault: Fault | None = None
         self.delay_until: float | None = None
+        self.control_error: Exception | None = None   # raised by pause/resume
 
     @staticmethod
     def positional(rt: Runtime, name: str, args: tuple[Arg, ...], inputs_only: bool = False,
@@ -149,6 +151,9 @@ class SkillCall:
                 f"(injected {self.fault.name})"))
         if not self.running or self.skill is None:
             return Status.FAILURE, f"{self.cls.name} is not running"
+        if self.control_error is not None:
+            exc, self.control_error = self.control_error, None
+            return self._crash(exc)
         try:
             result = self._call(self.skill.tick, "tick")
         except Exception as exc:
@@ -171,19 +176,29 @@ class SkillCall:
 
     def pause(self) -> None:
         """Pause a running skill that supports it (``Skill.pause``); others just wait."""
-        fn = getattr(self.skill, "pause", None)
-        if self.running and callable(fn):
-            self._call(fn, "pause")
+        self._control("pause")
 
     def resume(self) -> None:
-        fn = getattr(self.skill, "resume", None)
-        if self.running and callable(fn):
-            self._call(fn, "resume")
+        self._control("resume")
+
+    def _control(self, phase: str) -> None:
+        """Call the skill's ``pause``/``resume``; if it raises, the skill is halted (the arm
+        brakes) and its next tick fails with the error, as a raise in ``tick`` would."""
+        fn = getattr(self.skill, phase, None)
+        if not (self.running and callable(fn)):
+            return
+        try:
+            self._call(fn, phase)
+        except Exception as exc:
+            self.control_error = exc
+            with contextlib.suppress(Exception):
+                self.skill.halt()
 
     def _crash(self, exc: Exception) -> tuple[Status, str]:
         self._set_running(False)
         reason = f"skill {self.cls.name} raised {type(exc).__name__}: {exc}"
-        self._log("failure", reason, {}, {}, traceback=traceback.format_exc())
+        self._log("failure", reason, {}, {},
+                  traceback="".join(traceback.format_exception(exc)))
         return Status.FAILURE, reason
 
     def _handle(self, result: Any) -> tuple[Status, str]:

@@ -38,6 +38,7 @@ class Execute(Skill):
     description = "Track a trajectory at the physics rate; brake on tracking error, contact, halt."
     params = (Param("traj", "Trajectory", "in", "the trajectory to execute"),)
     long_running = True
+    resume_failure = ""   # why the motion could not go on after a pause
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         traj: Trajectory = inputs["traj"]
@@ -76,8 +77,12 @@ class Execute(Skill):
         path = np.vstack([q, rest[i::6], rest[-1:]])
         kin = motion_service(backend).kin
         speed = FREE_SPEED if self.traj.kind == "free" else CARTESIAN_SPEED
-        traj = parameterise(path, kin.vel_limits * speed, kin.acc_limits * ACC_SCALE,
-                            dt=backend.dt, kind=self.traj.kind, allowed=self.traj.allowed)
+        try:
+            traj = parameterise(path, kin.vel_limits * speed, kin.acc_limits * ACC_SCALE,
+                                dt=backend.dt, kind=self.traj.kind, allowed=self.traj.allowed)
+        except RuntimeError as exc:   # toppra: no timing of the rest from where it braked
+            self.resume_failure = f"could not re-time the rest of the motion on resume: {exc}"
+            return
         traj.end_pose = self.traj.end_pose
         self.traj, self.t0 = traj, backend.time
         self.ctrl = TrackController(traj, self.t0)
@@ -86,6 +91,8 @@ class Execute(Skill):
 
     def tick(self) -> SkillResult:
         backend = self.ctx.backend
+        if self.resume_failure:
+            return self._stop(self.resume_failure)
         if self.guard.hit is not None:
             return self._after_reflex()
         q, qd = backend.robot.joint_state()

@@ -73,6 +73,10 @@ def make_skills(script: Script) -> list[type[Skill]]:
         def halt(self) -> None:
             script.halts.append(self.name)
 
+        def resume(self) -> None:
+            if f"{self.name}.resume" in script.raises:
+                raise script.raises[f"{self.name}.resume"]
+
     def skill(name: str, params: tuple[Param, ...], outs: dict[str, Any] | None = None,
               long: bool = False) -> type[Skill]:
         return type(name, (Base,), {"name": name, "description": f"fake {name}",

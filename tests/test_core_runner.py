@@ -111,3 +111,19 @@ def test_cli_tree_and_skills(fixtures, registry, capsys, tmp_path):
     assert cli.main(["skills"], registry=registry) == 0
     out = capsys.readouterr().out
     assert "isMotionPossible(out traj: Trajectory, in start: Any, in goal: Any) — fake" in out
+
+
+def test_a_skill_raising_on_resume_is_a_failure_not_a_crash(fixtures, registry, backend,
+                                                            tmp_path, quiet, script):
+    """A pause, then a resume that the running skill cannot honour (the motion cannot be
+    re-timed): the skill is halted (the arm brakes) and fails with the error; the run ends
+    as a reported failure, not a crash of the executive."""
+    from adl_exec.faultspec import parse_fault_arg
+    script.ticks["execute"] = 40
+    script.raises["execute.resume"] = RuntimeError("no feasible time parameterisation")
+    s = go(fixtures, registry, backend, tmp_path, quiet,
+           faults=[parse_fault_arg("user.pause@t=0.1 resume_after=0.1")])
+    assert s["outcome"] not in ("crash", "hang"), s["reason"]
+    assert s["success"] is False
+    assert "execute raised RuntimeError: no feasible time parameterisation" in s["reason"]
+    assert "execute" in script.halts and backend.brakes >= 1

@@ -45,7 +45,7 @@ def test_door_opens(seed, tmp_path):
     out = tmp_path / f"seed{seed}"
     names = [a["name"].split("(")[0] for a in s["actions"]]
     assert names == ["grasp", "turn", "pull", "returnHandle", "release", "moveTo"]
-    assert all(a["status"] == "success" and a["sim_s"] > 0 for a in s["actions"])
+    assert all(a["status"] == "success" and a["sim_s"] > 0 for a in s["actions"]), s["actions"]
     events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines()]
     assert {"skill_call", "tick_status", "verdict"} <= {e["kind"] for e in events}
     assert (out / "snapshot_start.png").stat().st_size > 10_000
