@@ -194,12 +194,13 @@ def test_plan_node_errors_are_positioned(tmp_path, preg):
                    .replace("domain: domain.yaml", f"domain: {PLANNING / 'domain.yaml'}")
                    .replace("world: world.yaml", f"world: {PLANNING / 'world.yaml'}")
                    .replace("DoorOpen(door), Empty", "DoorOpn(door), Empty")
-                   .replace("replans: 2", "replans: -1"))
+                   .replace("replans: 2", "replans: -1, engine: fastdownward"))
     with pytest.raises(SpecErrors) as exc:
         load_task(bad, preg)
     text = str(exc.value)
     assert "bad.yaml:8:" in text and "unknown predicate 'DoorOpn'" in text
     assert "a number of replans" in text
+    assert "expected pyperplan or fast-downward (did you mean 'fast-downward'?)" in text
 
 
 def test_pddl_written_parses_back_and_solves(tmp_path, preg):

@@ -95,3 +95,18 @@ def test_slip_during_turn_is_replanned_as_a_regrasp(tmp_path, registry):
     assert replans and "In(handle, gripper)" in replans[0]["why"]
     resensed = [e for e in kinds if e["kind"] == "resensed"][0]
     assert {"atom": "In(handle, gripper)", "now": False} .items() <= resensed["changes"][0].items()
+
+
+def test_fast_downward_finds_as_short_a_door_plan_as_pyperplan(dm):
+    """The optional engine for larger domains (a bundled binary in a subprocess) answers the
+    same door goal with a plan of the same length; a plan: node takes it as `engine:`."""
+    pytest.importorskip("up_fast_downward")
+    goal = [parse_call(g) for g in ("DoorOpen(door)", "not Turned(handle)", "Empty(gripper)",
+                                    "At(gripper, home)")]
+    task = PlanTask(set(INIT), goal, {"home": "JointConfig"})
+    fd, pp = solve(dm, task, engine="fast-downward"), solve(dm, task)
+    assert fd.found and pp.found, (fd.status, pp.status)
+    assert fd.engine == "fast-downward"
+    assert len(fd.steps) == len(pp.steps)
+    assert [s.action for s in fd.steps][0] == "perceiveDoor"
+    assert [s.action for s in fd.steps][-1] == "letGo"

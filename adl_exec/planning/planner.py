@@ -25,6 +25,7 @@ from adl_exec.planning.model import DomainModel
 from adl_exec.planning.problem import PlanTask, build_problem
 
 ENGINE = "pyperplan"
+ENGINES = ("pyperplan", "fast-downward")   # fast-downward: `pip install up-fast-downward`
 SEARCH = "bfs"          # optimal, like A*/h_max; pyperplan's default, wA*/h_add, is not
 HEURISTIC: str | None = None
 
@@ -62,13 +63,15 @@ class PlanResult:
 
 
 def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH,
-          heuristic: str | None = HEURISTIC) -> PlanResult:
-    """Plan ``task`` over the domain model; never raises for an unsolvable goal."""
+          heuristic: str | None = HEURISTIC, engine: str = ENGINE) -> PlanResult:
+    """Plan ``task`` over the domain model with ``engine`` (one of ``ENGINES``; Fast Downward
+    runs its bundled binary in a subprocess, ~0.2 s a call, for larger domains); never raises
+    for an unsolvable goal."""
     t0 = time.perf_counter()
     built = build_problem(dm, task)
     if built.unreachable:
         return PlanResult(None, "unreachable: no action can make "
-                          + ", ".join(built.unreachable) + " true", ENGINE,
+                          + ", ".join(built.unreachable) + " true", engine,
                           time.perf_counter() - t0, 0.0)
     problem = built.problem
     kind = CompilationKind.NEGATIVE_CONDITIONS_REMOVING
@@ -78,14 +81,15 @@ def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH,
             compiled = compiler.compile(problem, kind)
         problem = compiled.problem
     t1 = time.perf_counter()
-    params = {"search": search, **({"heuristic": heuristic} if heuristic else {})}
-    with OneshotPlanner(name=ENGINE, params=params) as planner:
+    params = {"search": search, **({"heuristic": heuristic} if heuristic else {})} \
+        if engine == "pyperplan" else {}
+    with OneshotPlanner(name=engine, params=params) as planner:
         result = planner.solve(problem)
     solve_s = time.perf_counter() - t1
     status = result.status
     if status not in (PlanGenerationResultStatus.SOLVED_SATISFICING,
                       PlanGenerationResultStatus.SOLVED_OPTIMALLY) or result.plan is None:
-        return PlanResult(None, status.name.lower(), ENGINE, time.perf_counter() - t0, solve_s)
+        return PlanResult(None, status.name.lower(), engine, time.perf_counter() - t0, solve_s)
     steps = []
     for ai in result.plan.actions:
         if compiled is not None:
@@ -94,4 +98,4 @@ def solve(dm: DomainModel, task: PlanTask, search: str = SEARCH,
         chosen = {p: str(v.object().name) for p, v in zip(am.choose, ai.actual_parameters,
                                                            strict=True)}
         steps.append(PlannedStep(am.name, am.call_args(chosen), chosen))
-    return PlanResult(steps, status.name.lower(), ENGINE, time.perf_counter() - t0, solve_s)
+    return PlanResult(steps, status.name.lower(), engine, time.perf_counter() - t0, solve_s)

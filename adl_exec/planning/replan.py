@@ -40,6 +40,7 @@ class PlanOptions:
     goal: list[Call]
     replans: int = 3
     objects: list[str] = field(default_factory=list)
+    engine: str = "pyperplan"
 
 
 class _Verdict(py_trees.behaviour.Behaviour):
@@ -199,7 +200,7 @@ class PlanBehaviour(py_trees.decorators.Decorator):
                 if self.dm.skipped:
                     self._log("note", message="actions left out of planning",
                               skipped=self.dm.skipped)
-            result = solve(self.dm, self._task())
+            result = solve(self.dm, self._task(), engine=self.options.engine)
         except PlanningError as exc:
             msg = f"cannot plan for {goal}: {exc}"
             self._log("plan", attempt=self.plans, why=why, goal=goal, state=state, steps=[],
