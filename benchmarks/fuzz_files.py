@@ -10,15 +10,16 @@ weights from tests/fuzz_mutants.py):
 - invalid accepted: a mutant invalid by construction (its operator's ``reject`` is set)
   that exited 0.
 
-The code under test is whatever ``adl_exec`` the workers import: run it with
-``PYTHONPATH=/tmp/base`` for the code before the hardening.  Each worker is a persistent
-process (``--worker``) that validates in-process through ``adl_exec.cli.main`` with a
-``signal.alarm`` per case; the parent restarts a worker that does not answer.  The mutated
-sources are the files of ``--sources`` (default: the pristine /tmp/base checkout when it
-exists, so before and after see the same bytes).
+The code under test is whatever ``adl_exec`` the workers import: for the code before the
+hardening, check it out beside this one (``git worktree add /tmp/base 626ecc7``) and run with
+``PYTHONPATH=/tmp/base``.  Each worker is a persistent process (``--worker``) that validates
+in-process through ``adl_exec.cli.main`` with a ``signal.alarm`` per case; the parent restarts
+a worker that does not answer.  The mutated sources are the files under ``--sources``
+(default: this checkout); give both runs the same ``--sources`` so they see the same bytes.
 
-    PYTHONPATH=/tmp/base .venv/bin/python benchmarks/fuzz_files.py --label before
-    .venv/bin/python benchmarks/fuzz_files.py --label after
+    PYTHONPATH=/tmp/base .venv/bin/python benchmarks/fuzz_files.py --label before \
+        --sources /tmp/base
+    .venv/bin/python benchmarks/fuzz_files.py --label after --sources /tmp/base
 """
 
 from __future__ import annotations
@@ -222,8 +223,7 @@ def main() -> int:
     ap.add_argument("--bound", type=float, default=5.0, help="wall seconds per case")
     ap.add_argument("--mem-gb", type=float, default=3.0, help="address-space cap per worker")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--sources", type=Path, default=Path("/tmp/base") if Path(
-        "/tmp/base/trees").is_dir() else ROOT, help="root of the files to mutate")
+    ap.add_argument("--sources", type=Path, default=ROOT, help="root of the files to mutate")
     ap.add_argument("--label", help="store the counts under this key in --out")
     ap.add_argument("--out", type=Path, default=RESULTS, help="results JSON file")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
