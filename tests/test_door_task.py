@@ -5,13 +5,13 @@ truth through the backend's evaluator side; the skills never see it.
 """
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from sim_helpers import ROOT, make_backend, run_skill
 
-from adl_exec.console import ConsoleReporter
-from adl_exec.runner import run_task
 from adl_exec.skill import Status
 from skills.execution import Execute
 from skills.grasp import IsGraspPossible
@@ -23,10 +23,17 @@ from skills.scene_update import UpdatePlanningScene
 TREE = ROOT / "trees" / "open_door.yaml"
 
 
-def run_door(seed, tmp_path, capsys=None):
-    import io
-    return run_task(TREE, seed=seed, out_dir=tmp_path / f"seed{seed}",
-                    console=ConsoleReporter(io.StringIO()))
+def run_door(seed, tmp_path):
+    """One run as `adl-exec run` does it, in a fresh process: OMPL's generator is process-wide
+    and seeded once, so an in-process run after other planning tests is not a replay of the
+    command (seed 3 then sometimes brushed the released handle on the way home, 44 N, and
+    recovered through the retreat); the subprocess is, and replays with the same command."""
+    out = tmp_path / f"seed{seed}"
+    cmd = [sys.executable, "-m", "adl_exec.cli", "run", str(TREE), "--seed", str(seed),
+           "--out", str(out), "--quiet", "--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert (out / "summary.json").exists(), f"{' '.join(cmd)}\n{proc.stderr[-2000:]}"
+    return json.loads((out / "summary.json").read_text())
 
 
 def check_opened(summary):
