@@ -79,6 +79,19 @@ def servo_move(q0: np.ndarray, q1: np.ndarray, vmax: np.ndarray, amax: np.ndarra
     For small corrections and slow final approaches (to the mouth) where a planned path is not
     needed; ruckig's community version computes point-to-point moves offline.
     """
+    q, qd, result = rest_to_rest(q0, q1, vmax, amax, jmax, dt, 100_000)
+    if result != Result.Finished:
+        raise RuntimeError(f"ruckig could not compute the move ({result})")
+    t = np.arange(len(q)) * dt
+    return Trajectory(t, q, qd, kind, allowed,
+                      stats={"ruckig_duration_s": round(float(t[-1]), 3)})
+
+
+def rest_to_rest(q0: np.ndarray, q1: np.ndarray, vmax: np.ndarray, amax: np.ndarray,
+                 jmax: np.ndarray, dt: float, max_steps: int
+                 ) -> tuple[np.ndarray, np.ndarray, Result]:
+    """ruckig from rest at ``q0`` to rest at ``q1`` within the limits (rad, rad/s, rad/s^2,
+    rad/s^3), stepped every ``dt`` s: positions, velocities and ruckig's final result."""
     dof = len(q0)
     otg, inp, out = Ruckig(dof, dt), InputParameter(dof), OutputParameter(dof)
     inp.current_position = [float(v) for v in q0]
@@ -90,12 +103,7 @@ def servo_move(q0: np.ndarray, q1: np.ndarray, vmax: np.ndarray, amax: np.ndarra
     inp.max_velocity = [float(v) for v in vmax]
     inp.max_acceleration = [float(v) for v in amax]
     inp.max_jerk = [float(v) for v in jmax]
-    q, qd, result = ruckig_rollout(otg, inp, out, np.asarray(q0, float), np.zeros(dof), 100_000)
-    if result != Result.Finished:
-        raise RuntimeError(f"ruckig could not compute the move ({result})")
-    t = np.arange(len(q)) * dt
-    return Trajectory(t, q, qd, kind, allowed,
-                      stats={"ruckig_duration_s": round(float(t[-1]), 3)})
+    return ruckig_rollout(otg, inp, out, np.asarray(q0, float), np.zeros(dof), max_steps)
 
 
 def ruckig_rollout(otg: Ruckig, inp: InputParameter, out: OutputParameter, q0: np.ndarray,

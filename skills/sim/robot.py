@@ -17,7 +17,7 @@ from ruckig import Result as RuckigResult
 from adl_exec.geometry import Pose
 from skills.motion.kinematics import PANDA_URDF, PandaKinematics
 from skills.motion.scene import ARM_JOINT_INDICES, FINGER_JOINT_INDICES, GRIPPER_LINKS
-from skills.motion.timing import ruckig_rollout
+from skills.motion.timing import rest_to_rest, ruckig_rollout
 from skills.motion.types import Trajectory
 
 ARM_EFFORTS = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
@@ -86,17 +86,7 @@ class RetractController:
     def __init__(self, q: np.ndarray, q_back: np.ndarray, t0: float, dt: float,
                  vmax: np.ndarray, amax: np.ndarray, jmax: np.ndarray) -> None:
         dof = len(q)
-        otg, inp, out = Ruckig(dof, dt), InputParameter(dof), OutputParameter(dof)
-        inp.current_position = [float(v) for v in q]
-        inp.current_velocity = [0.0] * dof
-        inp.current_acceleration = [0.0] * dof
-        inp.target_position = [float(v) for v in q_back]
-        inp.target_velocity = [0.0] * dof
-        inp.target_acceleration = [0.0] * dof
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
-            [float(v) for v in vmax], [float(v) for v in amax], [float(v) for v in jmax])
-        self.q, self.qd, result = ruckig_rollout(otg, inp, out, np.asarray(q, float),
-                                                 np.zeros(dof), 10_000)
+        self.q, self.qd, result = rest_to_rest(q, q_back, vmax, amax, jmax, dt, 10_000)
         if result not in (RuckigResult.Finished, RuckigResult.Working):
             self.q, self.qd = np.asarray(q, float)[None], np.zeros((1, dof))
         self.t0, self.dt = t0, dt
