@@ -37,6 +37,7 @@ from adl_exec.schema import load_task
 from adl_exec.skill import SkillContext
 from adl_exec.skillcall import Runtime
 from adl_exec.state import WorldState, describe, ground, jsonable
+from adl_exec.treegraph import node_id, tree_nodes
 from adl_exec.watchdog import DeadlineRunner, SkillHung, StallMonitor, StopRequested
 
 STANDSTILL_SPEED = 0.01    # rad/s: every joint slower than this counts as standing still
@@ -124,7 +125,7 @@ class StatusWatcher(py_trees.visitors.VisitorBase):
                 reason = failure_reason(node) if node is self.root else node.feedback_message
             depth = self.depth.get(id(node), 0)
             self.events.event("tick_status", node=node.name, status=label, message=reason,
-                              depth=depth)
+                              depth=depth, id=node_id(node))
             self.console.status(t_sim, t_wall, depth, node.name, label, reason)
 
 
@@ -277,7 +278,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
              controls: Controls | None = None, skill_deadline_s: float = 60.0,
              tick_deadline_s: float = 10.0, stall_s: float = 120.0,
              hard_exit_on_stall: bool = False,
-             params: dict[str, str] | None = None) -> dict[str, Any]:
+             params: dict[str, str] | None = None, monitor: Any = None) -> dict[str, Any]:
     """Run the task in ``tree_path``; returns the summary (also written to summary.json).
 
     ``faults`` are injected at their points; ``controls`` carries stop/pause/resume commands
@@ -299,6 +300,8 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     out = Path(out_dir) if out_dir else unique_dir(Path(runs_root), stem)
     out.mkdir(parents=True, exist_ok=True)
     events = EventLog(out / "events.jsonl")
+    if monitor is not None:      # adl_exec/monitor: follows events.jsonl, samples measures
+        monitor.attach(out, events)
     summary: dict[str, Any] = {"task": spec.task, "seed": seed, "success": False,
                                "outcome": "failure", "reason": "", "actions": [], "measures": {},
                                "sim_s": 0.0, "wall_s": 0.0, "world": str(spec.world_path),
@@ -351,6 +354,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
         for name, q in spec.world.named_configs.items():
             rt.bindings.bind(name, np.asarray(q, dtype=float), "JointConfig")
         root = build(spec.root, rt)
+        events.event("tree", nodes=tree_nodes(root))
         tree = py_trees.trees.BehaviourTree(root)
         sim0 = rt.sim_time()
         if hasattr(backend, "snapshot"):
@@ -388,6 +392,8 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
                         reason = "" if root.status == PT.SUCCESS else failure_reason(root)
                         break
                 run.publish()
+                if monitor is not None:
+                    monitor.on_tick(backend, deadlines)
                 t_sim, t_wall = clock()
                 if t_sim >= sim_limit or t_wall >= wall_limit:
                     reason = (f"task exceeded its sim-time limit of {sim_limit:g} s"
