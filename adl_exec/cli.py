@@ -27,6 +27,8 @@ def _allow_option(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from adl_exec.export_btcpp import add_export_parser
+    from adl_exec.monitor.commands import add_monitor_options, add_replay_parser
     ap = argparse.ArgumentParser(prog="adl-exec", description="behaviour-tree task executive")
     sub = ap.add_subparsers(dest="cmd", required=True)
     run = sub.add_parser("run", help="run the task a command names")
@@ -54,6 +56,7 @@ def _parser() -> argparse.ArgumentParser:
                      type=_param, help="a task parameter the tree declares under params, e.g. "
                      "bites=2 (repeatable)")
     _allow_option(run)
+    add_monitor_options(run)
     camp = sub.add_parser("campaign", help="run many seeded trials with faults, in parallel")
     camp.add_argument("task", help="a task name, command phrase or tree file")
     camp.add_argument("--trials", type=int, default=10)
@@ -84,6 +87,9 @@ def _parser() -> argparse.ArgumentParser:
     srv.add_argument("--faults", help="fault file injected into every task")
     srv.add_argument("--trees", help="folder of task trees")
     srv.add_argument("--verbose", action="store_true", help="live tree output on stderr")
+    add_monitor_options(srv)
+    add_replay_parser(sub)
+    add_export_parser(sub)
     val = sub.add_parser("validate", help="validate tree, domain, world, subtree or fault files")
     val.add_argument("files", nargs="+")
     _allow_option(val)
@@ -229,14 +235,18 @@ def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
 
 def _run(args: argparse.Namespace, registry: SkillRegistry, tree: Path) -> int:
     from adl_exec.console import ConsoleReporter
+    from adl_exec.monitor.commands import run_monitor
     from adl_exec.runner import run_task
     faults = faults_for_run([args.faults] if args.faults else [], args.fault, args.seed)
+    mon = run_monitor(args)     # --monitor: prints the page's URL first
     summary = run_task(tree, world_path=args.world, seed=args.seed, out_dir=args.out,
                        gui=args.gui, registry=registry, sim_limit=args.sim_limit,
                        wall_limit=args.wall_limit, faults=faults,
                        skill_deadline_s=args.skill_deadline, hard_exit_on_stall=True,
                        console=ConsoleReporter(None) if args.quiet else None,
-                       params=dict(args.params))
+                       params=dict(args.params), **(mon.run_kwargs() if mon else {}))
+    if mon:
+        mon.close()
     if args.json:
         print(json.dumps(summary, default=str))
     if summary.get("interrupted"):
@@ -290,8 +300,10 @@ def cmd_serve(args: argparse.Namespace, registry: SkillRegistry) -> int:
     roots = default_roots([args.faults], [*args.allow, trees])
     with active_roots(roots):
         faults = faults_for_run([args.faults] if args.faults else [], [], args.seed)
+        from adl_exec.monitor.commands import serve_monitor
+        extra = serve_monitor(args, lambda word: exe.command(word))   # --monitor: URL first
         exe = Executive(trees, registry, seed=args.seed, faults=faults, roots=roots,
-                        console=ConsoleReporter(sys.stderr if args.verbose else None))
+                        console=ConsoleReporter(sys.stderr if args.verbose else None), **extra)
         return serve(exe, unix_path=args.socket, tcp_port=args.tcp, token=args.token,
                      token_file=args.token_file, limits=Limits(idle_timeout_s=args.idle_timeout))
 
@@ -311,6 +323,12 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
             return cmd_campaign(args)
         if args.cmd == "serve":
             return cmd_serve(args, registry)
+        if args.cmd == "replay":
+            from adl_exec.monitor.commands import cmd_replay
+            return cmd_replay(args)
+        if args.cmd == "export":
+            from adl_exec.export_btcpp import cmd_export
+            return cmd_export(args, registry)
         if args.cmd == "pddl":
             from adl_exec.planning.commands import cmd_pddl
             return cmd_pddl(args, registry)
