@@ -12,6 +12,9 @@ need_lib() { ! ldconfig -p 2>/dev/null | grep -q "$1"; }
 missing=()
 need_lib libusb-1.0.so.0 && missing+=(libusb-1.0-0)
 need_lib libgomp.so.1 && missing+=(libgomp1)
+# the monitor's browser tests drive the system Chromium through Playwright (its own download
+# is not reachable here)
+command -v chromium >/dev/null || missing+=(chromium)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing system libraries: ${missing[*]}"
   SUDO=""
