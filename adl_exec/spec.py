@@ -68,7 +68,9 @@ class WorldSpec:
 
     @property
     def named_configs(self) -> dict[str, list[float]]:
-        return dict(self.data.get("robot", {}).get("named_configs", {}) or {})
+        from adl_exec.worlds.kinds import named_configs
+
+        return named_configs(self.data)
 
 
 @dataclass

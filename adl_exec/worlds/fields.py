@@ -83,11 +83,28 @@ class Section(BaseModel):
 class Randomised(Section):
     """A value drawn once per seed, uniformly in [nominal - range, nominal + range].
 
-    Both builders draw it that way (``_draw`` in skills/sim/door.py and skills/sim/feeding.py),
-    so every bound of the number applies to the whole interval."""
+    Every kind draws it with ``draw`` below, so every bound of the number applies to the whole
+    interval."""
 
     nominal: float
     range: float = Field(ge=0)
+
+
+def draw(value: float | Randomised, rng: Any, scale: float = 1.0) -> float:
+    """The one draw of every world kind: a number as it is, a randomised one uniformly in
+    [nominal - range, nominal + range] (no draw when the range is 0, so a fixed value takes
+    nothing from the seed's stream).  ``rng`` is a numpy Generator; ``scale`` e.g. deg -> rad."""
+    if isinstance(value, Randomised):
+        v = value.nominal if value.range <= 0 else float(
+            rng.uniform(value.nominal - value.range, value.nominal + value.range))
+    else:
+        v = float(value)
+    return v * scale
+
+
+def draw_all(values: list[Any], rng: Any, scale: float = 1.0) -> list[float]:
+    """``draw`` each item in order (a vector of possibly randomised numbers)."""
+    return [draw(v, rng, scale) for v in values]
 
 
 def low(value: float | Randomised) -> float:
@@ -149,6 +166,13 @@ def vector(n: int, *, gt: float | None = None, ge: float | None = -COORD_LIMIT,
     """A list of exactly ``n`` numbers, each within the bounds."""
     item = Annotated[float, Field(gt=gt, ge=None if gt is not None else ge, le=le)]
     return Annotated[list[item], AfterValidator(partial(_length, n))]
+
+
+def drawn_vector(n: int, *, ge: float | None = -COORD_LIMIT, le: float | None = COORD_LIMIT
+                 ) -> Any:
+    """A list of exactly ``n`` numbers, each ``x`` or ``{nominal: x, range: r}`` (drawn in
+    order, first to last)."""
+    return Annotated[list[drawn(ge=ge, le=le)], AfterValidator(partial(_length, n))]
 
 
 def unit_direction(eye: list[float], target: list[float]) -> list[float] | None:

@@ -89,8 +89,9 @@ class Translator:
     """Turns one ValidationError into SpecErrors for one document."""
 
     def __init__(self, doc: Doc, root: type[BaseModel], not_read: dict[str, str] | None = None,
-                 base: PathKey = ()) -> None:
+                 base: PathKey = (), title: str = "") -> None:
         self.doc, self.root, self.base = doc, root, base
+        self.pre: PathKey = (title,) if title else ()   # messages name the entity: door.width
         self.not_read = not_read or {}    # top-level key -> why it is refused (a hint)
 
     def err(self, path: PathKey, found: str, expected: str = "", hint: str = "",
@@ -104,8 +105,9 @@ class Translator:
         hint = did_you_mean(str(key), allowed)
         if not parent and key in self.not_read:
             hint = self.not_read[key]
-        where = "unknown top-level key" if not parent else "unknown key"
-        found = f"{where} {short(key)}" + (f" in {label(parent)}" if parent else "")
+        where = "unknown top-level key" if not self.pre + parent else "unknown key"
+        scope = self.pre + parent
+        found = f"{where} {short(key)}" + (f" in {label(scope)}" if scope else "")
         expected = "one of " + ", ".join(allowed) if allowed else "no other keys"
         suggestion = hint.split("'")[1] if hint.startswith("did you mean") else ""
         return self.err(loc, found, expected, hint, key=True), suggestion
@@ -136,7 +138,7 @@ class Translator:
 
     def missing(self, parent: PathKey, keys: list[str]) -> SpecError:
         """One error per mapping for all the required keys it lacks (one position each)."""
-        what = "a world" if not parent else label(parent)
+        what = "a world" if not self.pre + parent else label(self.pre + parent)
         names = ", ".join(f"'{k}'" for k in keys)
         wanted = ", ".join(f"'{k}:'" for k in keys)
         return self.err(parent, f"{what} without {names}",
@@ -147,19 +149,21 @@ class Translator:
         if kind == PROBLEM:
             return [self.problem(loc, p) for p in ctx.get("problems", ())]
         if kind == "invalid_key":    # a mapping key that is not text (``1: x``)
+            scope = self.pre + loc[:-1]
             return [self.err(loc, f"key {short(loc[-1])}", "a key written as text"
-                             + (f" in {label(loc[:-1])}" if loc[:-1] else ""), key=True)]
+                             + (f" in {label(scope)}" if scope else ""), key=True)]
         if "[key]" in loc:           # a bad mapping key (e.g. a config name with a space)
             at = loc[:loc.index("[key]")]
             word = TYPE_WORDS.get(kind, e["msg"])
             return [self.err(at, f"key {short(at[-1])}", f"{word} as a key in "
-                             f"{label(at[:-1])}", key=True)]
+                             f"{label(self.pre + at[:-1])}", key=True)]
         if kind == "literal_error":
             options = re.findall(r"'([^']*)'", str(ctx.get("expected", "")))
             hint = did_you_mean(value, options) if isinstance(value, str) else ""
-            return [self.err(loc, short(value), f"{ctx.get('expected')}{_for(loc)}", hint)]
+            return [self.err(loc, short(value), f"{ctx.get('expected')}{_for(self.pre + loc)}",
+                             hint)]
         if kind in BOUND_WORDS:
-            return [self.err(loc, short(value), _bound(kind, ctx) + _for(loc))]
+            return [self.err(loc, short(value), _bound(kind, ctx) + _for(self.pre + loc))]
         if kind == "float_type" and NUMBER_TAG in raw:
             expected = "a number or {nominal: N, range: R}"
         elif kind == "string_too_long":
@@ -169,8 +173,8 @@ class Translator:
             expected = f"a list of {'at most' if kind == 'too_long' else 'at least'} {n} items"
         else:
             expected = TYPE_WORDS.get(kind, str(e["msg"]).lower())
-        return [self.err(loc, short(value), expected + _for(loc))]
+        return [self.err(loc, short(value), expected + _for(self.pre + loc))]
 
     def problem(self, loc: PathKey, p: Problem) -> SpecError:
         at = loc + tuple(p.at)
-        return self.err(at, p.found, p.expected.replace("{for}", _for(at)), p.hint)
+        return self.err(at, p.found, p.expected.replace("{for}", _for(self.pre + at)), p.hint)

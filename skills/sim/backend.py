@@ -1,10 +1,14 @@
-"""The pybullet backend: builds a world from its YAML, owns the clock, steps the physics.
+"""The pybullet backend: builds a world's entities in order, owns the clock, steps the physics.
 
-Skills see ``robot`` (encoders, tactile, controllers), ``camera`` (RGB-D frames), ``time`` and
-``services`` (robot-side software state such as the planning scene).  The simulator's ground
-truth (door and handle angles) stays in ``_truth`` and reaches only ``measures()`` and
-``safety()``, which the evaluator calls to write summary.json.  ``inject`` is the hook for
-sim-level faults (skills/sim/faults.py); the executive's fault injector calls it.
+A world is a list of entities, each built by its kind (``adl_exec.world_kinds`` entry points,
+skills/sim/kinds/); the backend knows no task.  Each step it runs the active sim faults, every
+entity's ``before_step``, the physics step, every entity's ``after_step`` (the safety monitor
+right after the arm's sensors) -- and it merges the entities' ``measures``.
+
+Devices (``devices()``: arm, gripper, camera, robot model, clock; skills/sim/devices.py) are
+what skills get.  The backend itself is the ``Evaluator`` of adl_exec/interfaces.py (measures,
+safety, note_action, note_stop, user_commands, snapshot), held by the runner only.  ``inject``
+is the hook for sim-level faults (skills/sim/faults.py).
 """
 
 from __future__ import annotations
@@ -16,24 +20,24 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
-from adl_exec.geometry import Pose
+from adl_exec.worlds.kinds import world_kind
 from skills.sim.camera import RGBDCamera, enable_egl
-from skills.sim.door import Door, sample_door_spec
 from skills.sim.faults import SimFault, make_sim_fault
-from skills.sim.feeding import FeedingScene, SoftGrip, sample_feeding_spec
+from skills.sim.kinds.base import BuildContext
+from skills.sim.objects import AssetDir
 from skills.sim.quiet import quiet_c_output
 from skills.sim.robot import SimRobot
 from skills.sim.safety import SafetyMonitor
 
 
 class PybulletBackend:
-    """A simulated world: physics client, robot, camera and the objects of the scene."""
+    """A simulated world: physics client and the entities of the world file, in order."""
 
-    def __init__(self, world: dict[str, Any], seed: int, gui: bool = False) -> None:
-        self.world = world
+    def __init__(self, world: dict[str, Any], seed: int, gui: bool = False,
+                 world_dir: Path | None = None) -> None:
         self.seed = seed
         self.rng = np.random.default_rng(seed)
-        physics = world.get("physics", {})
+        physics = world.get("physics", {}) or {}
         self.dt = 1.0 / float(physics.get("rate_hz", 240))
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         if not gui:   # software-GL renderer: ~2x faster frames; must precede any body
@@ -46,55 +50,59 @@ class PybulletBackend:
             p.setPhysicsEngineParameter(numSolverIterations=int(physics["solver_iterations"]),
                                         physicsClientId=self.client)
         p.loadURDF("plane.urdf", physicsClientId=self.client)
-        robot_cfg = world["robot"]
-        base_cfg = robot_cfg.get("base", {})
-        yaw = np.radians(float(base_cfg.get("yaw_deg", 0.0)))
-        self.base = Pose(np.array(base_cfg.get("position", [0, 0, 0.6]), float),
-                         np.array([0, 0, np.sin(yaw / 2), np.cos(yaw / 2)]))
-        self.pedestal = self._add_pedestal(robot_cfg.get("pedestal", {}).get("size"))
-        self.named_configs = {k: np.array(v, float)
-                              for k, v in robot_cfg.get("named_configs", {}).items()}
-        home = self.named_configs.get("home", np.zeros(7))
-        self.robot = SimRobot(self.client, self.base, home, self.dt)
-        self._truth: dict[str, Any] = {}
-        if "door" in world:
-            self._truth["door"] = Door(self.client, sample_door_spec(world["door"], self.rng))
-        self.feeding: FeedingScene | None = None
-        if "feeding" in world:
-            self.feeding = FeedingScene(self.client, sample_feeding_spec(world["feeding"],
-                                                                         self.rng))
-            self.feeding.settle(1.5, self.dt)
-            self.feeding.scorer.robot = self.robot.body
-            self.feeding.grip = SoftGrip(self.client, self.robot,
-                                         self.feeding.spoon["body"],
-                                         self.feeding.spoon["handle_link"])
-        self.camera = RGBDCamera(self.client, world["camera"], self.rng) if "camera" in world \
-            else None
+        self.entities: dict[str, Any] = {}
+        ctx = BuildContext(self.client, self.rng, self.dt, self.entities, AssetDir(), world_dir)
+        for raw in world["entities"]:
+            kind = world_kind(raw["kind"])
+            entity = kind.builder()(kind.schema.model_validate(raw), ctx)
+            self.entities[entity.name] = entity
+            self._settle(float(raw.get("settle_s", 0.0)))
+        self._settle(float(physics.get("settle_s", 0.0)))
+        arm = next(e for e in self.entities.values() if e.kind == "robot")
+        self._arm = arm
+        self.robot: SimRobot = arm.robot
+        self.base = arm.base
+        self.mount = arm.mount
+        self.pedestal = arm.pedestal
+        self.named_configs = arm.named_configs
+        eye = next((e for e in self.entities.values() if e.kind == "camera"), None)
+        self.camera: RGBDCamera | None = eye.camera if eye is not None else None
+        self.camera_config: dict[str, Any] = dict(eye.config) if eye is not None else {}
         self.services: dict[str, Any] = {}
         self._time = 0.0
         self.steps = 0
         self.faults: list[SimFault] = []
         self.obstacles: set[int] = set()
         self.fault_log: list[dict[str, Any]] = []
-        door_bodies = frozenset(d.body for d in self._truth.values() if hasattr(d, "body"))
-        if self.feeding is not None:   # the gripper may squeeze the spoon it holds
-            door_bodies = door_bodies | {self.feeding.spoon["body"]}
-        self.monitor = SafetyMonitor(self.client, self.robot.body, door_bodies, self.dt,
+        touchable = frozenset().union(*(e.touchable() for e in self.entities.values()))
+        self.monitor = SafetyMonitor(self.client, self.robot.body, touchable, self.dt,
                                      self.obstacles)
 
-    def _add_pedestal(self, size: list[float] | None) -> Pose | None:
-        if not size:
-            return None
-        half = np.array(size, float) / 2
-        centre = self.base.position - np.array([0, 0, half[2] + 0.002])
-        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half.tolist(),
-                                       physicsClientId=self.client)
-        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half.tolist(),
-                                     rgbaColor=[0.3, 0.3, 0.35, 1], physicsClientId=self.client)
-        p.createMultiBody(0, shape, visual, centre.tolist(), physicsClientId=self.client)
-        return Pose(centre, np.array([0, 0, 0, 1.0]))
+    def _settle(self, seconds: float) -> None:
+        """Let what was just built come to rest (plain physics steps, before time 0)."""
+        for _ in range(int(seconds / self.dt)):
+            p.stepSimulation(physicsClientId=self.client)
 
-    # --- the Backend protocol ------------------------------------------------------------------
+    def __getattr__(self, name: str) -> Any:
+        """An entity by its name (``backend.feeding``, ``backend.door``): ground truth for
+        tests and benchmarks, never for skills."""
+        entities = self.__dict__.get("entities", {})
+        if name in entities:
+            return entities[name]
+        raise AttributeError(f"{type(self).__name__!s} has no attribute or entity {name!r}")
+
+    @property
+    def _truth(self) -> dict[str, Any]:
+        return self.entities
+
+    # --- what skills get ------------------------------------------------------------------
+    def devices(self) -> Any:
+        """The arm, gripper, camera, robot model and clock adapters (skills/sim/devices.py)."""
+        from skills.sim.devices import make_devices
+
+        return make_devices(self)
+
+    # --- the clock and the physics --------------------------------------------------------
     @property
     def time(self) -> float:
         return self._time
@@ -106,16 +114,15 @@ class PybulletBackend:
     def step(self) -> None:
         if self.faults:
             self.faults = [f for f in self.faults if f.step(self._time)]
-        self.robot.step(self._time)
-        for obj in self._truth.values():
-            obj.update()
+        for entity in self.entities.values():
+            entity.before_step(self._time)
         p.stepSimulation(physicsClientId=self.client)
         self._time += self.dt
         self.steps += 1
-        self.robot.after_step(self._time)
-        self.monitor.step(self._time, self.robot._last_qd)
-        if self.feeding is not None:
-            self.feeding.update(self._time, float(np.max(np.abs(self.robot._last_qd))))
+        for entity in self.entities.values():
+            entity.after_step(self._time)
+            if entity is self._arm:
+                self.monitor.step(self._time, self.robot._last_qd)
 
     def brake(self) -> None:
         """Switch the arm to a jerk-limited stop from wherever it is."""
@@ -125,7 +132,7 @@ class PybulletBackend:
         """Fastest joint speed (rad/s) from the encoders: the executive's standstill test."""
         return float(np.max(np.abs(self.robot.joint_state()[1])))
 
-    # --- fault hooks (called by the executive's injector, never by skills) ---------------------
+    # --- fault hooks (called by the executive's injector, never by skills) ---------------
     def inject(self, effect: str, params: dict[str, Any]) -> str:
         """Start a sim-level fault now (or ``after`` s); returns what will happen."""
         fault = make_sim_fault(effect, self, params)
@@ -135,10 +142,6 @@ class PybulletBackend:
 
     def log_fault_event(self, name: str, note: str) -> None:
         self.fault_log.append({"t": round(self._time, 4), "fault": name, "note": note})
-
-    def note_stop(self, t: float | None = None) -> None:
-        """The evaluator learns that a stop was commanded (the arm must stay still after)."""
-        self.monitor.note_stop(self._time if t is None else t)
 
     def close(self) -> None:
         for service in self.services.values():
@@ -150,26 +153,41 @@ class PybulletBackend:
                 p.disconnect(self.client)
             self.client = -1
 
-    # --- evaluator side ---------------------------------------------------------------------
+    # --- the Evaluator (adl_exec.interfaces.Evaluator; the runner's only) ---------------
+    @property
+    def evaluator(self) -> PybulletBackend:
+        """The Evaluator is the backend itself."""
+        return self
+
     def measures(self) -> dict[str, Any]:
-        """Ground-truth measurements for summary.json (never given to skills)."""
+        """Every entity's ground-truth measures, merged (a key two entities report is
+        prefixed with the entity's name)."""
         out: dict[str, Any] = {}
-        if "door" in self._truth:
-            out.update(self._truth["door"].measure())
-        if self.feeding is not None:
-            out.update(self.feeding.measure())
-        _, qd = self.robot.joint_state()
-        out["arm_speed_at_end_rad_s"] = round(float(np.max(np.abs(qd))), 4)
+        for entity in self.entities.values():
+            if entity is self._arm:
+                continue
+            for key, value in entity.measures().items():
+                out[f"{entity.name}.{key}" if key in out else key] = value
+        out.update(self._arm.measures())
         return out
 
     def note_action(self, name: str, status: str, sim_s: float | None = None) -> None:
-        """The evaluator learns of action starts and ends (it segments the bites)."""
-        if self.feeding is not None:
-            self.feeding.scorer.note_action(name, status, self._time, sim_s)
+        """The evaluator learns of action starts and ends (e.g. to segment bites)."""
+        for entity in self.entities.values():
+            if hasattr(entity, "note_action"):
+                entity.note_action(name, status, self._time, sim_s)
+
+    def note_stop(self, t: float | None = None) -> None:
+        """The evaluator learns that a stop was commanded (the arm must stay still after)."""
+        self.monitor.note_stop(self._time if t is None else t)
 
     def user_commands(self) -> list[str]:
-        """What the simulated user said since the last call (e.g. "done" after a bite)."""
-        return self.feeding.user_commands() if self.feeding is not None else []
+        """What the simulated people said since the last call (e.g. "done" after a bite)."""
+        said: list[str] = []
+        for entity in self.entities.values():
+            if hasattr(entity, "user_commands"):
+                said += entity.user_commands()
+        return said
 
     def safety(self) -> dict[str, Any]:
         """The evaluator's safety report (ground truth): violations, rest, gripper, contacts."""
@@ -186,4 +204,4 @@ class PybulletBackend:
 def build_backend(world: dict[str, Any], world_path: Path, seed: int,
                   gui: bool = False) -> PybulletBackend:
     """Entry point (group ``adl_exec.backends``, name ``pybullet``)."""
-    return PybulletBackend(world, seed, gui)
+    return PybulletBackend(world, seed, gui, world_dir=Path(world_path).parent)

@@ -14,19 +14,17 @@ about the door normal (positive = free end of the lever goes down).
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
 
+from adl_exec.worlds.fields import Randomised, draw
+
 FRAME_SETBACK = 0.02  # m, front face of the frame posts behind the door's front face
 FRAME_SIZE = 0.05  # m, square section of the posts and the lintel
 FRAME_GAP = 0.005  # m, clearance between the door panel and the frame
 FLOOR_GAP = 0.01  # m, clearance under the door panel
-ROSETTE_RADIUS = 0.028
-ROSETTE_THICKNESS = 0.008
 HANDLE_DAMPING = 0.03  # N m s / rad
 HANDLE_PRELOAD = 0.15  # N m: the return spring is preloaded against the rest stop (beats gravity)
 LATCH_TORQUE = 500.0  # N m, how hard the latch holds the door closed
@@ -63,14 +61,10 @@ class DoorSpec:
 
 
 def _draw(value, rng: np.random.Generator, scale: float = 1.0) -> float:
-    """A scalar, or ``{nominal, range}`` -> uniform in [nominal - range, nominal + range]."""
+    """A scalar, or ``{nominal, range}``, drawn as every world kind draws (fields.draw)."""
     if isinstance(value, dict):
-        nominal = float(value["nominal"])
-        half = float(value.get("range", 0.0))
-        v = nominal if half <= 0 else float(rng.uniform(nominal - half, nominal + half))
-    else:
-        v = float(value)
-    return v * scale
+        value = Randomised(nominal=float(value["nominal"]), range=float(value.get("range", 0)))
+    return draw(value, rng, scale)
 
 
 def sample_door_spec(cfg: dict, rng: np.random.Generator) -> DoorSpec:
@@ -106,193 +100,131 @@ def sample_door_spec(cfg: dict, rng: np.random.Generator) -> DoorSpec:
     )
 
 
-def _box(xyz, size, rgba, name="") -> str:
-    o = " ".join(f"{v:.6f}" for v in xyz)
-    s = " ".join(f"{v:.6f}" for v in size)
-    return (f'<visual name="{name}"><origin xyz="{o}"/><geometry><box size="{s}"/></geometry>'
-            f'<material name="m{name}"><color rgba="{rgba}"/></material></visual>'
-            f'<collision><origin xyz="{o}"/><geometry><box size="{s}"/></geometry></collision>')
-
-
-def _cyl(xyz, rpy, radius, length, rgba, name="") -> str:
-    o = " ".join(f"{v:.6f}" for v in xyz)
-    r = " ".join(f"{v:.6f}" for v in rpy)
-    g = f'<cylinder radius="{radius:.6f}" length="{length:.6f}"/>'
-    return (f'<visual name="{name}"><origin xyz="{o}" rpy="{r}"/><geometry>{g}</geometry>'
-            f'<material name="m{name}"><color rgba="{rgba}"/></material></visual>'
-            f'<collision><origin xyz="{o}" rpy="{r}"/><geometry>{g}</geometry></collision>')
-
-
-def _inertial(mass, xyz, ixx, iyy, izz) -> str:
-    o = " ".join(f"{v:.6f}" for v in xyz)
-    return (f'<inertial><origin xyz="{o}"/><mass value="{mass}"/>'
-            f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/>'
-            "</inertial>")
-
-
-def door_urdf(spec: DoorSpec) -> str:
-    """The URDF text of the door (in the door-local frame)."""
-    w, h, t = spec.width, spec.height, spec.thickness
-    s = spec.hinge_sign
-    frame_rgba, door_rgba, metal_rgba = "0.92 0.92 0.88 1", "0.62 0.45 0.30 1", "0.75 0.75 0.78 1"
-    # --- the frame (fixed base)
+def door_entity(spec: DoorSpec, name: str = "door") -> dict:
+    """The ``articulated`` entity section of one drawn door (what worlds/door.yaml writes out):
+    the frame as the body, the panel ``door`` on a revolute hinge with friction and a latch,
+    the lever ``handle`` on its own spring-loaded revolute joint."""
+    w, h, t, s = spec.width, spec.height, spec.thickness, spec.hinge_sign
     fx = FRAME_SETBACK + FRAME_SIZE / 2
     post_h = h + FRAME_GAP + FRAME_SIZE
     post_y = w / 2 + FRAME_GAP + FRAME_SIZE / 2
-    lintel_w = w + 2 * (FRAME_GAP + FRAME_SIZE)
-    frame = (
-        _box((fx, post_y, post_h / 2), (FRAME_SIZE, FRAME_SIZE, post_h), frame_rgba, "postL")
-        + _box((fx, -post_y, post_h / 2), (FRAME_SIZE, FRAME_SIZE, post_h), frame_rgba, "postR")
-        + _box((fx, 0.0, h + FRAME_GAP + FRAME_SIZE / 2), (FRAME_SIZE, lintel_w, FRAME_SIZE),
-               frame_rgba, "lintel")
-    )
-    # --- the panel, in the hinge frame (origin on the hinge axis at the floor, front face plane)
-    mass = 8.0
-    pc = (t / 2, -s * w / 2, (FLOOR_GAP + h) / 2)
-    ph = h - FLOOR_GAP
-    panel = _box(pc, (t, w, ph), door_rgba, "panel") + _inertial(
-        mass, pc, mass * (w * w + ph * ph) / 12, mass * (t * t + ph * ph) / 12,
-        mass * (t * t + w * w) / 12)
-    parts = [
-        '<?xml version="1.0"?>',
-        '<robot name="door">',
-        f'<link name="frame">{frame}{_inertial(20.0, (fx, 0, post_h / 2), 1, 1, 1)}</link>',
-        f'<link name="door">{panel}</link>',
-        '<joint name="hinge" type="revolute"><parent link="frame"/><child link="door"/>'
-        f'<origin xyz="0 {s * w / 2:.6f} 0"/><axis xyz="0 0 {-s:.1f}"/>'
-        f'<limit lower="0" upper="{math.radians(100):.6f}" effort="1000" velocity="10"/>'
-        '<dynamics damping="0.05" friction="0"/></joint>',
-    ]
+    frame = [0.92, 0.92, 0.88, 1.0]
+    part: dict = {
+        "name": "door", "joint": "revolute", "origin": [0.0, s * w / 2, 0.0],
+        "axis": [0.0, 0.0, -s], "limits": [0.0, 100.0], "damping": 0.05,
+        "friction": spec.hinge_friction, "mass": 8.0,
+        "shapes": [{"box": [t, w, h - FLOOR_GAP], "at": [t / 2, -s * w / 2, (FLOOR_GAP + h) / 2],
+                    "colour": [0.62, 0.45, 0.30, 1.0]}],
+    }
     if spec.with_handle:
-        r, L, so = spec.handle_radius, spec.handle_length, spec.handle_standoff
-        rs = max(0.012, r + 0.002)  # stem radius
-        pivot_y = -s * (w / 2 - spec.handle_inset)  # in the door-local frame
-        stem_len = so + r
-        geom = (
-            _cyl((-ROSETTE_THICKNESS / 2, 0, 0), (0, math.pi / 2, 0), ROSETTE_RADIUS,
-                 ROSETTE_THICKNESS, metal_rgba, "rosette")
-            + _cyl((-stem_len / 2, 0, 0), (0, math.pi / 2, 0), rs, stem_len, metal_rgba, "stem")
-            + _cyl((-so, s * L / 2, 0), (math.pi / 2, 0, 0), r, L, metal_rgba, "bar")
-            + _inertial(0.2, (-so, s * 0.35 * L, 0), 3e-4, 1e-4, 3e-4)
-        )
-        parts += [
-            f'<link name="handle">{geom}'
-            '<contact><lateral_friction value="1.0"/><rolling_friction value="0.001"/>'
-            '<spinning_friction value="0.001"/></contact></link>',
-            '<joint name="handle_joint" type="revolute"><parent link="door"/>'
-            f'<child link="handle"/><origin xyz="0 {pivot_y - s * w / 2:.6f} '
-            f'{spec.handle_height:.6f}"/><axis xyz="{-s:.1f} 0 0"/>'
-            f'<limit lower="0" upper="{spec.max_angle:.6f}" effort="100" velocity="20"/>'
-            '<dynamics damping="0.001" friction="0"/></joint>',
-        ]
-    parts.append("</robot>")
-    return "\n".join(parts)
+        part["latch"] = {"handle": "handle", "release_deg": math.degrees(spec.latch_threshold),
+                         "relatch_below": RELATCH_DOOR_DEG, "hold": LATCH_TORQUE}
+        part["handles"] = [{
+            "name": "handle", "type": spec.handle_type,
+            "at": [0.0, -s * (w - spec.handle_inset), spec.handle_height],
+            "direction": int(s), "length": spec.handle_length, "radius": spec.handle_radius,
+            "standoff": spec.handle_standoff,
+            "joint": {"limits_deg": [0.0, math.degrees(spec.max_angle)], "damping": 0.001,
+                      "spring": {"stiffness": spec.spring_stiffness, "preload": HANDLE_PRELOAD,
+                                 "damping": HANDLE_DAMPING}}}]
+    return {
+        "kind": "articulated", "name": name,
+        "base": {"position": [spec.distance, spec.lateral, 0.0],
+                 "yaw_deg": math.degrees(spec.yaw)},
+        "body": [{"box": [FRAME_SIZE, FRAME_SIZE, post_h], "at": [fx, post_y, post_h / 2],
+                  "colour": frame},
+                 {"box": [FRAME_SIZE, FRAME_SIZE, post_h], "at": [fx, -post_y, post_h / 2],
+                  "colour": frame},
+                 {"box": [FRAME_SIZE, w + 2 * (FRAME_GAP + FRAME_SIZE), FRAME_SIZE],
+                  "at": [fx, 0.0, h + FRAME_GAP + FRAME_SIZE / 2], "colour": frame}],
+        "parts": [part],
+    }
+
+
+def door_params(section: dict) -> dict:
+    """The door parameters (the keys of ``sample_door_spec``, ranges kept) read back from a
+    door's ``articulated`` section as ``door_entity`` writes it: for tests and benchmarks that
+    vary a door (hinge side, distance) or build it without a world."""
+    part = section["parts"][0]
+    panel = part["shapes"][0]["box"]
+    out = {"distance": section["base"]["position"][0],
+           "lateral": section["base"]["position"][1],
+           "yaw_deg": section["base"].get("yaw_deg", 0.0),
+           "width": panel[1], "thickness": panel[0], "height": panel[2] + FLOOR_GAP,
+           "hinge_side": "left" if part["axis"][2] < 0 else "right",
+           "hinge_friction": part.get("friction", 0.0),
+           "with_handle": bool(part.get("handles"))}
+    if part.get("handles"):
+        h = part["handles"][0]
+        joint = h["joint"]
+        out["handle_height"] = h["at"][2]
+        out["handle"] = {"type": h["type"], "length": h["length"], "radius": h["radius"],
+                         "standoff": h["standoff"], "inset": panel[1] - abs(h["at"][1]),
+                         "spring_stiffness": joint["spring"]["stiffness"],
+                         "max_angle_deg": joint["limits_deg"][1],
+                         "latch_threshold_deg": part["latch"]["release_deg"]}
+    return out
 
 
 class Door:
-    """The door built in a pybullet client; call ``update()`` once before every physics step."""
+    """A door built from ``door_entity(spec)`` by the ``articulated`` kind, with its ground
+    truth in the door's terms; call ``update()`` once before every physics step."""
 
     def __init__(self, client: int, spec: DoorSpec) -> None:
+        from skills.sim.kinds.articulated import ArticulatedSection
+        from skills.sim.kinds.articulated_body import ArticulatedObject
+        from skills.sim.kinds.base import BuildContext
+
         self.client = client
         self.spec = spec
-        fd, path = tempfile.mkstemp(prefix="adl_door_", suffix=".urdf")
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(door_urdf(spec))
-            quat = p.getQuaternionFromEuler((0.0, 0.0, spec.yaw))
-            self.body = p.loadURDF(path, [spec.distance, spec.lateral, 0.0], quat,
-                                   useFixedBase=True, physicsClientId=client)
-        finally:
-            os.unlink(path)
-        self.hinge_joint = 0
-        self.door_link = 0
-        self.handle_joint = 1 if spec.with_handle else -1
-        self.handle_link = 1 if spec.with_handle else -1
+        section = ArticulatedSection.model_validate(door_entity(spec))
+        self.object = ArticulatedObject(section, BuildContext(client, np.random.default_rng(0),
+                                                              1.0 / 240.0))
+        self.body = self.object.body
+        self.hinge_joint = self.door_link = self.object.index["door"]
+        self.handle_joint = self.handle_link = self.object.index.get("handle", -1)
+        quat = p.getQuaternionFromEuler((0.0, 0.0, spec.yaw))
         self._R = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
         self._origin = np.array([spec.distance, spec.lateral, 0.0])
-        for j in range(p.getNumJoints(self.body, physicsClientId=client)):
-            p.setJointMotorControl2(self.body, j, p.VELOCITY_CONTROL, force=0.0,
-                                    physicsClientId=client)
-        if spec.with_handle:
-            p.changeDynamics(self.body, self.handle_link, lateralFriction=1.0,
-                             physicsClientId=client)
-        self.latched = True
-        self.handle_max_angle = 0.0
-        self.update()
 
-    # ------------------------------------------------------------------ simulation
-    def _joint(self, j: int) -> tuple[float, float]:
-        pos, vel = p.getJointState(self.body, j, physicsClientId=self.client)[:2]
-        return float(pos), float(vel)
+    @property
+    def latched(self) -> bool:
+        return self.object.latched.get("door", True)
 
     def handle_angle(self) -> float:
-        return self._joint(self.handle_joint)[0] if self.spec.with_handle else 0.0
+        return self.object.joint("handle")[0] if self.spec.with_handle else 0.0
 
     def door_angle(self) -> float:
-        return self._joint(self.hinge_joint)[0]
+        return self.object.joint("door")[0]
 
     def update(self) -> None:
-        """Spring on the handle and latch on the hinge; call once per step before stepping."""
-        c = self.client
-        handle = 0.0
-        if self.spec.with_handle:
-            handle, hvel = self._joint(self.handle_joint)
-            self.handle_max_angle = max(self.handle_max_angle, handle)
-            tau = -self.spec.spring_stiffness * handle - HANDLE_DAMPING * hvel - HANDLE_PRELOAD
-            p.setJointMotorControl2(self.body, self.handle_joint, p.TORQUE_CONTROL, force=tau,
-                                    physicsClientId=c)
-        door = self.door_angle()
-        if self.latched and handle >= self.spec.latch_threshold:
-            self.latched = False
-        elif (not self.latched and door < math.radians(RELATCH_DOOR_DEG)
-              and handle < self.spec.latch_threshold):
-            self.latched = True
-        if self.latched:
-            p.setJointMotorControl2(self.body, self.hinge_joint, p.POSITION_CONTROL,
-                                    targetPosition=0.0, targetVelocity=0.0, force=LATCH_TORQUE,
-                                    physicsClientId=c)
-        else:
-            p.setJointMotorControl2(self.body, self.hinge_joint, p.VELOCITY_CONTROL,
-                                    targetVelocity=0.0, force=self.spec.hinge_friction,
-                                    physicsClientId=c)
+        """Spring on the handle, latch and friction on the hinge (before each step)."""
+        self.object.before_step(0.0)
 
-    # ------------------------------------------------------------------ ground truth
     def measure(self) -> dict:
-        """Ground truth for the evaluator only."""
-        door = math.degrees(self.door_angle())
-        return {
-            "handle_angle_deg": math.degrees(self.handle_angle()),
-            "handle_max_angle_deg": math.degrees(self.handle_max_angle),
-            "door_angle_deg": door,
-            "unlatched": bool((not self.latched) or door > RELATCH_DOOR_DEG),
-        }
+        """Ground truth for the evaluator only (the articulated kind's measures)."""
+        out = {"handle_angle_deg": 0.0, "handle_max_angle_deg": 0.0, **self.object.measures()}
+        out.setdefault("door_unlatched", False)
+        return out
 
     def outward_normal(self) -> np.ndarray:
         """The door panel's front-face normal pointing toward the robot (world frame)."""
-        orn = p.getLinkState(self.body, self.door_link, computeForwardKinematics=True,
-                             physicsClientId=self.client)[5]
-        R = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        return -R[:, 0]
+        return -self.object.link_pose("door")[1][:, 0]
 
     def true_handle_pose(self) -> dict:
         """Ground truth: pivot on the lever's rotation axis at the bar's centre line, axis =
         outward door normal (toward the robot), bar_dir from the pivot toward the tip."""
         if not self.spec.with_handle:
             raise ValueError("this door has no handle")
-        pos, orn = p.getLinkState(self.body, self.handle_link, computeForwardKinematics=True,
-                                  physicsClientId=self.client)[4:6]
-        R = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        axis = -R[:, 0]
-        return {
-            "pivot": np.asarray(pos) + axis * self.spec.handle_standoff,
-            "axis": axis,
-            "bar_dir": R[:, 1] * self.spec.hinge_sign,
-            "length": self.spec.handle_length,
-            "radius": self.spec.handle_radius,
-        }
+        truth = self.object.handle_truth("handle")
+        return {k: truth[k] for k in ("pivot", "axis", "bar_dir", "length", "radius")}
 
     def true_hinge(self) -> dict:
         """Ground truth: a point on the hinge axis (front-face plane, at handle height), axis up."""
-        local = np.array([0.0, self.spec.hinge_sign * self.spec.width / 2,
-                          self.spec.handle_height])
-        return {"point": self._origin + self._R @ local, "axis": np.array([0.0, 0.0, 1.0])}
+        return door_hinge(self.spec, self._origin, self._R)
+
+
+def door_hinge(spec: DoorSpec, origin: np.ndarray, R: np.ndarray) -> dict:
+    """A point on the hinge axis (front-face plane, at handle height) and the axis (up)."""
+    local = np.array([0.0, spec.hinge_sign * spec.width / 2, spec.handle_height])
+    return {"point": origin + R @ local, "axis": np.array([0.0, 0.0, 1.0])}

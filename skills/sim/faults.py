@@ -216,39 +216,30 @@ class GripperNoClose(SimFault):
         return False
 
 
-class DropoutCamera:
-    """Wraps the camera: the next ``frames`` captures lose ``fraction`` of their depth pixels."""
-
-    def __init__(self, inner: Any, frames: int, fraction: float, rng: np.random.Generator,
-                 on_done: Any) -> None:
-        self.inner, self.left, self.fraction, self.rng = inner, int(frames), fraction, rng
-        self.on_done = on_done
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.inner, name)
-
-    def capture(self, stamp: float = 0.0) -> Any:
-        frame = self.inner.capture(stamp)
-        if self.left > 0:
-            self.left -= 1
-            lost = self.rng.random(frame.depth.shape) < self.fraction
-            frame.depth[lost] = np.nan
-            if self.left == 0:
-                self.on_done()
-        return frame
-
-
 class CameraDropout(SimFault):
+    """The next ``frames`` captures lose ``fraction`` of their depth pixels: the camera's
+    ``capture`` is wrapped on the camera object itself, so whoever holds it (the backend, the
+    skills' camera adapter) sees the dropout."""
+
     def begin(self, t: float) -> None:
-        backend = self.backend
-        real = backend.camera
+        camera = self.backend.camera
         frames = int(self.params.get("frames", 1))
         fraction = float(self.params.get("fraction", 1.0))
+        rng = self.backend.rng
+        real = camera.capture
+        left = [frames]
 
-        def restore() -> None:
-            backend.camera = real
+        def capture(*args: Any, **kwargs: Any) -> Any:
+            frame = real(*args, **kwargs)
+            if left[0] > 0:
+                left[0] -= 1
+                lost = rng.random(frame.depth.shape) < fraction
+                frame.depth[lost] = np.nan
+                if left[0] == 0:
+                    del camera.capture          # back to the class's own method
+            return frame
 
-        backend.camera = DropoutCamera(real, frames, fraction, backend.rng, restore)
+        camera.capture = capture
         self.note = f"the depth camera drops {fraction:.0%} of its pixels for {frames} frame(s)"
 
     def active(self, t: float) -> bool:
