@@ -82,7 +82,7 @@ class ActionBehaviour(_SkillDriver):
     def _note(self, status: str, **info: Any) -> None:
         """Tell the backend's evaluator (``note_action``, if it keeps per-action books) that
         the domain action started or ended; its bugs are logged, never break the tree."""
-        note = getattr(self.rt.ctx.backend, "note_action", None)
+        note = getattr(self.rt.evaluator, "note_action", None)
         if not callable(note):
             return
         try:

@@ -169,7 +169,7 @@ def _build_offline(file: str, registry: SkillRegistry):
     from adl_exec.skill import SkillContext
     from adl_exec.skillcall import Runtime
     spec = load_task(file, registry)
-    return build(spec.root, Runtime(registry, SkillContext(backend=None), spec.domain))
+    return build(spec.root, Runtime(registry, SkillContext(), spec.domain))
 
 
 def cmd_tree(args: argparse.Namespace, registry: SkillRegistry) -> int:

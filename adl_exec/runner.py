@@ -169,6 +169,27 @@ def simulated_user_commands(backend: Any, events: EventLog) -> list[str]:
     return [str(c) for c in _safe(said, events, "user_commands", []) or []]
 
 
+def skill_context(backend: Any, world: dict[str, Any], seed: int, faults: Any,
+                  events: Any) -> SkillContext:
+    """The skills' context: the devices the backend offers (``backend.devices()``), the run's
+    seed and generator, per-skill parameters from the world's ``skill_params:``; never the
+    backend itself, so no skill reaches the simulator's truth."""
+    devices = backend.devices() if callable(getattr(backend, "devices", None)) else None
+    return SkillContext(clock=getattr(devices, "clock", None), arm=getattr(devices, "arm", None),
+                        gripper=getattr(devices, "gripper", None),
+                        camera=getattr(devices, "camera", None),
+                        model=getattr(devices, "model", None),
+                        params={str(k): dict(v) for k, v in
+                                (world.get("skill_params") or {}).items()},
+                        rng=np.random.default_rng(seed), seed=seed, faults=faults, events=events)
+
+
+def evaluator_of(backend: Any) -> Any:
+    """The backend's evaluator (ground truth, safety monitor, simulated user): its
+    ``evaluator`` attribute, or the backend itself when it plays that part."""
+    return getattr(backend, "evaluator", None) or backend
+
+
 def _tip(root: py_trees.behaviour.Behaviour) -> str:
     tip = root.tip()
     return tip.name if tip is not None else ""
@@ -311,6 +332,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
                                "stop": None, "safety": None}
     wall0 = time.perf_counter()
     backend = None
+    ctx: SkillContext | None = None
     injector = FaultInjector(list(faults or []), seed, events)
     deadlines = DeadlineRunner(skill_deadline_s, tick_deadline_s, controls.stop_requested)
     crashed = hung = False
@@ -347,10 +369,9 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
             return summary
         events.sim_clock = lambda: backend.time
         injector.backend = backend
-        ctx = SkillContext(backend, config=spec.world.data, rng=np.random.default_rng(seed),
-                           faults=injector, events=events)
+        ctx = skill_context(backend, spec.world.data, seed, injector, events)
         rt = Runtime(registry, ctx, spec.domain, WorldState(ground(c) for c in spec.init),
-                     deadlines=deadlines)
+                     deadlines=deadlines, backend=backend, evaluator=evaluator_of(backend))
         for name, q in spec.world.named_configs.items():
             rt.bindings.bind(name, np.asarray(q, dtype=float), "JointConfig")
         root = build(spec.root, rt)
@@ -462,6 +483,9 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
             else:
                 _safe(lambda: deadlines.call(backend.close, "backend", "close", deadline=60.0),
                       events, "backend.close")
+        motion = getattr(ctx, "motion", None)     # the planning scene's own physics client
+        if motion is not None and hasattr(motion, "close") and not deadlines.replaced:
+            _safe(motion.close, events, "motion.close")
         injector.release()
         deadlines.close()
         controls.publish(running=False, last_outcome=summary["outcome"],

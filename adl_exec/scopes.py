@@ -93,7 +93,8 @@ class Cleanup(py_trees.composites.Composite):
 
 
 class ResetState(py_trees.behaviour.Behaviour):
-    """Replace the symbolic state with ``atoms`` (always succeeds, and logs what it forgot)."""
+    """Replace the symbolic state with ``atoms`` and clear the world model (what is held, the
+    motions last planned): always succeeds, and logs what it forgot."""
 
     def __init__(self, name: str, rt: Runtime, atoms: list[Call]) -> None:
         super().__init__(name=name)
@@ -103,5 +104,8 @@ class ResetState(py_trees.behaviour.Behaviour):
     def update(self) -> PT:
         before = self.rt.state.describe()
         self.rt.state.atoms = {ground(a) for a in self.atoms}
-        self.rt.ctx.events.event("state_reset", before=before, after=self.rt.state.describe())
+        forgot = self.rt.ctx.world_model.names()
+        self.rt.ctx.world_model.clear()
+        self.rt.ctx.events.event("state_reset", before=before, after=self.rt.state.describe(),
+                                 world_model_cleared=forgot)
         return PT.SUCCESS

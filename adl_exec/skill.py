@@ -16,6 +16,13 @@ from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from adl_exec.interfaces import Arm, Clock, Gripper, RGBDCamera, RobotModel
+from adl_exec.values import VALUE_TYPES as VALUE_TYPES  # value types: adl_exec/values.py
+from adl_exec.values import alternatives as alternatives
+from adl_exec.values import known_type as known_type
+from adl_exec.values import types_compatible as types_compatible
+from adl_exec.worldmodel import Entry, WorldModel, WorldView
+
 
 class Status(enum.Enum):
     """Outcome of a skill call (mirrors py_trees' statuses without depending on them)."""
@@ -57,58 +64,10 @@ class SkillResult:
         return cls(Status.RUNNING, {}, "", info)
 
 
-# Value types that ports may carry.  A tree that wires an output of one type into an input of
-# another fails at validation.  "Any" matches everything; "Symbol" is a bare name from the tree.
-# A parameter may accept alternatives, written "A|B" (each one a name from this table).
-VALUE_TYPES: dict[str, str] = {
-    "Any": "anything",
-    "Symbol": "a symbolic object name from the tree (e.g. gripper, handle)",
-    "float": "a number",
-    "int": "an integer",
-    "bool": "true or false",
-    "str": "text",
-    "Pose": "an end-effector / object pose (adl_exec.geometry.Pose)",
-    "JointConfig": "a joint configuration of the arm (numpy array, radians)",
-    "Trajectory": "a time-parameterised joint trajectory (skills.motion.types.Trajectory)",
-    "HandleEstimate": "a perceived door handle (skills.perception.types.HandleEstimate)",
-    "DoorEstimate": "a perceived door plane and hinge (skills.perception.types.DoorEstimate)",
-    "Grasp": "a grasp: pre-grasp, grasp and post-grasp poses with their joint solutions",
-    "Constraints": "task constraints on a motion (skills.motion.constraints.Constraints)",
-    "SpoonEstimate": "a perceived spoon (skills.perception.types.SpoonEstimate)",
-    "BowlEstimate": "a perceived bowl (skills.perception.types.BowlEstimate)",
-    "ObjectPose": "a perceived known object's pose (skills.perception.types.ObjectPose)",
-    "MouthEstimate": "a perceived mouth target of the user (skills.perception.types.MouthEstimate)",
-    "FoodCheck": "what the camera saw on the spoon (skills.perception.types.FoodCheck)",
-    "HeldObject": "an object held in the gripper and its pose in the hand "
-                  "(skills.motion.values.HeldObject)",
-}
-
-
-def alternatives(type_name: str) -> tuple[str, ...]:
-    """The types a (possibly union) type name stands for: ``"A|B"`` -> ("A", "B")."""
-    return tuple(t.strip() for t in type_name.split("|"))
-
-
-def known_type(type_name: str) -> bool:
-    """True when every alternative of ``type_name`` is a value type of VALUE_TYPES."""
-    return all(t in VALUE_TYPES for t in alternatives(type_name))
-
-
-def types_compatible(produced: str, expected: str) -> bool:
-    """True when a value of type ``produced`` may feed a parameter of type ``expected``.
-
-    ``expected`` may be a union "A|B": any alternative will do.  A union ``produced`` fits only
-    when each of its alternatives does, since the value may turn out to be any of them.
-    """
-    wanted = alternatives(expected)
-    if produced == expected or "Any" in wanted:
-        return True
-    return all(p == "Any" or p in wanted for p in alternatives(produced))
-
-
 @runtime_checkable
 class Backend(Protocol):
-    """What the executive needs from a simulator or robot backend: a clock and a stepper."""
+    """What the runner needs from a simulator or robot backend: a clock, a stepper, the
+    devices it hands to skills, and the evaluator it keeps for itself."""
 
     @property
     def time(self) -> float:
@@ -146,19 +105,40 @@ class NoFaults:
 
 @dataclass
 class SkillContext:
-    """Everything a skill may use.  ``backend`` is the sim (or robot) interface.
+    """Everything a skill may use, and nothing else: the devices (typed Protocols from
+    adl_exec/interfaces.py), the robot model, the clock, the robot-side motion service (the
+    planning scene every motion skill shares), the world model, the run's random generator,
+    the fault injector and the event sink.  The simulator's truth is not reachable from here.
 
+    ``params`` are per-skill parameter overrides from YAML (skill name -> field -> value).
     ``user_events`` is the inbox of what the user said that is not a control command (e.g.
     ``{"event": "done", "t": 12.3, "source": "the user (serve)"}``, ``t`` in sim seconds): the
     runner appends, skills only read -- so several skills may wait on the same event.
     """
 
-    backend: Any
-    config: dict[str, Any] = field(default_factory=dict)
+    clock: Clock | None = None
+    arm: Arm | None = None
+    gripper: Gripper | None = None
+    camera: RGBDCamera | None = None
+    model: RobotModel | None = None
+    motion: Any = None     # skills.motion.service.MotionService, made on first use
+    world_model: WorldModel = field(default_factory=WorldModel)
+    params: dict[str, dict[str, Any]] = field(default_factory=dict)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+    seed: int = 0
     faults: Any = field(default_factory=NoFaults)
     events: EventSink = field(default_factory=NullEvents)
     user_events: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def time(self) -> float:
+        """The clock's time in s (0 without a clock, e.g. when building a tree offline)."""
+        return float(self.clock.time) if self.clock is not None else 0.0
+
+    def reset(self) -> None:
+        """Forget what the last task left: the world model and the user's inbox."""
+        self.world_model.clear()
+        self.user_events.clear()
 
 
 class Skill:
@@ -172,9 +152,17 @@ class Skill:
     description: ClassVar[str] = ""
     params: ClassVar[tuple[Param, ...]] = ()
     long_running: ClassVar[bool] = False
+    # world-model entries this skill writes (with their types) and reads (by name); reads in
+    # ``reads_optional`` may find nothing written (adl_exec/worldmodel.py)
+    writes: ClassVar[tuple[Entry, ...]] = ()
+    reads: ClassVar[tuple[str, ...]] = ()
+    reads_optional: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, ctx: SkillContext) -> None:
         self.ctx = ctx
+        self.world: WorldView = ctx.world_model.view(
+            self.name, tuple(self.reads) + tuple(self.reads_optional),
+            tuple(e.name for e in self.writes))
 
     @classmethod
     def inputs(cls) -> tuple[Param, ...]:

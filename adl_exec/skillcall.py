@@ -38,17 +38,20 @@ class Runtime:
     deadlines: DeadlineRunner | None = None     # None: call skills on the tick thread
     active: list[SkillCall] = field(default_factory=list)    # calls that answered RUNNING
     pending_cleanups: list[Any] = field(default_factory=list)  # Cleanup nodes not yet run
+    # the runner's side, never handed to skills: the backend (brake) and its evaluator
+    backend: Any = None
+    evaluator: Any = None
 
     def sim_time(self) -> float:
-        backend = self.ctx.backend
+        """The backend's clock (s) when the runner gave one, else the skills' clock."""
         try:
-            return float(backend.time) if backend is not None else 0.0
+            return float(self.backend.time) if self.backend is not None else self.ctx.time
         except Exception:
             return 0.0
 
     def brake(self) -> None:
         """Stop the arm through the backend, when it can (halt must leave the robot safe)."""
-        fn = getattr(self.ctx.backend, "brake", None)
+        fn = getattr(self.backend, "brake", None)
         if callable(fn):
             try:
                 fn()

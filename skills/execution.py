@@ -1,9 +1,10 @@
-"""execute(traj): track a time-stamped trajectory in the simulator, watching for trouble.
+"""execute(traj): track a time-stamped trajectory on the arm, watching for trouble.
 
 The trajectory is tracked at the physics rate by the robot's controller.  Unexpected contacts
 (any arm link touching anything; the gripper may touch things only when the trajectory allows
-contacts) are watched by the controller's contact reflex at every physics step
-(skills/sim/robot.py ContactGuard): above CONTACT_FORCE_LIMIT N, or rising fast, the arm stops
+contacts) are watched by the controller's contact reflex at every physics step (``Arm.track``
+with ``ReflexSettings``; in simulation skills/sim/robot.py ContactGuard): above
+CONTACT_FORCE_LIMIT N, or rising fast, the arm stops
 at once and backs off a few centimetres along the path it came; this skill then waits for the
 arm to rest, marks the contact in the planning scene for a few seconds
 (skills/motion/contact_marks.py, so the way out is planned around it) and fails with the
@@ -18,12 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from adl_exec.interfaces import ReflexSettings
 from adl_exec.skill import Param, Skill, SkillResult
 from skills.motion.contact_marks import mark_contact
 from skills.motion.service import ACC_SCALE, CARTESIAN_SPEED, FREE_SPEED, motion_service
 from skills.motion.timing import parameterise
 from skills.motion.types import Trajectory
-from skills.sim.robot import ContactGuard, TrackController
 
 START_TOLERANCE = 0.05       # rad
 TRACKING_LIMIT = 0.10        # rad: beyond this the arm is not where the plan says
@@ -39,77 +40,66 @@ class Execute(Skill):
     params = (Param("traj", "Trajectory", "in", "the trajectory to execute"),)
     long_running = True
     resume_failure = ""   # why the motion could not go on after a pause
+    reflex = ReflexSettings(limit_n=CONTACT_FORCE_LIMIT)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         traj: Trajectory = inputs["traj"]
-        backend = self.ctx.backend
-        q, _ = backend.robot.joint_state()
+        q, _ = self.ctx.arm.joint_state()
         gap = float(np.max(np.abs(q - traj.q[0])))
         if gap > START_TOLERANCE:
             return SkillResult.failure(f"trajectory starts {gap:.3f} rad from the arm's state")
-        self.traj, self.t0 = traj, backend.time
-        self.ctrl = TrackController(traj, self.t0)
+        self.traj, self.t0 = traj, self.ctx.time
         self.max_error = 0.0
-        backend.robot.allowed_contacts = frozenset(traj.allowed)
-        self._arm_guard()
-        backend.robot.set_controller(self.ctrl)
+        self.tracking = self.ctx.arm.track(traj, self.t0, self.reflex)
         return SkillResult.running(duration_s=round(traj.duration, 3))
 
-    def _arm_guard(self) -> None:
-        self.guard = ContactGuard(self.ctrl, bool(self.traj.allowed),
-                                  limit_n=CONTACT_FORCE_LIMIT)
-        self.ctx.backend.robot.guard = self.guard
-
     def pause(self) -> None:
-        self.ctx.backend.brake()
+        self.ctx.arm.brake()
 
     def resume(self) -> None:
         """Continue along the rest of the path from the nearest point, re-timed from rest
         (not after a contact: the reflex's back-off ends this motion)."""
-        backend = self.ctx.backend
-        if self.guard.hit is not None:
+        if self.tracking.hit is not None:
             return
-        q, _ = backend.robot.joint_state()
-        done = min(max(backend.time - self.t0, 0.0), self.traj.duration)
+        q, _ = self.ctx.arm.joint_state()
+        done = min(max(self.ctx.time - self.t0, 0.0), self.traj.duration)
         i0 = int(np.searchsorted(self.traj.t, done))
         rest = self.traj.q[max(0, i0 - 120):]   # braking overshoots a little past the pause
         i = int(np.argmin(np.max(np.abs(rest - q), axis=1)))
         path = np.vstack([q, rest[i::6], rest[-1:]])
-        kin = motion_service(backend).kin
+        model = self.ctx.model
         speed = FREE_SPEED if self.traj.kind == "free" else CARTESIAN_SPEED
         try:
-            traj = parameterise(path, kin.vel_limits * speed, kin.acc_limits * ACC_SCALE,
-                                dt=backend.dt, kind=self.traj.kind, allowed=self.traj.allowed)
+            traj = parameterise(path, model.vel_limits * speed, model.acc_limits * ACC_SCALE,
+                                dt=self.ctx.clock.dt, kind=self.traj.kind,
+                                allowed=self.traj.allowed)
         except RuntimeError as exc:   # toppra: no timing of the rest from where it braked
             self.resume_failure = f"could not re-time the rest of the motion on resume: {exc}"
             return
         traj.end_pose = self.traj.end_pose
-        self.traj, self.t0 = traj, backend.time
-        self.ctrl = TrackController(traj, self.t0)
-        self._arm_guard()
-        backend.robot.set_controller(self.ctrl)
+        self.traj, self.t0 = traj, self.ctx.time
+        self.tracking = self.ctx.arm.track(traj, self.t0, self.reflex)
 
     def tick(self) -> SkillResult:
-        backend = self.ctx.backend
+        arm = self.ctx.arm
         if self.resume_failure:
             return self._stop(self.resume_failure)
-        if self.guard.hit is not None:
+        if self.tracking.hit is not None:
             return self._after_reflex()
-        q, qd = backend.robot.joint_state()
-        q_des, _ = self.traj.sample(backend.time - self.t0)
+        q, qd = arm.joint_state()
+        q_des, _ = self.traj.sample(self.ctx.time - self.t0)
         err = float(np.max(np.abs(q - q_des)))
         self.max_error = max(self.max_error, err)
         if err > TRACKING_LIMIT:
             return self._stop(f"tracking error {err:.3f} rad exceeds {TRACKING_LIMIT} rad")
-        bad = [(link, f) for link, f in backend.robot.external_contacts(bool(self.traj.allowed))
+        bad = [(link, f) for link, f in arm.external_contacts(bool(self.traj.allowed))
                if f > CONTACT_FORCE_LIMIT]
         if bad:
             link, force = max(bad, key=lambda lf: lf[1])
             return self._stop(f"unexpected contact on link {link} ({force:.1f} N)")
-        elapsed = backend.time - self.t0
-        if self.ctrl.done and float(np.max(np.abs(qd))) < SETTLE_SPEED:
-            backend.robot.guard = None
-            backend.robot.allowed_contacts = frozenset()
+        elapsed = self.ctx.time - self.t0
+        if self.tracking.done and float(np.max(np.abs(qd))) < SETTLE_SPEED:
+            arm.end_motion()
             return SkillResult.success(f"done in {elapsed:.2f} s, max tracking error "
                                        f"{self.max_error:.4f} rad")
         if elapsed > self.traj.duration + SETTLE_TIMEOUT:
@@ -119,17 +109,17 @@ class Execute(Skill):
     def _after_reflex(self) -> SkillResult:
         """The reflex stopped the arm on a contact: once it rests, remember the place in the
         planning scene and fail with what was felt."""
-        backend, hit = self.ctx.backend, self.guard.hit
-        retract = self.guard.retract
-        resting = retract is not None and retract.done and backend.arm_speed() < SETTLE_SPEED
-        if not resting and backend.time - hit.t < RETRACT_TIMEOUT:
+        arm, hit = self.ctx.arm, self.tracking.hit
+        assert hit is not None
+        speed = float(np.max(np.abs(arm.joint_state()[1])))
+        resting = self.tracking.retracted and speed < SETTLE_SPEED
+        if not resting and self.ctx.time - hit.t < RETRACT_TIMEOUT:
             return SkillResult.running()
         if not resting:
-            backend.brake()
-        backend.robot.guard = None
-        backend.robot.allowed_contacts = frozenset()
-        mark = mark_contact(motion_service(backend), hit.point, hit.normal, backend.time,
-                            backend.robot.joint_state()[0])
+            arm.brake()
+        arm.end_motion()
+        mark = mark_contact(motion_service(self.ctx), hit.point, hit.normal, self.ctx.time,
+                            arm.joint_state()[0])
         return SkillResult.failure(
             f"unexpected contact on link {hit.link} ({hit.force_n:.1f} N): stopped and backed "
             f"off along the path", max_tracking_error=round(self.max_error, 4),
@@ -138,12 +128,10 @@ class Execute(Skill):
                      "point": [round(float(v), 4) for v in hit.point], "mark": mark})
 
     def _stop(self, reason: str) -> SkillResult:
-        self.ctx.backend.brake()
-        self.ctx.backend.robot.guard = None
-        self.ctx.backend.robot.allowed_contacts = frozenset()
+        self.ctx.arm.brake()
+        self.ctx.arm.end_motion()
         return SkillResult.failure(reason, max_tracking_error=round(self.max_error, 4))
 
     def halt(self) -> None:
-        self.ctx.backend.brake()
-        self.ctx.backend.robot.guard = None
-        self.ctx.backend.robot.allowed_contacts = frozenset()
+        self.ctx.arm.brake()
+        self.ctx.arm.end_motion()

@@ -1,4 +1,4 @@
-"""Grasp synthesis for a lever handle: isGraspPossible(pose, handle).
+"""Grasp synthesis: isGraspPossible(grasp, obj), and the strategy for a lever handle.
 
 The hand approaches along the door's inward normal, closes its fingers across the bar (the
 finger axis perpendicular to the bar in the door plane), at a point towards the lever's tip for
@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 
 from adl_exec.geometry import rotation_about, unit
-from adl_exec.skill import Param, Skill, SkillResult
-from skills.feeding import spoon_grasp
+from adl_exec.skill import Param, Skill, SkillContext, SkillResult
+from adl_exec.worldmodel import WorldView
+from skills.grasp_strategies import strategies, strategy_for
 from skills.motion.service import (
     MotionError,
     MotionService,
@@ -24,8 +25,7 @@ from skills.motion.service import (
     motion_service,
 )
 from skills.motion.skills import pull_path, retreat_pose, returned_handle_line, turn_axis
-from skills.motion.values import ArmPose, Grasp
-from skills.perception.types import SpoonEstimate
+from skills.motion.values import ArmPose, Grasp, SweptMotion
 
 PRE_GRASP_DISTANCE = 0.10
 ALLOWED = frozenset({"handle"})
@@ -55,7 +55,8 @@ def handle_grasp_candidates(handle: Any) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any) -> bool:
+def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any,
+                        door: Any | None) -> bool:
     """Look ahead: from this grasp, can the arm do the whole lever task?
 
     Turn the lever, swing the door (if the planning scene knows it), turn the lever back and
@@ -68,9 +69,8 @@ def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any)
         angle = np.radians(LOOKAHEAD_TURN_DEG)
         q = motion.cartesian_path(q_grasp, arc_poses(T, handle.pivot, axis, angle), kind="turn",
                                   allowed=held)[-1]
-        turn = {"pivot": np.asarray(handle.pivot, float), "axis": axis, "angle": angle}
+        turn = SweptMotion(np.asarray(handle.pivot, float), axis, angle)
         pull = None
-        door = motion.notes.get("door")
         if door is not None:
             path, pull = pull_path(motion, q, door, np.radians(LOOKAHEAD_PULL_DEG),
                                    keep_moved=False)
@@ -88,29 +88,46 @@ def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any)
 
 class IsGraspPossible(Skill):
     name = "isGraspPossible"
-    description = "Find a reachable, collision-free grasp (and pre-grasp) on a perceived handle."
+    description = ("Find a reachable, collision-free grasp (and pre-grasp) on a perceived object, "
+                   "with the grasp strategy registered for its type.")
     params = (Param("grasp", "Grasp", "out", "the grasp, with joint solutions"),
               Param("obj", "HandleEstimate|SpoonEstimate", "in", "the handle or spoon to grasp"))
+    reads_optional = ("door", "bowl", "mouth", "table_z")   # what the strategies look at
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        handle = inputs["obj"]
-        if isinstance(handle, SpoonEstimate):
-            return spoon_grasp(self.ctx, handle)
-        motion = motion_service(self.ctx.backend)
-        q_now, _ = self.ctx.backend.robot.joint_state()
-        candidates = handle_grasp_candidates(handle)
-        # 1) every reachable grasp posture with a reachable pre-grasp, cheapest first: close
-        #    to the current posture and clear of the joint limits
-        options = grasp_postures(motion, candidates, q_now, self.ctx.rng, PRE_GRASP_DISTANCE,
-                                 allowed=ALLOWED)
-        # 2) the first from which the whole task can be done
-        for rank, (_, T, T_pre, q_grasp, q_pre, approach) in enumerate(options, start=1):
-            if lever_task_feasible(motion, q_grasp, handle):
-                grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q_grasp), approach,
-                              width=2 * float(handle.radius))
-                return SkillResult.success(f"grasp posture {rank} of {len(options)} "
-                                           f"({len(candidates)} grasp poses)", grasp=grasp)
-        return SkillResult.failure(
-            f"no grasp on the handle at {np.round(handle.pivot, 3).tolist()} lets the arm turn it "
-            f"and open the door: {len(options)} reachable postures of {len(candidates)} grasp "
-            f"poses, none feasible for the whole task")
+        obj = inputs["obj"]
+        strategy = strategy_for(obj)
+        if strategy is None:
+            return SkillResult.failure(
+                f"no grasp strategy for a {type(obj).__name__} (strategies: "
+                f"{', '.join(sorted(strategies())) or 'none'})")
+        return strategy(self.ctx, self.world, obj)
+
+
+def spoon_grasp_strategy(ctx: SkillContext, world: WorldView, spoon: Any) -> SkillResult:
+    """The feeding plug-in's spoon grasp (skills/feeding), registered for SpoonEstimate."""
+    from skills.feeding import spoon_grasp
+
+    return spoon_grasp(ctx, spoon, world)
+
+
+def lever_handle_grasp(ctx: SkillContext, world: WorldView, handle: Any) -> SkillResult:
+    """A grasp on a lever handle from which the whole lever task can be done."""
+    motion = motion_service(ctx)
+    q_now, _ = ctx.arm.joint_state()
+    candidates = handle_grasp_candidates(handle)
+    # 1) every reachable grasp posture with a reachable pre-grasp, cheapest first: close
+    #    to the current posture and clear of the joint limits
+    options = grasp_postures(motion, candidates, q_now, ctx.rng, PRE_GRASP_DISTANCE,
+                             allowed=ALLOWED)
+    # 2) the first from which the whole task can be done
+    for rank, (_, T, T_pre, q_grasp, q_pre, approach) in enumerate(options, start=1):
+        if lever_task_feasible(motion, q_grasp, handle, world.get("door")):
+            grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q_grasp), approach,
+                          width=2 * float(handle.radius))
+            return SkillResult.success(f"grasp posture {rank} of {len(options)} "
+                                       f"({len(candidates)} grasp poses)", grasp=grasp)
+    return SkillResult.failure(
+        f"no grasp on the handle at {np.round(handle.pivot, 3).tolist()} lets the arm turn it "
+        f"and open the door: {len(options)} reachable postures of {len(candidates)} grasp "
+        f"poses, none feasible for the whole task")

@@ -9,7 +9,6 @@ from __future__ import annotations
 from typing import Any
 
 from adl_exec.skill import Param, Skill, SkillResult
-from skills.sim.robot import GRIPPER_MAX_WIDTH
 
 MIN_HELD_WIDTH = 0.004     # m: closer than this the fingers met each other
 MIN_PAD_FORCE = 1.0        # N on each finger
@@ -18,26 +17,30 @@ GRIPPER_TIMEOUT = 2.0      # s of sim time
 
 class _GripperMotion(Skill):
     long_running = True
-    target = 0.0
+    target: float | None = 0.0   # m; None = fully open
     force = 40.0
 
+    def _target(self) -> float:
+        """Opening to command, m (``None`` in a subclass: fully open)."""
+        return self.ctx.gripper.max_width if self.target is None else float(self.target)
+
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        robot = self.ctx.backend.robot
-        robot.command_gripper(self.target, self.force)
-        self.t0 = self.ctx.backend.time
-        self.last_width = robot.gripper_width()
+        gripper = self.ctx.gripper
+        self.goal = self._target()
+        gripper.command(self.goal, self.force)
+        self.t0 = self.ctx.time
+        self.last_width = gripper.width()
         self.still_since = self.t0
         return SkillResult.running()
 
     def tick(self) -> SkillResult:
-        backend = self.ctx.backend
-        width = backend.robot.gripper_width()
+        width, now = self.ctx.gripper.width(), self.ctx.time
         if abs(width - self.last_width) > 2e-4:
-            self.still_since = backend.time
+            self.still_since = now
         self.last_width = width
-        if abs(width - self.target) < 0.002 or backend.time - self.still_since > 0.25:
+        if abs(width - self.goal) < 0.002 or now - self.still_since > 0.25:
             return SkillResult.success(f"gripper at {width * 1000:.1f} mm", width=width)
-        if backend.time - self.t0 > GRIPPER_TIMEOUT:
+        if now - self.t0 > GRIPPER_TIMEOUT:
             return SkillResult.failure(f"gripper stuck at {width * 1000:.1f} mm")
         return SkillResult.running()
 
@@ -46,7 +49,7 @@ class OpenGripper(_GripperMotion):
     name = "openGripper"
     description = "Open the parallel gripper fully."
     params = (Param("gripper", "Symbol", "in", "the gripper"),)
-    target = GRIPPER_MAX_WIDTH
+    target = None
 
 
 class CloseGripper(_GripperMotion):
@@ -64,9 +67,8 @@ class GraspHeld(Skill):
               Param("gripper", "Symbol", "in", "the gripper"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        robot = self.ctx.backend.robot
-        width = robot.gripper_width()
-        left, right = robot.finger_forces()
+        width = self.ctx.gripper.width()
+        left, right = self.ctx.gripper.pad_forces()
         if width < MIN_HELD_WIDTH:
             return SkillResult.failure(f"fingers closed on nothing (width {width * 1000:.1f} mm)")
         if min(left, right) < MIN_PAD_FORCE:

@@ -21,7 +21,7 @@ class CurrentPose(Skill):
     params = (Param("pose", "JointConfig", "out", "the arm's configuration now"),)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        q, _ = self.ctx.backend.robot.joint_state()
+        q, _ = self.ctx.arm.joint_state()
         return SkillResult.success(pose=q.copy())
 
 
@@ -31,10 +31,8 @@ class ClearAllowedContacts(Skill):
     params = ()
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        robot = self.ctx.backend.robot
-        before = sorted(getattr(robot, "allowed_contacts", ()))
-        robot.allowed_contacts = frozenset()
-        return SkillResult.success(f"allowed contacts cleared (were {before or 'none'})")
+        self.ctx.arm.allow_contacts(frozenset())
+        return SkillResult.success("allowed contacts cleared")
 
 
 class Abort(Skill):
@@ -53,7 +51,7 @@ class ArmAt(Skill):
     tolerance = 0.05
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        q, _ = self.ctx.backend.robot.joint_state()
+        q, _ = self.ctx.arm.joint_state()
         gap = float(np.max(np.abs(q - np.asarray(inputs["pose"], float))))
         if gap > self.tolerance:
             return SkillResult.failure(f"the arm is {gap:.3f} rad from it")

@@ -8,8 +8,14 @@ import numpy as np
 
 from adl_exec.geometry import Pose, unit
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.worldmodel import Entry
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.service import motion_service
+
+DOOR_IN_SCENE = Entry("door", "DoorEstimate", "the door where the planning scene has it now "
+                      "(the grasp look-ahead swings it)")
+PERCEIVED_DOOR = Entry("perceived_door", "DoorEstimate", "the door as last perceived closed")
+PERCEIVED_HANDLE = Entry("perceived_handle", "HandleEstimate", "its handle, as perceived")
 
 DOOR_THICKNESS = 0.04      # prior: interior doors are about 4 cm thick
 DOOR_TOP = 2.1             # prior: and at most about 2.1 m tall, standing on the floor
@@ -70,15 +76,17 @@ class UpdatePlanningScene(Skill):
     description = "Add the perceived door slab and handle to the planning scene as obstacles."
     params = (Param("door", "DoorEstimate", "in", "the perceived door"),
               Param("handle", "HandleEstimate", "in", "the perceived handle"))
+    writes = (DOOR_IN_SCENE, PERCEIVED_DOOR, PERCEIVED_HANDLE)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         door, handle = inputs["door"], inputs["handle"]
         place_door(motion, door, handle)
         # a fresh look starts a new attempt: the contact marks of the last one (a hand that was
         # in the way) would otherwise block the re-grasp for seconds after the retreat home
         forget_stale_marks(motion, float("inf"))
-        motion.notes["door"] = door
-        motion.notes["perceived_door"] = (door, handle)   # what senseDoor re-senses against
+        self.world.set("door", door)
+        self.world.set("perceived_door", door)      # what senseDoor re-senses against
+        self.world.set("perceived_handle", handle)
         return SkillResult.success(f"scene: door {door.width:.2f} m wide, handle "
                                    f"{handle.length:.2f} m")

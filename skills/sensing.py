@@ -14,7 +14,6 @@ import numpy as np
 from adl_exec.geometry import unit
 from adl_exec.skill import Param, Skill, SkillResult
 from skills.gripper import GraspHeld
-from skills.motion.service import motion_service
 
 REACHED_TOLERANCE = 0.02   # m
 
@@ -29,23 +28,21 @@ def _swept_angle(start: np.ndarray, now: np.ndarray, point: np.ndarray, axis: np
 
 
 class _HeldMotionSensor(Skill):
-    note = ""
+    note = ""     # the world-model entry (a SweptMotion) the hand is checked against
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         held = GraspHeld(self.ctx).start({"obj": None, "gripper": "gripper"})
         if held.status.value != "success":
             return SkillResult.failure(f"the handle is no longer held: {held.reason}")
-        motion = motion_service(self.ctx.backend)
-        plan = motion.notes.get(self.note)
+        plan = self.world.get(self.note)
         if plan is None:
             return SkillResult.failure(f"no {self.note} motion has been planned")
-        now = self.ctx.backend.robot.tcp_pose()
-        point = plan["pivot"] if "pivot" in plan else plan["hinge"]
-        swept = _swept_angle(plan["start"], now, point, unit(plan["axis"]))
-        gap = float(np.linalg.norm(now[:3, 3] - plan["end"][:3, 3]))
-        if gap > REACHED_TOLERANCE or swept < 0.8 * plan["angle"]:
+        now = self.ctx.arm.tcp_pose()
+        swept = _swept_angle(plan.T_world_tcp_start, now, plan.point, unit(plan.axis))
+        gap = float(np.linalg.norm(now[:3, 3] - plan.T_world_tcp_end[:3, 3]))
+        if gap > REACHED_TOLERANCE or swept < 0.8 * plan.angle:
             return SkillResult.failure(f"hand swept {np.degrees(swept):.1f} of "
-                                       f"{np.degrees(plan['angle']):.1f} deg, {gap * 1000:.0f} mm "
+                                       f"{np.degrees(plan.angle):.1f} deg, {gap * 1000:.0f} mm "
                                        f"from the goal")
         return SkillResult.success(f"hand swept {np.degrees(swept):.1f} deg while holding")
 
@@ -55,6 +52,7 @@ class HandleTurned(_HeldMotionSensor):
     description = "Sense that the held handle turned: the hand swept the arc, still holding."
     params = (Param("handle", "HandleEstimate", "in", "the handle"),)
     note = "turn"
+    reads = ("turn",)
 
 
 class DoorOpened(_HeldMotionSensor):
@@ -62,3 +60,4 @@ class DoorOpened(_HeldMotionSensor):
     description = "Sense that the door swung open: the hand swept the hinge arc, still holding."
     params = (Param("door", "DoorEstimate", "in", "the door"),)
     note = "pull"
+    reads = ("pull",)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from adl_exec.interfaces import CameraView, RGBDCamera
 from adl_exec.skill import Param, Skill, SkillResult
 
 # what a wait that timed out takes for granted, by event (for its reason)
@@ -36,7 +37,7 @@ class WaitForUser(Skill):
         if not self.timeout >= 0.0:      # also catches NaN
             return SkillResult.failure(f"timeout must be a number of seconds >= 0, got "
                                        f"{inputs['timeout']!r}")
-        self.t0 = float(self.ctx.backend.time)
+        self.t0 = self.ctx.time
         self.seen = len(self.ctx.user_events)    # what was said before the wait does not count
         self.paused_at: float | None = None
         return self.tick()
@@ -52,7 +53,7 @@ class WaitForUser(Skill):
             after = max(float(heard.get("t", self.t0)) - self.t0, 0.0)
             return SkillResult.success(f"the user said {self.event!r} after {after:.1f} s",
                                        said=True)
-        waited = float(self.ctx.backend.time) - self.t0
+        waited = self.ctx.time - self.t0
         if self.paused_at is None and waited >= self.timeout - 1e-9:
             assumed = ASSUMED.get(self.event, "carrying on without it")
             return SkillResult.success(f"no {self.event!r} from the user in {self.timeout:g} s: "
@@ -62,11 +63,11 @@ class WaitForUser(Skill):
     def pause(self) -> None:
         """A paused task does not use up the user's time to answer."""
         if self.paused_at is None:
-            self.paused_at = float(self.ctx.backend.time)
+            self.paused_at = self.ctx.time
 
     def resume(self) -> None:
         if self.paused_at is not None:
-            self.t0 += float(self.ctx.backend.time) - self.paused_at
+            self.t0 += self.ctx.time - self.paused_at
             self.paused_at = None
 
     def halt(self) -> None:
@@ -83,11 +84,12 @@ def _point(value: Any) -> list[float] | None:
     return xyz if len(xyz) == 3 and all(math.isfinite(v) for v in xyz) else None
 
 
-def camera_views(config: dict[str, Any]) -> dict[str, Any]:
-    """The world's named camera views (``camera.views``) and its own pose as ``default``."""
-    cam = config.get("camera", {}) or {}
-    own = {"position": cam.get("position"), "look_at": cam.get("look_at")}
-    return {"default": own, **(cam.get("views", {}) or {})}
+def camera_views(camera: RGBDCamera | None) -> dict[str, CameraView]:
+    """The camera's named views (the world file's ``camera.views``); ``default`` is where it
+    looked from when the world was built, unless the world names a view so."""
+    if camera is None:
+        return {}
+    return dict(camera.views())
 
 
 class LookAt(Skill):
@@ -98,20 +100,20 @@ class LookAt(Skill):
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         name = str(inputs["view"])
-        views = camera_views(self.ctx.config)
+        camera = self.ctx.camera
+        if camera is None:
+            return SkillResult.failure("the robot has no camera to point")
+        views = camera_views(camera)
         if name not in views:
             return SkillResult.failure(f"no camera view {name!r} (known: "
                                        f"{', '.join(sorted(views))})")
-        view = views[name] or {}
-        position, target = _point(view.get("position")), _point(view.get("look_at"))
+        view = views[name]
+        position, target = _point(view.position), _point(view.look_at)
         if position is None or target is None:
             return SkillResult.failure(f"camera view {name!r} needs a position and a look_at "
                                        "of three numbers each")
-        camera = getattr(self.ctx.backend, "camera", None)
-        if camera is None:
-            return SkillResult.failure("the backend has no camera to point")
         try:
-            camera.set_pose(position, target)
+            camera.point_at(view)
         except ValueError as exc:    # e.g. looking straight down its up vector
             return SkillResult.failure(f"cannot point the camera at view {name!r}: {exc}")
         return SkillResult.success(f"camera at view {name!r}: from {position} looking at "

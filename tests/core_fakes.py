@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,8 @@ from adl_exec.skill import Param, Skill, SkillResult
 class FakeBackend:
     """A clock that only moves when advanced, and counters for brake/close."""
 
+    dt = 1 / 240    # s: it also serves as the skills' clock (adl_exec.interfaces.Clock)
+
     def __init__(self) -> None:
         self.time = 0.0
         self.brakes = 0
@@ -23,6 +26,10 @@ class FakeBackend:
 
     def advance(self, seconds: float) -> None:
         self.time += seconds
+
+    def devices(self) -> Any:
+        """Only a clock for the skills (a fake has no arm or camera); the fake is its own."""
+        return SimpleNamespace(clock=self)
 
     def brake(self) -> None:
         self.brakes += 1

@@ -19,7 +19,8 @@ def rt(registry, backend, fixtures):
     domain = load_domain(fixtures / "domain.yaml", registry)
     state = WorldState([ground(parse_call("Empty(gripper)")),
                         ground(parse_call("At(gripper, home)"))])
-    r = Runtime(registry, SkillContext(backend), domain, state)
+    r = Runtime(registry, SkillContext(clock=backend), domain, state, backend=backend,
+                evaluator=backend)
     r.bindings.bind("home", np.zeros(7), "JointConfig")
     r.bindings.bind("handle", "H", "HandleEstimate")
     return r

@@ -21,8 +21,8 @@ def make(tmp_path, fixtures, registry, backend, tree: str,
                  f"init: {init}\ntree:\n" + textwrap.indent(textwrap.dedent(tree), "  "))
     (tmp_path / "sub_grasp.yaml").write_text((fixtures / "sub_grasp.yaml").read_text())
     spec = load_task(p, registry)
-    rt = Runtime(registry, SkillContext(backend), spec.domain,
-                 WorldState(ground(c) for c in spec.init))
+    rt = Runtime(registry, SkillContext(clock=backend), spec.domain,
+                 WorldState(ground(c) for c in spec.init), backend=backend, evaluator=backend)
     rt.bindings.bind("home", np.zeros(7), "JointConfig")
     return build(spec.root, rt), rt
 

@@ -124,7 +124,7 @@ def test_executing_a_trajectory_that_does_not_start_at_the_arm_fails():
         assert res.status == Status.SUCCESS
         res = run_skill(Execute, ctx, traj=plan.outputs["traj"])   # the arm is at GOAL now
         assert res.status == Status.FAILURE and "starts" in res.reason
-        assert motion_service(backend).scene.checks > 0
+        assert motion_service(ctx).scene.checks > 0
     finally:
         backend.close()
 

@@ -82,12 +82,12 @@ def test_mean_shift_separates_clusters():
     assert labels[0] != labels[30]
 
 
-def test_skill_uses_the_services_model(assets, model):
+def test_skill_uses_the_world_models_object_models(assets, model):
     sc = bench.known_scene(2, assets)
-    camera = SimpleNamespace(capture=lambda stamp=0.0: sc["frame"])
-    backend = SimpleNamespace(camera=camera, time=0.0,
-                              services={"object_models": {"textured_box": model}})
-    skill = DetectObject(SkillContext(backend))
+    camera = SimpleNamespace(capture=lambda: sc["frame"])
+    ctx = SkillContext(camera=camera)   # type: ignore[arg-type]
+    ctx.world_model.set("object_models", {"textured_box": model})
+    skill = DetectObject(ctx)
     res = skill.start({"object": "textured_box"})
     assert res.status is Status.SUCCESS, res.reason
     assert isinstance(res.outputs["pose"], ObjectPose)

@@ -6,6 +6,7 @@ import json
 import math
 import time
 from importlib.metadata import entry_points
+from types import SimpleNamespace
 
 import numpy as np
 import pybullet as p
@@ -18,6 +19,7 @@ from adl_exec.console import ConsoleReporter
 from adl_exec.controls import Controls
 from adl_exec.errors import SpecErrors
 from adl_exec.grammar import Lit, Sym, parse_call
+from adl_exec.interfaces import CameraView
 from adl_exec.registry import SKILL_GROUP, SkillRegistry
 from adl_exec.runner import run_task
 from adl_exec.schema import arg_problem, load_domain, load_task
@@ -26,6 +28,7 @@ from adl_exec.skill import Param, Skill, SkillContext, SkillResult, Status, type
 from adl_exec.skillcall import Runtime
 from adl_exec.state import WorldState, ground
 from skills.sim.camera import RGBDCamera
+from skills.sim.devices import SimCamera, SimClock
 from skills.user import LookAt, WaitForUser
 
 
@@ -223,7 +226,9 @@ def rt(registry, fixtures):
     domain = load_domain(fixtures / "domain.yaml", registry)
     state = WorldState([ground(parse_call("Empty(gripper)")),
                         ground(parse_call("At(gripper, home)"))])
-    r = Runtime(registry, SkillContext(Books(), events=Recorder()), domain, state)
+    books = Books()
+    r = Runtime(registry, SkillContext(clock=books, events=Recorder()), domain, state,
+                backend=books, evaluator=books)
     r.bindings.bind("home", np.zeros(7), "JointConfig")
     r.bindings.bind("handle", "H", "HandleEstimate")
     return r
@@ -245,14 +250,14 @@ def tick_until_done(node, backend, limit=50):
 
 def test_note_action_start_and_end(rt, script):
     script.ticks["execute"] = 2
-    assert tick_until_done(grasp(rt), rt.ctx.backend) == "SUCCESS"
-    assert rt.ctx.backend.notes == [("grasp", "start", {}),
+    assert tick_until_done(grasp(rt), rt.backend) == "SUCCESS"
+    assert rt.evaluator.notes == [("grasp", "start", {}),
                                     ("grasp", "success", {"sim_s": pytest.approx(0.04)})]
     rt.state.atoms.add(("Empty", ("gripper",)))
     rt.state.atoms.add(("At", ("gripper", "home")))
     script.fail["graspHeld"] = "nothing held"
-    assert tick_until_done(grasp(rt), rt.ctx.backend) == "FAILURE"
-    assert rt.ctx.backend.notes[-1][:2] == ("grasp", "failure")
+    assert tick_until_done(grasp(rt), rt.backend) == "FAILURE"
+    assert rt.evaluator.notes[-1][:2] == ("grasp", "failure")
 
 
 def test_note_action_halted(rt, script):
@@ -261,15 +266,15 @@ def test_note_action_halted(rt, script):
     for _ in range(3):
         node.tick_once()
     node.stop(type(node.status).INVALID)
-    assert [n[1] for n in rt.ctx.backend.notes] == ["start", "halted"]
+    assert [n[1] for n in rt.evaluator.notes] == ["start", "halted"]
 
 
 def test_a_broken_note_action_never_breaks_the_tree(rt, script):
     def boom(name, status, **info):
         raise RuntimeError("evaluator bug")
 
-    rt.ctx.backend.note_action = boom
-    assert tick_until_done(grasp(rt), rt.ctx.backend) == "SUCCESS"
+    rt.evaluator.note_action = boom
+    assert tick_until_done(grasp(rt), rt.backend) == "SUCCESS"
     errors = rt.ctx.events.kinds("error")
     assert len(errors) == 2 and errors[0]["where"] == "note_action"
     assert errors[0]["action"] == "grasp" and "evaluator bug" in errors[0]["error"]
@@ -279,7 +284,8 @@ def test_no_note_action_is_fine(registry, backend, fixtures):
     domain = load_domain(fixtures / "domain.yaml", registry)
     state = WorldState([ground(parse_call("Empty(gripper)")),
                         ground(parse_call("At(gripper, home)"))])
-    r = Runtime(registry, SkillContext(backend), domain, state)
+    r = Runtime(registry, SkillContext(clock=backend), domain, state, backend=backend,
+                evaluator=backend)
     r.bindings.bind("home", np.zeros(7), "JointConfig")
     r.bindings.bind("handle", "H", "HandleEstimate")
     assert tick_until_done(grasp(r), backend) == "SUCCESS"
@@ -363,8 +369,9 @@ tree:
 # ---- 6: the user skills
 
 
-def ctx_with(backend=None, **config) -> SkillContext:
-    return SkillContext(backend if backend is not None else FakeBackend(), config=config)
+def ctx_with(backend=None, camera=None) -> SkillContext:
+    """A skill context on a fake clock (the FakeBackend), with a camera when given."""
+    return SkillContext(clock=backend if backend is not None else FakeBackend(), camera=camera)
 
 
 def drive(skill, inputs, backend, limit=10_000, dt=0.02, each=None):
@@ -381,7 +388,7 @@ def drive(skill, inputs, backend, limit=10_000, dt=0.02, each=None):
 
 def test_wait_for_user_hears_done_and_ignores_other_events():
     ctx = ctx_with()
-    b = ctx.backend
+    b = ctx.clock
     ctx.user_events.append({"event": "done", "t": 0.0, "source": "before"})
     w = WaitForUser(ctx)
 
@@ -399,10 +406,10 @@ def test_wait_for_user_hears_done_and_ignores_other_events():
 
 def test_wait_for_user_times_out_with_said_false():
     ctx = ctx_with()
-    r = drive(WaitForUser(ctx), {"event": "done", "timeout": 10}, ctx.backend)
+    r = drive(WaitForUser(ctx), {"event": "done", "timeout": 10}, ctx.clock)
     assert r.status == Status.SUCCESS and r.outputs == {"said": False}
     assert r.reason == "no 'done' from the user in 10 s: assuming the bite is taken"
-    assert ctx.backend.time == pytest.approx(10.0, abs=0.021)
+    assert ctx.clock.time == pytest.approx(10.0, abs=0.021)
     r = WaitForUser(ctx).start({"event": "done", "timeout": 0})
     assert r.status == Status.SUCCESS and r.outputs == {"said": False}
 
@@ -415,7 +422,7 @@ def test_wait_for_user_bad_timeout(timeout):
 
 def test_wait_for_user_pause_does_not_use_up_the_time():
     ctx = ctx_with()
-    b = ctx.backend
+    b = ctx.clock
     w = WaitForUser(ctx)
     assert w.start({"event": "done", "timeout": 1.0}).status == Status.RUNNING
     b.advance(0.5)
@@ -430,13 +437,23 @@ def test_wait_for_user_pause_does_not_use_up_the_time():
 
 
 class CameraStub:
-    def __init__(self) -> None:
-        self.poses: list[tuple] = []
+    """A camera head that records where it was pointed (the RGBDCamera protocol's views)."""
 
-    def set_pose(self, position, look_at) -> None:
-        if list(position) == list(look_at):
+    name = "stub"
+
+    def __init__(self, cfg: dict) -> None:
+        self.poses: list[tuple] = []
+        own = {"position": cfg["position"], "look_at": cfg["look_at"]}
+        self._views = {k: CameraView(tuple(v.get("position", ())), tuple(v.get("look_at", ())))
+                       for k, v in {"default": own, **cfg["views"]}.items()}
+
+    def views(self):
+        return dict(self._views)
+
+    def point_at(self, view) -> None:
+        if list(view.position) == list(view.look_at):
             raise ValueError("camera looks at its own position")
-        self.poses.append((list(position), list(look_at)))
+        self.poses.append((list(view.position), list(view.look_at)))
 
 
 CAMERA = {"position": [-0.35, 0.0, 1.55], "look_at": [0.75, 0.0, 0.95],
@@ -448,8 +465,8 @@ CAMERA = {"position": [-0.35, 0.0, 1.55], "look_at": [0.75, 0.0, 0.95],
 
 def test_look_at_named_and_default_views():
     b = FakeBackend()
-    b.camera = CameraStub()
-    skill = LookAt(ctx_with(b, camera=CAMERA))
+    b.camera = CameraStub(CAMERA)
+    skill = LookAt(ctx_with(b, camera=b.camera))
     t0 = b.time
     r = skill.start({"view": "plate"})
     assert r.status == Status.SUCCESS and "plate" in r.reason
@@ -461,15 +478,15 @@ def test_look_at_named_and_default_views():
 
 def test_look_at_failures_name_the_problem():
     b = FakeBackend()
-    b.camera = CameraStub()
-    skill = LookAt(ctx_with(b, camera=CAMERA))
+    b.camera = CameraStub(CAMERA)
+    skill = LookAt(ctx_with(b, camera=b.camera))
     r = skill.start({"view": "spoon"})
     assert r.status == Status.FAILURE
     assert r.reason == "no camera view 'spoon' (known: blind, broken, default, plate, user)"
     assert "needs a position and a look_at" in skill.start({"view": "broken"}).reason
     assert "cannot point the camera" in skill.start({"view": "blind"}).reason
     assert b.camera.poses == []
-    r = LookAt(ctx_with(FakeBackend(), camera=CAMERA)).start({"view": "user"})
+    r = LookAt(ctx_with(FakeBackend())).start({"view": "user"})
     assert r.status == Status.FAILURE and "no camera" in r.reason
 
 
@@ -479,7 +496,10 @@ def test_look_at_moves_the_real_camera():
         b = FakeBackend()
         b.camera = RGBDCamera(client, {"width": 32, "height": 24, **CAMERA},
                               np.random.default_rng(0))
-        assert LookAt(ctx_with(b, camera=CAMERA)).start({"view": "user"}).status == \
+        robot_clock = SimpleNamespace(t=0.0, dt=1 / 240)
+        views = {"user": CAMERA["views"]["user"]}
+        head = SimCamera(b.camera, SimClock(robot_clock), views)  # type: ignore[arg-type]
+        assert LookAt(ctx_with(b, camera=head)).start({"view": "user"}).status == \
             Status.SUCCESS
         assert b.camera.position.tolist() == [0.0, 0.0, 1.5]
         assert b.camera.look_at.tolist() == [0.0, 0.9, 1.2]

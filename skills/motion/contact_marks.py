@@ -28,9 +28,9 @@ def mark_contact(motion: Any, point: np.ndarray, normal: np.ndarray, now: float,
     what was hit toward the robot); returns the obstacle's name.  With ``q_now`` the sphere is
     pushed further out along the normal until the arm as it stands is ``CLEARANCE`` m clear
     of it (the retreat must be able to start), up to ``MAX_SHIFT``; else it is dropped."""
-    marks: dict[str, float] = motion.notes.setdefault("contact_marks", {})
-    count = int(motion.notes.get("contact_mark_count", 0)) + 1
-    motion.notes["contact_mark_count"] = count
+    marks: dict[str, float] = motion.contact_marks
+    motion.contact_mark_count += 1
+    count = motion.contact_mark_count
     name = f"{PREFIX}{count}"
     n = np.asarray(normal, float)
     n = n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-9 else np.zeros(3)
@@ -47,7 +47,7 @@ def mark_contact(motion: Any, point: np.ndarray, normal: np.ndarray, now: float,
 
 def forget_stale_marks(motion: Any, now: float) -> list[str]:
     """Remove the marks whose lifetime is over; returns their names."""
-    marks: dict[str, float] = motion.notes.get("contact_marks", {})
+    marks: dict[str, float] = motion.contact_marks
     stale = [name for name, until in marks.items() if now >= until]
     for name in stale:
         motion.scene.remove(name)

@@ -16,6 +16,7 @@ import pybullet_data
 from scipy.optimize import least_squares
 
 from adl_exec.geometry import Pose
+from adl_exec.interfaces import MountBox
 
 PANDA_URDF = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -37,7 +38,10 @@ class IKResult:
 class PandaKinematics:
     """Arm-only kinematic model (7 DOF) of the Panda mounted at ``base`` in the world."""
 
-    def __init__(self, base: Pose, urdf: str = PANDA_URDF) -> None:
+    def __init__(self, base: Pose, urdf: str = PANDA_URDF,
+                 mount: tuple[MountBox, ...] = ()) -> None:
+        self.urdf = urdf
+        self._mount = tuple(mount)
         full = pin.buildModelFromUrdf(urdf)
         lock = [full.getJointId(n) for n in full.names if n not in ARM_JOINTS and n != "universe"]
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
@@ -52,6 +56,16 @@ class PandaKinematics:
         self.vel_limits = self.model.velocityLimit.copy()
         self.acc_limits = ACC_LIMITS.copy()
         self.jerk_limits = JERK_LIMITS.copy()
+
+    @property
+    def T_world_base(self) -> np.ndarray:
+        """Where the arm's base is mounted in the world, 4x4."""
+        return self.base.copy()
+
+    @property
+    def mount(self) -> tuple[MountBox, ...]:
+        """The robot's own mounting geometry (known, not perceived)."""
+        return self._mount
 
     def fk(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """World pose (4x4) of the TCP (or a named frame) at configuration ``q``."""

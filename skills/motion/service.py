@@ -1,7 +1,7 @@
 """The robot-side motion service: kinematics + planning scene + planner + time parameterisation.
 
-One instance per backend (kept in ``backend.services``), so every motion skill plans against
-the same perceived scene.  Cartesian moves (approach, turn about an axis, pull along an arc,
+One instance per run (``SkillContext.motion``), so every motion skill plans against the same
+perceived scene.  Cartesian moves (approach, turn about an axis, pull along an arc,
 retreat) are turned into joint paths by IK along densely sampled TCP poses and are collision
 checked with the contacts they are allowed to make.
 """
@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
+from adl_exec.skill import SkillContext
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.kinematics import PandaKinematics
@@ -44,7 +45,11 @@ class MotionService:
     scene: PlanningScene
     dt: float
     budget_s: float = 2.0
-    notes: dict = field(default_factory=dict)   # e.g. the goal of the last turn, for sensing
+    # contact marks in the scene: obstacle name -> sim time (s) it is forgotten at
+    contact_marks: dict[str, float] = field(default_factory=dict)
+    contact_mark_count: int = 0
+    notes: dict = field(default_factory=dict)   # transitional: the feeding skills' old notes
+    _optimiser: TrajectoryOptimiser | None = None
 
     def close(self) -> None:
         self.scene.close()
@@ -153,9 +158,9 @@ class MotionService:
         return float(np.clip(min(ends, default=0.02) - 0.002, 0.003, 0.02))
 
     def optimiser(self) -> TrajectoryOptimiser:
-        if "optimiser" not in self.notes:
-            self.notes["optimiser"] = TrajectoryOptimiser(self.kin, self.scene)
-        return self.notes["optimiser"]
+        if self._optimiser is None:
+            self._optimiser = TrajectoryOptimiser(self.kin, self.scene)
+        return self._optimiser
 
     def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str,
                     clearance: float = 0.0) -> Trajectory:
@@ -167,7 +172,7 @@ class MotionService:
         puts the arm on the real object, so the spline keeps all but ``SPLINE_SLACK``."""
         # right after an unexpected contact (a live mark), move slower: a second touch of
         # whatever is there builds a force in proportion to the speed it is met at
-        speed = FREE_SPEED * (AFTER_CONTACT_SPEED if self.notes.get("contact_marks") else 1.0)
+        speed = FREE_SPEED * (AFTER_CONTACT_SPEED if self.contact_marks else 1.0)
         steps = (0.05, 0.01, 0.004)
         for max_step in steps:
             traj = parameterise(path, self.kin.vel_limits * speed,
@@ -351,22 +356,22 @@ def rotation_error_deg(Ta: np.ndarray, Tb: np.ndarray) -> float:
     return float(np.degrees(angle_between_rotations(Ta[:3, :3], Tb[:3, :3])))
 
 
-def motion_service(backend: object, seed: int = 0) -> MotionService:
-    """The backend's motion service, created on first use with the robot's mounting.  Each
-    use first forgets the contact marks whose time is over (skills/motion/contact_marks.py)."""
-    services = backend.services  # type: ignore[attr-defined]
-    if "motion" in services:
-        forget_stale_marks(services["motion"], float(getattr(backend, "time", 0.0)))
-        return services["motion"]
-    if "motion" not in services:
-        seed_ompl(seed)
-        robot = backend.robot  # type: ignore[attr-defined]
-        scene = PlanningScene(robot.base)
-        pedestal = getattr(backend, "pedestal", None)
-        if pedestal is not None:   # the robot's own mounting is known, not perceived
-            half = np.array(backend.world["robot"]["pedestal"]["size"], float) / 2  # type: ignore
-            scene.add_box("pedestal", pedestal, half - np.array([0, 0, 0.004]))
+def motion_service(ctx: SkillContext) -> MotionService:
+    """The robot's motion service (in the skill context), created on first use from the robot
+    model: the planning scene starts with the robot's own mounting and the floor, which are
+    known, not perceived.  OMPL is seeded from the run's seed.  Each use first forgets the
+    contact marks whose time is over (skills/motion/contact_marks.py)."""
+    if ctx.motion is None:
+        if ctx.model is None or ctx.clock is None:
+            raise MotionError("the skill context has no robot model or clock to plan with")
+        seed_ompl(ctx.seed)
+        model = ctx.model
+        scene = PlanningScene(Pose.from_matrix(model.T_world_base))
+        for box in model.mount:
+            scene.add_box(box.name, Pose.from_matrix(box.T_world_box),
+                          np.asarray(box.half_extents, float) - np.array([0, 0, 0.004]))
         scene.add_box("floor", Pose(np.array([0, 0, -0.05]), np.array([0, 0, 0, 1.0])),
                       np.array([3.0, 3.0, 0.05]))
-        services["motion"] = MotionService(robot.kin, scene, robot.dt)
-    return services["motion"]
+        ctx.motion = MotionService(model, scene, ctx.clock.dt)
+    forget_stale_marks(ctx.motion, ctx.time)
+    return ctx.motion

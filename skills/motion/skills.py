@@ -13,6 +13,7 @@ import numpy as np
 
 from adl_exec.geometry import rotate_pose_about_line, rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.worldmodel import Entry
 from skills.motion.constraints import Constraints
 from skills.motion.service import (
     MotionError,
@@ -23,9 +24,12 @@ from skills.motion.service import (
 )
 from skills.motion.timing import servo_move
 from skills.motion.types import Trajectory
-from skills.motion.values import ArmPose, Grasp, config_of, start_config
+from skills.motion.values import ArmPose, Grasp, SweptMotion, config_of, start_config
 
 HANDLE = frozenset({"handle"})
+TURN = Entry("turn", "SweptMotion", "the lever turn last planned (the hand is checked against "
+             "it, and the handle is turned back along it)")
+PULL = Entry("pull", "SweptMotion", "the door pull last planned after that turn")
 SERVO_MAX_STEP = 0.5     # rad: longer moves go through the planner
 
 
@@ -45,7 +49,7 @@ def turn_axis(handle: Any) -> np.ndarray:
 
 
 def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
-              keep_moved: bool) -> tuple[np.ndarray, dict]:
+              keep_moved: bool) -> tuple[np.ndarray, SweptMotion]:
     """Joint path swinging the held handle about the hinge by ``angle`` rad.
 
     The door and handle obstacles swing along in the collision checks; with ``keep_moved`` they
@@ -74,15 +78,16 @@ def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
         if not keep_moved:
             for name, pose in rest.items():
                 scene.move(name, pose)
-    return path, {"hinge": hinge, "axis": axis, "angle": angle, "start": T0, "end": poses[-1]}
+    return path, SweptMotion(hinge, axis, angle, T0, poses[-1])
 
 
-def returned_handle_line(turn: dict, pull: dict | None) -> tuple[np.ndarray, np.ndarray]:
+def returned_handle_line(turn: SweptMotion, pull: SweptMotion | None
+                         ) -> tuple[np.ndarray, np.ndarray]:
     """Pivot and turn axis of the handle now: where the turn found them, swung with the door."""
-    pivot, axis = np.asarray(turn["pivot"], float), np.asarray(turn["axis"], float)
+    pivot, axis = np.asarray(turn.point, float), np.asarray(turn.axis, float)
     if pull is not None:
-        R = rotation_about(pull["axis"], pull["angle"])
-        pivot = pull["hinge"] + R @ (pivot - pull["hinge"])
+        R = rotation_about(pull.axis, pull.angle)
+        pivot = pull.point + R @ (pivot - pull.point)
         axis = R @ axis
     return pivot, axis
 
@@ -96,7 +101,7 @@ def retreat_pose(T: np.ndarray, distance: float) -> np.ndarray:
 
 class _MotionSkill(Skill):
     def _start_config(self, start: Any) -> np.ndarray:
-        return start_config(start, self.ctx.backend.robot.joint_state()[0])
+        return start_config(start, self.ctx.arm.joint_state()[0])
 
 
 class IsMotionPossible(_MotionSkill):
@@ -108,7 +113,7 @@ class IsMotionPossible(_MotionSkill):
                     "straight approach from its pre-grasp)"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         try:
             q0 = self._start_config(inputs["start"])
             goal = inputs["goal"]
@@ -135,9 +140,10 @@ class IsTurnPossible(_MotionSkill):
               Param("handle", "HandleEstimate", "in", "the grasped handle"),
               Param("start", "Any", "in", "the pose the arm holds the handle in"),
               Param("angle", "float", "in", "degrees to turn"))
+    writes = (TURN, PULL)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         handle, angle = inputs["handle"], float(np.radians(inputs["angle"]))
         axis = turn_axis(handle)
         try:
@@ -146,9 +152,9 @@ class IsTurnPossible(_MotionSkill):
                               allowed=HANDLE)
         except MotionError as err:
             return SkillResult.failure(str(err))
-        motion.notes["turn"] = {"pivot": np.asarray(handle.pivot, float), "axis": axis,
-                                "angle": angle, "start": motion.kin.fk(q0), "end": traj.end_pose}
-        motion.notes.pop("pull", None)
+        self.world.set("turn", SweptMotion(np.asarray(handle.pivot, float), axis, angle,
+                                           motion.kin.fk(q0), traj.end_pose))
+        self.world.pop("pull")
         return SkillResult.success(f"turn {np.degrees(angle):.0f} deg in {traj.duration:.2f} s",
                                    traj=traj, end=ArmPose(traj.end_pose, traj.q[-1]))
 
@@ -161,18 +167,19 @@ class IsPullPossible(_MotionSkill):
               Param("door", "DoorEstimate", "in", "the perceived door (hinge axis)"),
               Param("start", "Any", "in", "the pose the arm holds the handle in"),
               Param("angle", "float", "in", "degrees to open the door by"))
+    writes = (PULL,)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         try:
             q0 = self._start_config(inputs["start"])
             path, note = pull_path(motion, q0, inputs["door"], float(np.radians(inputs["angle"])),
                                    keep_moved=True)
         except MotionError as err:
             return SkillResult.failure(str(err))
-        traj = motion.timed(path, kind="pull", allowed=HANDLE, end_pose=note["end"])
-        motion.notes["pull"] = note
-        return SkillResult.success(f"pull {np.degrees(note['angle']):.0f} deg in "
+        traj = motion.timed(path, kind="pull", allowed=HANDLE, end_pose=note.T_world_tcp_end)
+        self.world.set("pull", note)
+        return SkillResult.success(f"pull {np.degrees(note.angle):.0f} deg in "
                                    f"{traj.duration:.2f} s", traj=traj,
                                    end=ArmPose(traj.end_pose, traj.q[-1]))
 
@@ -183,16 +190,18 @@ class IsReturnHandlePossible(_MotionSkill):
     params = (Param("traj", "Trajectory", "out", "the trajectory turning the handle back"),
               Param("end", "Pose", "out", "the arm pose with the handle at rest"),
               Param("start", "Any", "in", "the pose the arm holds the turned handle in"))
+    reads = ("turn",)
+    reads_optional = ("pull",)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
-        turn = motion.notes.get("turn")
+        motion = motion_service(self.ctx)
+        turn = self.world.get("turn")
         if turn is None:
             return SkillResult.failure("no turn has been planned: nothing to return")
-        pivot, axis = returned_handle_line(turn, motion.notes.get("pull"))
+        pivot, axis = returned_handle_line(turn, self.world.get("pull"))
         try:
             q0 = self._start_config(inputs["start"])
-            traj = motion.arc(q0, pivot, axis, -turn["angle"], kind="return", allowed=HANDLE)
+            traj = motion.arc(q0, pivot, axis, -turn.angle, kind="return", allowed=HANDLE)
         except MotionError as err:
             return SkillResult.failure(str(err))
         return SkillResult.success(f"handle back in {traj.duration:.2f} s", traj=traj,
@@ -208,7 +217,7 @@ class IsRetreatPossible(_MotionSkill):
               Param("distance", "float", "in", "metres to back off"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         try:
             q0 = self._start_config(inputs["start"])
             T1 = retreat_pose(motion.kin.fk(q0), float(inputs["distance"]))
@@ -243,7 +252,7 @@ class IsConstrainedMotionPossible(_MotionSkill):
               Param("constraints", "Constraints", "in", "what to keep along the path"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         goal = inputs["goal"]
         # an ArmPose/Grasp carries its 4x4 in .T (careful: a numpy array's .T is a transpose)
         T = np.asarray(goal if isinstance(goal, np.ndarray) else getattr(goal, "T", goal), float)
@@ -267,7 +276,7 @@ class IsServoMovePossible(_MotionSkill):
               Param("speed", "float", "in", "fraction of the joint velocity limits (0-1]"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        motion = motion_service(self.ctx.backend)
+        motion = motion_service(self.ctx)
         speed = float(inputs["speed"])
         if not 0.0 < speed <= 1.0:
             return SkillResult.failure(f"speed must be in (0, 1], got {speed}")

@@ -95,3 +95,21 @@ def config_of(value: object) -> np.ndarray:
         raise TypeError(f"expected a 7-joint configuration or an arm pose, "
                         f"got {type(value).__name__}")
     return arr
+
+
+@dataclass(frozen=True)
+class SweptMotion:
+    """A planned sweep of the hand about a line: a lever turn about its pivot, or a door pull
+    about the hinge.  ``point`` and ``axis`` (unit) in the world frame, m; ``angle`` in rad;
+    ``T_world_tcp_start`` / ``T_world_tcp_end`` the hand's poses at its ends, when planned
+    (a look-ahead leaves them out).  The sensors check the hand against it."""
+
+    point: np.ndarray
+    axis: np.ndarray
+    angle: float
+    T_world_tcp_start: np.ndarray | None = None
+    T_world_tcp_end: np.ndarray | None = None
+
+    def to_log(self) -> dict:
+        return {"point": np.round(self.point, 4).tolist(), "axis": np.round(self.axis, 4).tolist(),
+                "angle_deg": round(float(np.degrees(self.angle)), 2)}

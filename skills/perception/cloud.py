@@ -120,7 +120,7 @@ def project(points: np.ndarray, K: np.ndarray, T_world_cam: np.ndarray) -> np.nd
 
 def pixel_points(frame, flat_idx: np.ndarray) -> np.ndarray:
     """World points of the given flat pixel indices only (cheaper than the whole cloud)."""
-    from skills.sim.camera import camera_rays
+    from skills.perception.frame import camera_rays
 
     rays = camera_rays(frame.K, frame.height, frame.width).reshape(-1, 3)[flat_idx]
     pc = rays * frame.depth.reshape(-1)[flat_idx, None].astype(np.float64)
@@ -139,7 +139,7 @@ def plane_heights(frame, p0: np.ndarray, n: np.ndarray) -> np.ndarray:
 
     h = (t - p0).n + z * (ray . R^T n): one dot product per pixel, no point cloud needed.
     """
-    from skills.sim.camera import camera_rays
+    from skills.perception.frame import camera_rays
 
     rays = camera_rays(frame.K, frame.height, frame.width)
     nc = frame.T_world_cam[:3, :3].T @ n

@@ -144,21 +144,19 @@ class SenseDoor(Skill):
         Param("door_now", "DoorEstimate", "out", "the door where it stands now"),
         Param("angle", "float", "out", "the door's angle now, degrees (positive = open)"),
     )
+    reads_optional = ("perceived_door", "perceived_handle")
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        backend = self.ctx.backend
-        motion = motion_service(backend)
-        seen = motion.notes.get("perceived_door")
-        if seen is None:
+        motion = motion_service(self.ctx)
+        door, handle = self.world.get("perceived_door"), self.world.get("perceived_handle")
+        if door is None or handle is None:
             return SkillResult.failure("no door has been perceived: nothing to re-sense")
-        door, handle = seen
         t0 = time.perf_counter()
-        out = sense_door(backend.camera.capture(backend.time), door)
+        out = sense_door(self.ctx.camera.capture(), door)
         dt = round(time.perf_counter() - t0, 4)
         if isinstance(out, str):
             return SkillResult.failure(out, sense_s=dt)
         place_door(motion, out.door, rotate_handle(handle, door, np.radians(out.angle_deg)))
-        motion.notes["door_now"] = out.door
         res = SkillResult.success(f"door at {out.angle_deg:.1f} deg ({out.n_inliers} points, "
                                   f"rms {out.rms_m * 1000:.1f} mm); planning scene updated",
                                   door_now=out.door, angle=out.angle_deg)

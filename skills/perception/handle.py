@@ -39,8 +39,8 @@ from skills.perception.cloud import (
     refine_plane,
     strided_pixels,
 )
+from skills.perception.frame import Frame, camera_rays
 from skills.perception.types import DoorEstimate, HandleEstimate
-from skills.sim.camera import Frame, camera_rays
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -504,11 +504,10 @@ class DetectHandle(Skill):
     )
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        backend = self.ctx.backend
-        frame = backend.camera.capture(backend.time)
-        base = getattr(backend, "robot_base", None)
+        frame = self.ctx.camera.capture()
+        base = self.ctx.model.T_world_base[:3, 3]   # the region of interest is ahead of it
         t0 = time.perf_counter()
-        out = detect_handle(frame, None if base is None else np.asarray(base, float))
+        out = detect_handle(frame, np.asarray(base, float))
         dt = time.perf_counter() - t0
         if isinstance(out, str):
             return SkillResult.failure(out, detect_s=round(dt, 4))

@@ -28,8 +28,8 @@ import cv2
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
+from skills.perception.frame import Frame, depth_to_points
 from skills.perception.types import ObjectPose
-from skills.sim.camera import Frame, depth_to_points
 
 
 @dataclass
@@ -470,7 +470,8 @@ def detect_objects(frame: Frame, model: ObjectModel, *, ratio: float = 0.8,
 class DetectObject(Skill):
     """Skill plug-in: detect a modelled object (MOPED-style) in the head camera's frame.
 
-    The model comes from the backend's ``services["object_models"][name]`` (built offline).
+    The model comes from the world model's ``object_models`` entry (name -> model, built
+    offline and put there by whoever loads the models).
     """
 
     name = "detect_object"
@@ -480,14 +481,14 @@ class DetectObject(Skill):
         Param("pose", "ObjectPose", "out", "the most confident instance's pose"),
         Param("poses", "Any", "out", "all instances found (list of ObjectPose)"),
     )
+    reads_optional = ("object_models",)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        backend = self.ctx.backend
         name = str(inputs.get("object", ""))
-        models = getattr(backend, "services", {}).get("object_models", {})
+        models = self.world.get("object_models") or {}
         if name not in models:
             return SkillResult.failure(f"no model of {name!r} (known: {sorted(models)})")
-        frame = backend.camera.capture(backend.time)
+        frame = self.ctx.camera.capture()
         t0 = time.perf_counter()
         out = detect_objects(frame, models[name])
         dt = time.perf_counter() - t0

@@ -22,8 +22,8 @@ import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
 from skills.perception.cloud import pixel_points
+from skills.perception.frame import Frame
 from skills.perception.types import MouthEstimate
-from skills.sim.camera import Frame
 
 MIN_LIPS_PX = 12
 MIN_HEAD_POINTS = 150
@@ -162,8 +162,7 @@ class DetectMouth(Skill):
     )
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        backend = self.ctx.backend
-        frame = backend.camera.capture(backend.time)
+        frame = self.ctx.camera.capture()
         t0 = time.perf_counter()
         out = detect_mouth(frame)
         dt = time.perf_counter() - t0

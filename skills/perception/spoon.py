@@ -37,8 +37,8 @@ from skills.perception.cloud import (
     strided_pixels,
     unit,
 )
+from skills.perception.frame import Frame
 from skills.perception.types import BowlEstimate, SpoonEstimate
-from skills.sim.camera import Frame
 
 CELL = 0.0025  # m, top-down height image resolution
 MAX_RIM = 0.15  # m, the tallest bowl rim (the height image's range)
@@ -436,8 +436,7 @@ class DetectSpoonInBowl(Skill):
     )
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        backend = self.ctx.backend
-        frame = backend.camera.capture(backend.time)
+        frame = self.ctx.camera.capture()
         t0 = time.perf_counter()
         out = detect_spoon_in_bowl(frame)
         dt = time.perf_counter() - t0

@@ -21,14 +21,16 @@ does not set with the PrimeSense defaults in ``NOISE_DEFAULTS``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pybullet as p
 
+from skills.perception.frame import Frame, camera_rays, depth_to_points, look_at_pose
 from skills.sim.quiet import quiet_c_output
+
+__all__ = ["Frame", "RGBDCamera", "camera_rays", "depth_to_points", "enable_egl", "look_at_pose"]
 
 EDGE_JUMP = 0.03  # m, a depth jump between neighbouring pixels that counts as a discontinuity
 NOISE_DEFAULTS = {  # a PrimeSense Carmine 1.09 / Kinect v1 class sensor
@@ -64,40 +66,6 @@ def enable_egl(client: int) -> bool:
         return False
     _EGL_CLIENTS.add(client)
     return True
-
-
-@dataclass
-class Frame:
-    """One RGB-D capture."""
-
-    rgb: np.ndarray  # (H, W, 3) uint8
-    depth: np.ndarray  # (H, W) float32, metres along the optical axis, NaN = no return
-    K: np.ndarray  # (3, 3) intrinsics
-    T_world_cam: np.ndarray  # (4, 4) camera pose in the world (OpenCV camera axes)
-    stamp: float = 0.0
-
-    @property
-    def height(self) -> int:
-        return int(self.depth.shape[0])
-
-    @property
-    def width(self) -> int:
-        return int(self.depth.shape[1])
-
-
-def look_at_pose(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
-    """4x4 world pose of a camera at ``eye`` looking at ``target`` (x right, y down, z forward)."""
-    eye = np.asarray(eye, float)
-    z = np.asarray(target, float) - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(z, np.asarray(up, float))
-    if np.linalg.norm(x) < 1e-9:
-        raise ValueError("camera looks along its up vector")
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    T = np.eye(4)
-    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, eye
-    return T
 
 
 class RGBDCamera:
@@ -241,31 +209,3 @@ class RGBDCamera:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         if not cv2.imwrite(str(path), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
             raise OSError(f"could not write {path}")
-
-
-_RAYS: dict[tuple, np.ndarray] = {}
-
-
-def camera_rays(K: np.ndarray, height: int, width: int) -> np.ndarray:
-    """(H, W, 3) rays (x/z, y/z, 1) in the camera frame, cached per intrinsics."""
-    key = (height, width, *np.round(np.asarray(K, float).ravel(), 9).tolist())
-    rays = _RAYS.get(key)
-    if rays is None:
-        u = (np.arange(width) - K[0, 2]) / K[0, 0]
-        v = (np.arange(height) - K[1, 2]) / K[1, 1]
-        rays = np.empty((height, width, 3), np.float64)
-        rays[:, :, 0] = u[None, :]
-        rays[:, :, 1] = v[:, None]
-        rays[:, :, 2] = 1.0
-        if len(_RAYS) > 16:
-            _RAYS.clear()
-        _RAYS[key] = rays
-    return rays
-
-
-def depth_to_points(frame: Frame) -> np.ndarray:
-    """Organized (H, W, 3) points in the WORLD frame; NaN where there is no return."""
-    rays = camera_rays(frame.K, frame.height, frame.width)
-    pc = rays * frame.depth[:, :, None].astype(np.float64)
-    R = frame.T_world_cam[:3, :3]
-    return pc @ R.T + frame.T_world_cam[:3, 3]

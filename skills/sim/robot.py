@@ -15,6 +15,7 @@ from ruckig import ControlInterface, InputParameter, OutputParameter, Ruckig
 from ruckig import Result as RuckigResult
 
 from adl_exec.geometry import Pose
+from adl_exec.interfaces import ContactHit
 from skills.motion.kinematics import PANDA_URDF, PandaKinematics
 from skills.motion.scene import ARM_JOINT_INDICES, FINGER_JOINT_INDICES, GRIPPER_LINKS
 from skills.motion.timing import rest_to_rest, ruckig_rollout
@@ -99,19 +100,6 @@ class RetractController:
 
 
 @dataclass
-class ContactHit:
-    """What the contact reflex felt: the link, the force (N), where on the link (world, m) and
-    the contact normal pointing from the thing hit toward the robot."""
-
-    link: int
-    force_n: float
-    rate_n_s: float
-    point: np.ndarray
-    normal: np.ndarray
-    t: float
-
-
-@dataclass
 class ContactGuard:
     """The controller's contact reflex, armed for one tracked trajectory and checked every
     physics step (240 Hz), not every tree tick: a contact that is not allowed and pushes
@@ -153,6 +141,7 @@ class SimRobot:
     ignore_next_close: bool = False                   # the next close command does nothing
     allowed_contacts: frozenset = frozenset()         # what the running motion may touch
     guard: ContactGuard | None = None                 # the contact reflex (set by execute)
+    t: float = 0.0                                    # s: when the controller last stepped
     _last_qd: np.ndarray = field(init=False)
     _qdd: np.ndarray = field(init=False)
 
@@ -257,6 +246,7 @@ class SimRobot:
             positionGains=[0.05] * 2, physicsClientId=self.client)
 
     def after_step(self, t: float = 0.0) -> None:
+        self.t = float(t)
         q, qd = self.joint_state()
         self._qdd = (qd - self._last_qd) / self.dt
         self._last_qd = qd
