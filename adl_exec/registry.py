@@ -1,7 +1,9 @@
 """Find skills and backends through entry points, like any third-party plug-in.
 
 A plug-in that fails to import must not take the executive down: the problem is kept and
-shown by ``adl-exec skills``, and only trees that use the missing skill fail validation.
+shown by ``adl-exec skills``, and only trees that use the missing skill fail validation.  A
+skill whose parameters use a value type nobody registered (adl_exec/values.py, entry-point
+group ``adl_exec.value_types``) is refused the same way, its problem naming the type.
 """
 
 from __future__ import annotations
@@ -11,7 +13,9 @@ from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any
 
-from adl_exec.skill import Skill, known_type
+from adl_exec import values
+from adl_exec.skill import Skill
+from adl_exec.values import TypeProblem, unknown_types
 
 SKILL_GROUP = "adl_exec.skills"
 BACKEND_GROUP = "adl_exec.backends"
@@ -24,23 +28,37 @@ class PluginProblem:
     name: str
     target: str
     problem: str
+    unknown_type: str = ""   # the unregistered value type the problem is about, if any
 
     def __str__(self) -> str:
         return f"warning: skill plug-in {self.name!r} ({self.target}): {self.problem}"
 
 
-def _check_class(name: str, obj: Any) -> str:
-    """Why ``obj`` is not a usable skill class registered as ``name`` ("" when it is)."""
-    if not (isinstance(obj, type) and issubclass(obj, Skill)):
-        return f"{obj!r} is not a subclass of adl_exec.skill.Skill"
-    if obj.name != name:
-        return f"entry point name {name!r} differs from the class's name {obj.name!r}"
+def _unknown_type(obj: type[Skill]) -> tuple[str, str] | None:
+    """(why, type) for the first parameter of an unregistered value type (world-model entries'
+    types are checked by ``validate``, positioned at the tree's call)."""
     for p in obj.params:
-        if not known_type(p.type):
-            return f"parameter {p.name!r} has unknown type {p.type!r}"
+        for t in unknown_types(p.type):
+            return f"parameter {p.name!r} has unknown type {t!r}", t
+    return None
+
+
+def _check_class(name: str, obj: Any) -> PluginProblem | None:
+    """Why ``obj`` is not a usable skill class registered as ``name`` (None when it is);
+    ``target`` is left empty for the caller to fill."""
+    if not (isinstance(obj, type) and issubclass(obj, Skill)):
+        return PluginProblem(name, "", f"{obj!r} is not a subclass of adl_exec.skill.Skill")
+    if obj.name != name:
+        return PluginProblem(name, "", f"entry point name {name!r} differs from the class's "
+                                       f"name {obj.name!r}")
+    for p in obj.params:
         if p.direction not in ("in", "out"):
-            return f"parameter {p.name!r} has direction {p.direction!r} (expected in/out)"
-    return ""
+            return PluginProblem(name, "", f"parameter {p.name!r} has direction "
+                                           f"{p.direction!r} (expected in/out)")
+    unknown = _unknown_type(obj)
+    if unknown is not None:
+        return PluginProblem(name, "", unknown[0], unknown_type=unknown[1])
+    return None
 
 
 class SkillRegistry:
@@ -55,8 +73,18 @@ class SkillRegistry:
 
     @property
     def problems(self) -> list[PluginProblem]:
+        """Skill plug-ins refused (import errors, bad classes, unregistered types)."""
         self._discover()
         return self._problems
+
+    @property
+    def type_problems(self) -> list[TypeProblem]:
+        """Value-type plug-ins refused (adl_exec/values.py)."""
+        return values.VALUE_TYPES.problems
+
+    def problem(self, name: str) -> PluginProblem | None:
+        """Why the skill plug-in ``name`` was refused, if it was."""
+        return next((p for p in self.problems if p.name == name), None)
 
     def _discover(self) -> None:
         if not self._pending:
@@ -69,17 +97,18 @@ class SkillRegistry:
                 why = f"failed to import: {type(exc).__name__}: {exc}"
                 self._problems.append(PluginProblem(ep.name, ep.value, why))
                 continue
-            why = _check_class(ep.name, cls)
-            if why:
-                self._problems.append(PluginProblem(ep.name, ep.value, why))
+            bad = _check_class(ep.name, cls)
+            if bad is not None:
+                self._problems.append(PluginProblem(ep.name, ep.value, bad.problem,
+                                                    bad.unknown_type))
             elif ep.name not in self._skills:  # programmatic extras win
                 self._skills[ep.name] = cls
 
     def add(self, cls: type[Skill]) -> None:
         """Register a class directly (tests, embedded use); replaces one of the same name."""
-        why = _check_class(cls.name, cls)
-        if why:
-            raise ValueError(why)
+        bad = _check_class(cls.name, cls)
+        if bad is not None:
+            raise ValueError(bad.problem)
         self._skills[cls.name] = cls
 
     def get(self, name: str) -> type[Skill] | None:

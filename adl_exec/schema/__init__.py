@@ -18,6 +18,7 @@ from adl_exec.schema.domain import (
     check_domain,
     check_skill_call,
     load_domain,
+    unknown_skill,
     unknown_skill_hint,
 )
 from adl_exec.schema.includes import (
@@ -52,5 +53,5 @@ __all__ = [
     "action_defaults", "arg_problem", "check_atom", "check_domain", "check_skill_call",
     "check_world", "detect_kind", "expand_include", "load_domain", "load_ref", "load_subtree",
     "load_task", "load_world", "ref_path", "show", "sub_doc", "task_params", "tname",
-    "unknown_skill_hint",
+    "unknown_skill", "unknown_skill_hint",
 ]

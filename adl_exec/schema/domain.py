@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from adl_exec import values
 from adl_exec.confine import AllowedRoots, current_roots
 from adl_exec.errors import SpecErrors, did_you_mean
 from adl_exec.grammar import Call, Sym
@@ -23,6 +24,22 @@ def unknown_skill_hint(name: str, registry: SkillRegistry) -> str:
         if p.name == name:
             return f"its plug-in is broken: {p.problem}"
     return hint
+
+
+def unknown_skill(ck: Checker, path: PathKey, name: str, registry: SkillRegistry,
+                  what: str = "skill", offset: int = 0) -> None:
+    """The error for a call of a skill that is not registered, at ``path``: a skill refused
+    because a parameter uses an unregistered value type says so, naming the type."""
+    bad = registry.problem(name)
+    if bad is not None and bad.unknown_type:
+        t = bad.unknown_type
+        ck.err(path, f"{what} {name!r} whose {bad.problem.split(' has ')[0]} has the "
+               f"unregistered value type {t!r}", "a value type of the core or of a plug-in "
+               "(entry-point group adl_exec.value_types)", did_you_mean(t, values.VALUE_TYPES),
+               offset=offset)
+        return
+    ck.err(path, f"unknown {what} {name!r}", "a registered skill (see adl-exec skills)",
+           unknown_skill_hint(name, registry), offset=offset)
 
 
 def check_atom(ck: Checker, path: PathKey, call: Call, preds: dict[str, Predicate]) -> bool:
@@ -47,8 +64,7 @@ def check_skill_call(ck: Checker, path: PathKey, call: Call, registry: SkillRegi
         ck.err(path, f"'not' before the {what} {call.name}", f"a plain {what} call")
     cls = registry.get(call.name)
     if cls is None:
-        ck.err(path, f"unknown skill {call.name!r}", "a registered skill (see adl-exec skills)",
-               unknown_skill_hint(call.name, registry), offset=call.name_col)
+        unknown_skill(ck, path, call.name, registry, offset=call.name_col)
         return None
     if len(call.args) != len(cls.params):
         sig = ", ".join(f"{p.direction} {p.name}" for p in cls.params)
@@ -106,8 +122,7 @@ def check_domain(doc: Doc, registry: SkillRegistry, errors: SpecErrors) -> Domai
             spath = path + ("sensor",)
             cls = registry.get(sensor) if isinstance(sensor, str) else None
             if cls is None:
-                ck.err(spath, f"unknown sensor skill {sensor!r}", "a registered skill",
-                       unknown_skill_hint(str(sensor), registry))
+                unknown_skill(ck, spath, str(sensor), registry, "sensor skill")
             elif len(cls.inputs()) != len(params):
                 ck.err(spath, f"sensor {sensor} with {len(cls.inputs())} input(s)",
                        f"{len(params)} inputs to match {pname}({', '.join(params)})")

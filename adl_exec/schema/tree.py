@@ -14,7 +14,7 @@ from adl_exec.errors import SpecErrors, did_you_mean
 from adl_exec.grammar import Arg, GrammarError, Lit, Sym, parse_arg
 from adl_exec.registry import SkillRegistry
 from adl_exec.schema.checker import IDENT, Checker, show
-from adl_exec.schema.domain import check_atom, unknown_skill_hint
+from adl_exec.schema.domain import check_atom, unknown_skill
 from adl_exec.schema.includes import expand_include
 from adl_exec.spec import Domain, Node
 from adl_exec.yamlpos import Doc, PathKey
@@ -79,9 +79,7 @@ class TreeLoader:
             return
         cls = self.registry.get(name)
         if cls is None:
-            ck.err(path + ("skill",), f"unknown skill {name!r}",
-                   "a registered skill (see adl-exec skills)",
-                   unknown_skill_hint(name, self.registry))
+            unknown_skill(ck, path + ("skill",), name, self.registry)
         node.opts.update(skill=name, inputs={}, outputs={}, in_locs={}, out_locs={})
         for key, direction in (("in", "in"), ("out", "out")):
             given = m.get(key)
