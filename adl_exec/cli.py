@@ -158,6 +158,8 @@ def cmd_skills(registry: SkillRegistry) -> int:
         print(signature(cls))
     for p in registry.problems:
         print(str(p))
+    for tp in registry.type_problems:   # value-type plug-ins (adl_exec/values.py)
+        print(str(tp))
     if not registry.names():
         print("no skills registered")
     return 0
