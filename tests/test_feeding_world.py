@@ -1,5 +1,6 @@
-"""The feeding world in pybullet: a bowl that holds free food pieces, a spoon, distractors, the
-user; the scorer's per-bite bookkeeping; the soft-finger grip model."""
+"""The feeding world in pybullet (entities of worlds/feeding.yaml): a bowl that holds free food
+pieces, a spoon, distractors, the user; the scorer's per-bite bookkeeping; the soft-finger grip
+model."""
 
 from __future__ import annotations
 
@@ -94,3 +95,23 @@ def test_scorer_opens_and_closes_bites_on_actions():
         assert m["delivered_total"] == 0
     finally:
         backend.close()
+
+
+def test_a_seed_draws_the_same_feeding_world_and_every_draw_is_in_its_range():
+    """The feeding entities draw in world order (bowl, spoon, user, distractors): a seed gives
+    one world; the draws stay within the YAML's ranges."""
+    a, _ = make_backend(5, feeding_world())
+    b, _ = make_backend(5, feeding_world())
+    try:
+        sa, sb = a.feeding.spec, b.feeding.spec
+        for key in ("bowl_centre", "head_centre"):
+            assert np.array_equal(getattr(sa, key), getattr(sb, key))
+        assert (sa.spoon_azimuth, sa.bowl_radius, sa.face_yaw) == \
+            (sb.spoon_azimuth, sb.bowl_radius, sb.face_yaw)
+        assert abs(sa.bowl_centre[0] - 0.52) <= 0.06 and abs(sa.bowl_centre[1] + 0.10) <= 0.06
+        assert abs(np.degrees(sa.spoon_azimuth) - 180.0) <= 35.0
+        assert abs(sa.head_centre[2] - 0.035 - 1.15) <= 0.04
+        assert sa.food_count == 72 and len(a.feeding.food) == 72
+    finally:
+        a.close()
+        b.close()

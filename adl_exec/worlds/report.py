@@ -103,8 +103,12 @@ class Translator:
         section = section_at(self.root, parent)
         allowed = list(section.model_fields) if section else []
         hint = did_you_mean(str(key), allowed)
-        if not parent and key in self.not_read:
-            hint = self.not_read[key]
+        if not parent and not self.pre:      # an old section's name, perhaps misspelt
+            hint = hint or did_you_mean(str(key), list(self.not_read))
+            old = key if key in self.not_read else (
+                hint.split("'")[1] if hint.startswith("did you mean") else "")
+            if old in self.not_read:
+                hint = (f"{hint} " if old != key else "") + self.not_read[old]
         where = "unknown top-level key" if not self.pre + parent else "unknown key"
         scope = self.pre + parent
         found = f"{where} {short(key)}" + (f" in {label(scope)}" if scope else "")

@@ -1,14 +1,17 @@
-"""The door asset of the door world: a framed door on a hinge with a spring-loaded lever handle.
+"""The door of the door world, in door terms: ``DoorSpec`` (one drawn door), ``door_entity``
+(its ``articulated`` entity section, what worlds/door.yaml writes out), ``door_params`` (the
+door's parameters read back from such a section, for tests and benchmarks that vary a door) and
+``Door`` (a door built from a spec by the articulated kind, with its ground truth).
 
 Simulator side only.  ``Door.measure``, ``Door.true_handle_pose`` and ``Door.true_hinge`` are
 ground truth for the evaluator, tests and benchmarks; skills never call them.
 
 Door-local frame (before ``yaw``): origin on the floor at the lateral centre of the door's front
 face, x pointing *into* the door (away from the robot), y to the robot's left, z up.  The door
-opens towards the robot (it is pulled).  The body is one multibody loaded from a generated URDF:
-base = the frame (two posts and a lintel, set 2 cm behind the door's front face), link 0 = the
-door panel on a revolute hinge (positive = opening), link 1 = the lever handle on a revolute joint
-about the door normal (positive = free end of the lever goes down).
+opens towards the robot (it is pulled).  Body = the frame (two posts and a lintel, set 2 cm
+behind the door's front face), part ``door`` = the panel on a revolute hinge (positive =
+opening), handle ``handle`` = the lever on a revolute joint about the door normal (positive =
+free end of the lever goes down).
 """
 
 from __future__ import annotations

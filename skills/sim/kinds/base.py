@@ -74,3 +74,15 @@ def draw_placement(place: Placement, rng: np.random.Generator) -> Pose:
     position = np.array(draw_all(list(place.position), rng), float)
     yaw = draw(place.yaw_deg, rng, math.pi / 180.0)
     return Pose(position, np.array(yaw_quat(yaw)))
+
+
+def build_entity(client: int, raw: dict[str, Any], rng: np.random.Generator,
+                 dt: float = 1.0 / 240.0, entities: dict[str, Any] | None = None) -> Any:
+    """Validate and build one raw entity section in ``client`` (tests, benchmarks)."""
+    from adl_exec.worlds.kinds import world_kind
+
+    kind = world_kind(raw["kind"])
+    from skills.sim.objects import AssetDir
+
+    ctx = BuildContext(client, rng, dt, entities if entities is not None else {}, AssetDir())
+    return kind.builder()(kind.schema.model_validate(raw), ctx)
