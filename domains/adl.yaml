@@ -55,12 +55,15 @@ actions:
     run: [execute(traj)]
     effects: [At(gripper, p2), not At(gripper, p1)]
   # --- self-feeding (thesis ch. 4, 5.2.2).  `held` is the spoon in the hand (its pose in the
-  # hand, estimated at the grasp); `bowl` and `mouth` are what perception reported.
+  # hand, estimated at the grasp, rebound by refineHeldSpoon when the camera locates it);
+  # `bowl` and `mouth` are what perception reported.  After the scoop the camera finds a view
+  # of the scoop (lookAtScoop), the spoon is located in the hand (refineHeldSpoon), and the
+  # sensor of FoodOnSpoon judges one frame from that view (it moves and changes nothing).
   grabFood:
     params: [spoon, held, gripper, p2, p3, traj, bowl]
     pre: [In(spoon, gripper), At(gripper, p2)]
     checks: [isScoopPossible(traj, p3, p2, held, bowl)]
-    run: [execute(traj)]
+    run: [execute(traj), lookAtScoop(held), refineHeldSpoon(held, held)]
     verify: [In(spoon, gripper), FoodOnSpoon(held)]
     effects: [FoodOnSpoon(held), At(gripper, p3), not At(gripper, p2)]
   feedUser:
@@ -71,9 +74,9 @@ actions:
     verify: [In(spoon, gripper)]
     effects: [At(gripper, p4), not At(gripper, p3)]
   traceBack:
-    params: [spoon, held, gripper, p4, p2, p3, p5, traj]
+    params: [spoon, held, gripper, p4, p2, p3, p5, traj, bowl, mouth]
     pre: [In(spoon, gripper), At(gripper, p4)]
-    checks: [isTraceBackPossible(traj, p5, p4, p3, p2)]
+    checks: [isTraceBackPossible(traj, p5, p4, p3, p2, held, bowl, mouth)]
     run: [execute(traj)]
     verify: [In(spoon, gripper)]
     effects: [not FoodOnSpoon(held), At(gripper, p2), not At(gripper, p4)]

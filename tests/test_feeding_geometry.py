@@ -1,5 +1,5 @@
 """The self-feeding geometry without a simulator: where the scoop goes, where the spoon waits
-between scoops, which way the next scoop drags (skills/feeding.py)."""
+between scoops, which way the next scoop drags (skills/feeding/)."""
 
 from __future__ import annotations
 
@@ -9,19 +9,16 @@ import numpy as np
 import pytest
 
 from adl_exec.geometry import rotation_about
-from skills.feeding import (
-    SCOOP_NEAR_BEST,
-    SCOOP_YAWS_DEG,
-    WALL_MARGIN,
-    WALL_MARGIN_LOCATED,
-    bowl_wall_radius,
-    descent_goal,
-    level_frame,
-    pitched_frame,
-    scoop_order,
-    scoop_spoon_frames,
-)
+from skills.feeding.bowl import bowl_wall_radius
+from skills.feeding.frames import level_frame, pitched_frame
+from skills.feeding.scoop import ScoopParams, scoop_order, scoop_spoon_frames
+from skills.feeding.traceback import descent_goal
 from skills.spoon_model import SCOOP_LEN, SCOOP_W, SCOOP_WALL
+
+SCOOP = ScoopParams()
+SCOOP_YAWS_DEG = SCOOP.yaws_deg
+SCOOP_NEAR_BEST = SCOOP.near_best_frac
+WALL_MARGIN, WALL_MARGIN_LOCATED = SCOOP.wall_margin_m, SCOOP.wall_margin_located_m
 
 BOWL = SimpleNamespace(centre=np.array([0.5, -0.1, 0.77]), radius=0.075)
 FLOOR = 0.726
@@ -104,17 +101,41 @@ def test_the_roll_rises_straight_up_off_the_far_wall(yaw_deg, margin):
     assert np.allclose(level_frame(lifted[:3, 3], lifted[:3, 0]), lifted)
 
 
-def test_correcting_the_held_spoon_moves_it_along_its_own_axes_and_nears_the_mouth():
-    """HeldObject.correct shifts the spoon frame in its own axes (x along the handle) and
-    marks it located; the feeding standoff then shrinks from 4.5 to 3.5 cm."""
-    from skills.feeding import MOUTH_STANDOFF, MOUTH_STANDOFF_LOCATED, feed_standoff
+def test_locating_the_held_spoon_moves_it_along_its_own_axes_and_nears_the_mouth():
+    """``located`` gives a new estimate shifted in the spoon's own axes (x along the handle),
+    marked located, and leaves the old one as it was; the feeding standoff then shrinks from
+    4.5 to 3.5 cm."""
+    from skills.feeding.feed import FeedParams, feed_standoff
+    from skills.feeding.held import located
     from skills.motion.values import HeldObject
 
     T = np.eye(4)
     T[:3, :3] = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # x -> TCP y
-    held = HeldObject("spoon", T)
-    assert feed_standoff(held) == MOUTH_STANDOFF == 0.045
-    held.correct(np.array([0.009, 0.0, -0.002]))
-    assert np.allclose(held.T_tcp_obj[:3, 3], [0.0, 0.009, -0.002])
-    assert np.allclose(held.T_tcp_obj[:3, :3], T[:3, :3]) and held.located
-    assert feed_standoff(held) == MOUTH_STANDOFF_LOCATED == 0.035
+    held = HeldObject("spoon", T.copy())
+    assert feed_standoff(held) == FeedParams().standoff_m == 0.045
+    new = located(held, np.array([0.009, 0.0, -0.002]))
+    assert np.allclose(new.T_tcp_obj[:3, 3], [0.0, 0.009, -0.002])
+    assert np.allclose(new.T_tcp_obj[:3, :3], T[:3, :3]) and new.located
+    assert np.allclose(held.T_tcp_obj, T) and not held.located      # not changed in place
+    assert feed_standoff(new) == FeedParams().standoff_located_m == 0.035
+
+
+def test_a_scoop_parameter_override_changes_the_scoop():
+    """``skill_params: {isScoopPossible: {wall_margin_m: ...}}`` reaches the scoop's geometry:
+    a wider wall margin stops the drag's front edge that much shorter."""
+    from types import SimpleNamespace as NS
+
+    from adl_exec.skillparams import params_for
+
+    wide = params_for(ScoopParams, NS(params={"isScoopPossible": {"wall_margin_m": 0.03}}),
+                      "isScoopPossible")
+    assert wide.wall_margin_m == 0.03 and wide.pitch_deg == SCOOP.pitch_deg
+    lip = SCOOP_LEN / 2 + SCOOP_WALL
+    reach = []
+    for params in (SCOOP, wide):
+        (_, scoop), _ = scoop_spoon_frames(_rest(), BOWL, FLOOR, 0.0, params=params)
+        edges = np.array([T[:3, 3] - T[:3, 0] * lip for T in scoop])
+        edges = edges[edges[:, 2] < BOWL.centre[2] - 0.002]      # inside the bowl
+        far = -U_REST[:2]            # the drag runs from the handle's side to the far wall
+        reach.append(float(np.max((edges[:, :2] - BOWL.centre[:2]) @ far)))
+    assert reach[0] - reach[1] == pytest.approx(0.03 - SCOOP.wall_margin_m, abs=0.004)

@@ -5,6 +5,8 @@ process-wide and seeded once, so only a fresh process replays a seed exactly (se
 tests/test_faults.py).  The measures come from the simulator's ground truth (``BiteScorer`` in
 skills/sim/feeding.py); the skills never see it.
 
+* one bite end to end in the default suite (grasp the spoon -> grabFood -> feedUser ->
+  traceBack -> release -> home), its delivered count from the evaluator's measures;
 * the full task on two seeds: three bites, each delivering food, the spoon level while it
   carries food, nothing but the spoon's tip near the user, no food on the user;
 * a user stop while ``feedUser`` carries the food: the arm brakes to a standstill, the spoon
@@ -31,6 +33,7 @@ TESTS = Path(__file__).resolve().parent
 # seeds of their own: test_feeding_world / test_perception_feeding use 0-4,
 # benchmarks/feeding_perception.py 0-29, benchmarks/feeding_seeds.py 200-249
 FULL_TASK_SEEDS = [30, 38]
+ONE_BITE_SEED = 31
 STOP_SEED = 33
 NO_FOOD_SEED = 32
 STOP_AFTER_MOVING_S = 1.0     # the stop: this long (sim) into feedUser's motion
@@ -74,7 +77,34 @@ def check_no_defect(s: dict) -> None:
     assert s["measures"]["arm_speed_at_end_rad_s"] < 0.05
 
 
-# ------------------------------------------------------------------------ a. the whole task
+# --------------------------------------------------------------- a. one bite, end to end
+def test_one_bite_end_to_end(tmp_path):
+    """``adl-exec run "feed me" --set bites=1``: the spoon grasped, one scoop seen to carry
+    food, fed to the user level and clear of them, the spoon traced back, put back and the arm
+    home; the evaluator counts the pieces that reached the mouth."""
+    out = tmp_path / "one_bite"
+    s = run_cli(out, ONE_BITE_SEED, "--set", "bites=1")
+    assert s["success"] and s["outcome"] == "success", describe_run(s)
+    check_no_defect(s)
+    names = [k for k, st in kinds(s) if st == "success"]
+    assert names == ["grasp", "grabFood", "feedUser", "traceBack", "release", "moveTo"], \
+        kinds(s)
+    m = s["measures"]
+    assert len(m["bites"]) == 1, describe_run(s)
+    bite = m["bites"][0]
+    assert 1 <= bite["delivered"] <= bite["food_on_spoon"], describe_run(s)
+    assert m["delivered_total"] == bite["delivered"]
+    assert bite["max_tilt_deg"] <= TILT_MAX_DEG and m["food_on_user"] == 0, describe_run(s)
+    assert bite["min_head_clearance_m"] >= CLEARANCE_MIN_M, describe_run(s)
+    # the food check after the scoop: the camera's view of the scoop found, the spoon located
+    # in the hand (or the estimate kept), then the check judged that view
+    calls = [e["skill"] for e in events_of(out) if e["kind"] == "skill_call"
+             and e["status"] == "success"
+             and e["skill"] in ("lookAtScoop", "refineHeldSpoon", "isFoodOnSpoon")]
+    assert calls[-3:] == ["lookAtScoop", "refineHeldSpoon", "isFoodOnSpoon"], calls
+
+
+# ------------------------------------------------------------------------ b. the whole task
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", FULL_TASK_SEEDS)
 def test_feeds_three_bites(seed, tmp_path):
@@ -99,7 +129,7 @@ def test_feeds_three_bites(seed, tmp_path):
     assert s["safety"]["gripper_width_mm"] > 70 and s["safety"]["allowed_contacts"] == []
 
 
-# ------------------------------------------------------------------ b. stop during feedUser
+# ------------------------------------------------------------------ c. stop during feedUser
 def stop_during_feed(seed: int, out: str, moving_s: float) -> None:
     """Run the task (in this process) and say ``stop`` once feedUser's motion has run for
     ``moving_s`` s of sim time (the evaluator's action hook says when feedUser starts; the
@@ -182,7 +212,7 @@ def test_stop_while_feeding(tmp_path):
     assert bite["delivered"] == 0 and m["delivered_total"] == 0
 
 
-# ---------------------------------------------------------- c. an empty spoon: scoop again
+# ---------------------------------------------------------- d. an empty spoon: scoop again
 def no_food_world(tmp_path: Path) -> Path:
     world = yaml.safe_load(WORLD.read_text())
     world["feeding"]["food"]["count"] = 0
@@ -217,8 +247,10 @@ def check_empty_spoon_retried(s: dict, out: Path) -> None:
     for i in scoop_ends:
         check = seq[i + 1]
         assert check["skill"] == "isFoodOnSpoon" and check["status"] == "failure", check
-        # empty, or hidden by the arm from every view (unverified: scooped again as well)
-        if "no view sees the scoop" in check["reason"]:
+        # empty, or hidden by the arm from every view lookAtScoop tried (unverified: scooped
+        # again as well)
+        if "hidden from this view" in check["reason"] or "not in the camera's view" in \
+                check["reason"]:
             continue
         assert check["info"]["check"]["has_food"] is False
         assert "empty" in check["reason"]

@@ -15,6 +15,8 @@ from scipy.spatial.transform import Rotation
 from sim_helpers import ROOT, make_backend, run_skill
 
 from adl_exec.skill import Status
+from skills.feeding.held import RefineHeldSpoon
+from skills.feeding.look import LookAtScoop
 from skills.motion.values import HeldObject
 from skills.perception.food import MIN_POINTS, IsFoodOnSpoon
 from skills.perception.mouth import DetectMouth
@@ -38,7 +40,7 @@ def test_mouth_within_1cm_and_10deg(seed):
     world = feeding_world()
     backend, ctx = make_backend(seed, world)
     try:
-        backend.camera.set_pose(**world["camera"]["views"]["user"])
+        ctx.camera.point_at(ctx.camera.views()["user"])
         res = run_skill(DetectMouth, ctx)
         assert res.status is Status.SUCCESS, res.reason
         m = res.outputs["mouth"]
@@ -57,7 +59,7 @@ def test_mouth_not_in_view_fails_with_reason():
     world = feeding_world()
     backend, ctx = make_backend(0, world)
     try:
-        backend.camera.set_pose(**world["camera"]["views"]["table"])  # the user is out of view
+        ctx.camera.point_at(ctx.camera.views()["table"])  # the user is out of view
         res = run_skill(DetectMouth, ctx)
         assert res.status is Status.FAILURE and "no lips in view" in res.reason, res.reason
     finally:
@@ -194,19 +196,63 @@ def test_empty_spoon_fails_with_reason(spoon_over_bowl):
 
 
 @pytest.mark.parametrize("err", [(0.009, 0.0, 0.005), (-0.009, 0.004, -0.004)])
-def test_check_locates_the_spoon_in_the_hand(spoon_over_bowl, err):
-    """On a scoop whose floor is seen, the check moves the hand-spoon estimate onto the spoon
-    (the later scoops need it within a few mm along the normal): from 9 mm along the handle and
-    4-5 mm along the normal off, to within 2.5 mm on each axis."""
+def test_refine_locates_the_spoon_in_the_hand(spoon_over_bowl, err):
+    """On a scoop whose floor is seen, refineHeldSpoon gives a new hand-spoon estimate on the
+    spoon (the later scoops need it within a few mm along the normal): from 9 mm along the
+    handle and 4-5 mm along the normal off, to within 2.5 mm on each axis; the estimate it was
+    given is left as it was, and the check itself changes nothing."""
     backend, ctx = spoon_over_bowl
     _clear_food(backend)
     held = _held(backend, err)
+    before = held.T_tcp_obj.copy()
     res = run_skill(IsFoodOnSpoon, ctx, held=held)
     assert res.status is Status.FAILURE and res.info["check"]["floor_seen"], res.info
-    assert "located in the hand" in res.reason, res.reason
+    assert np.array_equal(held.T_tcp_obj, before) and not held.located
+    res = run_skill(RefineHeldSpoon, ctx, held=held)
+    assert res.status is Status.SUCCESS and "located in the hand" in res.reason, res.reason
+    refined = res.outputs["refined"]
+    assert refined is not held and refined.located
+    assert np.array_equal(held.T_tcp_obj, before) and not held.located
     T_true = spoon_frame(backend)
-    off = T_true[:3, :3].T @ (held.frame_at(backend.robot.tcp_pose())[:3, 3] - T_true[:3, 3])
+    off = T_true[:3, :3].T @ (refined.frame_at(backend.robot.tcp_pose())[:3, 3] - T_true[:3, 3])
     assert np.all(np.abs(off) < 0.0025), (err, np.round(off * 1000, 1).tolist())
+    assert ctx.world_model.get("held") is refined
+
+
+def test_refine_keeps_the_estimate_when_food_hides_the_floor(spoon_over_bowl):
+    """A heaped scoop (one layer covering the floor) measures only food tops: the estimate is
+    kept, unlocated, and said so."""
+    backend, ctx = spoon_over_bowl
+    _clear_food(backend)
+    _put_food(backend, 8, "layer")
+    held = _held(backend, (0.009, 0.0, 0.0))
+    res = run_skill(RefineHeldSpoon, ctx, held=held)
+    assert res.status is Status.SUCCESS and res.outputs["refined"] is held, res.reason
+    assert "estimate kept" in res.reason and not held.located
+    _clear_food(backend)
+
+
+def test_the_check_moves_no_camera_and_look_at_scoop_finds_a_view(spoon_over_bowl):
+    """isFoodOnSpoon judges one frame from where the camera points: with the camera turned to
+    the user, the scoop is out of its view and the camera stays there.  lookAtScoop then
+    points it from a view that sees the scoop, and the check finds the food."""
+    backend, ctx = spoon_over_bowl
+    _clear_food(backend)
+    _put_food(backend, 3, "centre")
+    camera = ctx.camera
+    camera.point_at(camera.views()["user"])
+    at_user = camera.current_view()
+    held = _held(backend)
+    res = run_skill(IsFoodOnSpoon, ctx, held=held)
+    assert res.status is Status.FAILURE and "not in the camera's view" in res.reason, res.reason
+    assert camera.current_view() == at_user
+    res = run_skill(LookAtScoop, ctx, held=held)
+    assert res.status is Status.SUCCESS and res.info["view"] not in (None, "current"), res.info
+    assert camera.current_view() == camera.views()[res.info["view"]]
+    res = run_skill(IsFoodOnSpoon, ctx, held=held)
+    assert res.status is Status.SUCCESS and res.outputs["check"].est_pieces >= 1, res.reason
+    camera.point_at(camera.views()["table"])
+    _clear_food(backend)
 
 
 def test_scoop_out_of_view_fails(spoon_over_bowl):

@@ -1,6 +1,7 @@
 # Self-feeding (thesis ch. 4 and 5.2.2): perceive the bowl, the spoon and the user's mouth,
-# grasp the spoon, then for each bite: grabFood (dip, drag, roll, lift), check with the camera
-# that food is on the spoon (scoop again if not), feedUser (a level transport with a hard tilt
+# grasp the spoon, then for each bite: grabFood (dip, drag, roll, lift; the camera finds a view
+# of the scoop, locates the spoon in the hand, then checks that food is on the spoon; scoop
+# again if not), feedUser (a level transport with a hard tilt
 # tolerance, then a slow jerk-limited approach to the mouth), wait for the user's "done" (or
 # 10 s of sim time), traceBack into the bowl.  Finally the spoon is put back and the arm goes
 # home.  The number of bites is the task parameter `bites` (default 3; --set bites=N).
@@ -55,14 +56,19 @@ tree:
                           fallback:
                             name: scoop, or put the spoon back and scoop again
                             children:
-                              - action: grabFood(spoon, held, gripper, pose2, pose3, traj2, bowl)
+                              - sequence:
+                                  name: scoop
+                                  children:
+                                    - skill: lookAt    # lookAtScoop may have turned it away
+                                      in: {view: "'scoop'"}
+                                    - action: grabFood(spoon, held, gripper, pose2, pose3, traj2, bowl)
                               - sequence:
                                   name: spoon empty
                                   children:
                                     - skill: currentPose
                                       out: {pose: here}
                                     - skill: isDescentPossible
-                                      in: {start: here, goal: pose2}
+                                      in: {start: here, goal: pose2, held: held, bowl: bowl}
                                       out: {traj: back_in, end: pose2}   # the new wait pose
                                     - skill: execute
                                       in: {traj: back_in}
@@ -72,7 +78,7 @@ tree:
                     - skill: waitForUser
                       in: {event: "'done'", timeout: 10.0}
                       out: {said: bite_taken}
-                    - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose2, traj4)   # pose2 becomes the wait pose over the food
+                    - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose2, traj4, bowl, mouth)   # pose2 becomes the wait pose over the food
           - action: release(spoon, gripper, pose2, pose6, traj5)
           - skill: releaseObject
           - action: moveTo(gripper, pose6, home, traj6)
@@ -89,7 +95,7 @@ tree:
                       - skill: currentPose
                         out: {pose: here}
                       - skill: isLevelRetreatPossible
-                        in: {start: here, distance: 0.10}
+                        in: {start: here, distance: 0.10, mouth: mouth}
                         out: {traj: away}
                       - skill: execute
                         in: {traj: away}

@@ -1,0 +1,87 @@
+"""Per-skill parameter dataclasses overridden from ``ctx.params`` (adl_exec/skillparams.py)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import pytest
+
+from adl_exec.skillparams import BadSkillParam, UnknownSkillParam, params_for
+
+
+@dataclass(frozen=True)
+class Inner:
+    margin_m: float = 0.006
+
+
+@dataclass(frozen=True)
+class Params:
+    depth_m: float = 0.005
+    steps: int = 8
+    yaws_deg: tuple[float, ...] = (0.0, 28.0)
+    located: bool = False
+    inner: Inner = field(default_factory=Inner)
+
+
+def ctx(**table):
+    return SimpleNamespace(params=table)
+
+
+def test_defaults_without_overrides():
+    assert params_for(Params, ctx(), "scoop") == Params()
+    assert params_for(Params, SimpleNamespace(), "scoop") == Params()   # no params at all
+    assert params_for(Params, ctx(other={"x": 1}), "scoop") == Params()
+
+
+def test_overrides_apply_per_skill_and_keep_kinds():
+    p = params_for(Params, ctx(scoop={"depth_m": 1, "steps": 4, "yaws_deg": [5, -5],
+                                      "inner": {"margin_m": 0.01}}), "scoop")
+    assert p.depth_m == 1.0 and isinstance(p.depth_m, float)
+    assert p.steps == 4 and p.yaws_deg == (5.0, -5.0) and p.inner.margin_m == 0.01
+    assert p.located is False
+
+
+def test_unknown_field_names_skill_field_and_the_near_one():
+    with pytest.raises(UnknownSkillParam) as err:
+        params_for(Params, ctx(scoop={"depht_m": 0.01}), "scoop")
+    msg = str(err.value)
+    assert "skill_params.scoop.depht_m" in msg and "'depth_m'" in msg, msg
+    assert err.value.skill == "scoop" and err.value.field == "depht_m"
+    with pytest.raises(UnknownSkillParam, match=r"skill_params\.scoop\.inner\.wall"):
+        params_for(Params, ctx(scoop={"inner": {"wall": 1.0}}), "scoop")
+
+
+@pytest.mark.parametrize("override", [{"depth_m": "deep"}, {"steps": 2.5}, {"steps": True},
+                                      {"yaws_deg": 3.0}, {"yaws_deg": ["a"]},
+                                      {"located": 1}, {"inner": 0.3}])
+def test_wrong_kinds_are_refused(override):
+    with pytest.raises(BadSkillParam, match="skill_params.scoop"):
+        params_for(Params, ctx(scoop=override), "scoop")
+
+
+def test_feeding_skills_parameters_are_overridable():
+    """Every feeding and food-perception skill builds its parameters from ctx.params."""
+    from skills.feeding.feed import FeedParams
+    from skills.feeding.grasp import SPOON_GRASP_KEY, SpoonGraspParams
+    from skills.feeding.held import RefineParams
+    from skills.feeding.scene import SceneParams
+    from skills.feeding.scoop import ScoopParams
+    from skills.feeding.traceback import TraceBackParams
+    from skills.perception.food import FoodCheckParams
+
+    table = {"isFeedPossible": {"standoff_m": 0.05, "servo": {"speed_frac": 0.05}},
+             SPOON_GRASP_KEY: {"pre_grasp_m": 0.12},
+             "refineHeldSpoon": {"min_seen": 0.6},
+             "updateFeedingScene": {"bowl": {"floor_fraction": 0.5}},
+             "isScoopPossible": {"pitch_deg": 20.0},
+             "isTraceBackPossible": {"retreat_m": 0.08},
+             "isFoodOnSpoon": {"min_points": 20}}
+    c = ctx(**table)
+    assert params_for(FeedParams, c, "isFeedPossible").servo.speed_frac == 0.05
+    assert params_for(SpoonGraspParams, c, SPOON_GRASP_KEY).pre_grasp_m == 0.12
+    assert params_for(RefineParams, c, "refineHeldSpoon").min_seen == 0.6
+    assert params_for(SceneParams, c, "updateFeedingScene").bowl.floor_fraction == 0.5
+    assert params_for(ScoopParams, c, "isScoopPossible").pitch_deg == 20.0
+    assert params_for(TraceBackParams, c, "isTraceBackPossible").retreat_m == 0.08
+    assert params_for(FoodCheckParams, c, "isFoodOnSpoon").min_points == 20
