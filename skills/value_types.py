@@ -18,6 +18,8 @@ VALUE_TYPES: dict[str, str] = {
     "ObjectPose": "a perceived known object's pose (skills.perception.types.ObjectPose)",
     "MouthEstimate": "a perceived mouth target of the user (skills.perception.types.MouthEstimate)",
     "FoodCheck": "what the camera saw on the spoon (skills.perception.types.FoodCheck)",
+    "SweptMotion": "a planned sweep of the hand about a line: a lever turn or a door pull "
+                   "(skills.motion.values.SweptMotion)",
     "HeldObject": "an object held in the gripper and its pose in the hand "
                   "(skills.motion.values.HeldObject)",
 }

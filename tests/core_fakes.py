@@ -142,3 +142,27 @@ def fixtures() -> Path:
 
 
 __all__ = ["FakeBackend", "Script", "make_skills", "backend", "fixtures", "registry", "script"]
+
+
+def make_entry_skills(*names: str) -> list[type[Skill]]:
+    """Fake skills that read and write world-model entries (for validate's entry checks);
+    ``names`` picks some of them (default: all)."""
+    from adl_exec.worldmodel import Entry
+
+    class Base(Skill):
+        def start(self, inputs: dict[str, Any]) -> SkillResult:
+            return SkillResult.success()
+
+    def skill(name: str, **decl: Any) -> type[Skill]:
+        return type(name, (Base,), {"name": name, "description": f"fake {name}",
+                                    "params": (Param("obj", "Symbol"),), **decl})
+
+    held = Entry("held", "HeldObject", "the object in the hand")
+    every = [
+        skill("holdThing", writes=(held,)),
+        skill("isFoodOn", reads=("held",)),
+        skill("holdAsPose", writes=(Entry("held", "Pose"),)),
+        skill("writeOdd", writes=(Entry("odd", "Oddity"),)),
+        skill("peekHeld", reads_optional=("held",)),
+    ]
+    return [c for c in every if not names or c.name in names]

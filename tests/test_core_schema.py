@@ -180,3 +180,104 @@ def test_task_parameter_errors_say_where_and_what(tmp_path, fixtures, registry):
     with pytest.raises(SpecErrors) as info:
         load_task(bad_default, registry)
     assert "expected a number as the default of bites" in str(info.value)
+
+
+# ------------------------------------------------------------------ world-model entries
+
+ENTRY_DOMAIN = """domain: d
+predicates:
+  FoodOn: {params: [obj], sensor: isFoodOn}
+actions:
+  hold:
+    params: [obj]
+    run: [holdThing(obj)]
+  look:
+    params: [obj]
+    verify: [FoodOn(obj)]
+"""
+
+
+def _entry_tree(tmp_path, *leaves: str, domain: str = "domain: d\npredicates: {}\nactions: {}\n"):
+    """A task whose sequence has the given leaves (one YAML line each); skill leaves only need
+    the empty domain, actions ENTRY_DOMAIN."""
+    (tmp_path / "d.yaml").write_text(domain)
+    path = tmp_path / "t.yaml"
+    path.write_text("task: t\ndomain: d.yaml\ntree:\n  sequence:\n" +
+                    "".join(f"    - {leaf}\n" for leaf in leaves))
+    return path
+
+
+def _entry_errors(path, *skills: str) -> list[str]:
+    from core_fakes import make_entry_skills
+
+    from adl_exec.registry import SkillRegistry
+    try:
+        load_task(path, SkillRegistry(make_entry_skills(*skills), discover=False))
+    except SpecErrors as exc:
+        return [str(e) for e in exc.errors]
+    return []
+
+
+def test_a_read_entry_nobody_writes_is_an_error_at_the_first_read(tmp_path):
+    path = _entry_tree(tmp_path, "skill: peekHeld", "skill: isFoodOn", "skill: isFoodOn")
+    assert _entry_errors(path, "isFoodOn", "peekHeld", "holdThing") == [
+        f"{path}:6:7: error: skill 'isFoodOn' reads world-model entry 'held' "
+        "(HeldObject) that no skill in this tree writes (written by holdThing, not called here)"]
+    assert _entry_errors(path, "isFoodOn", "peekHeld") == [
+        f"{path}:6:7: error: skill 'isFoodOn' reads world-model entry 'held' "
+        "that no skill in this tree writes (no registered skill writes it)"]
+
+
+def test_a_writer_anywhere_in_the_tree_satisfies_the_reader(tmp_path):
+    leaf = _entry_tree(tmp_path, "skill: isFoodOn", "skill: holdThing")
+    assert _entry_errors(leaf) == []
+    action = _entry_tree(tmp_path, "action: look(spoon)", "action: hold(spoon)",
+                         domain=ENTRY_DOMAIN)
+    assert _entry_errors(action, "isFoodOn", "holdThing") == []
+    optional = _entry_tree(tmp_path, "skill: peekHeld")        # reads_optional: may be unset
+    assert _entry_errors(optional) == []
+
+
+def test_a_verify_sensor_reading_is_positioned_at_the_action_call(tmp_path):
+    path = _entry_tree(tmp_path, "wait: 0", "action: look(spoon)", domain=ENTRY_DOMAIN)
+    (err,) = _entry_errors(path, "isFoodOn", "holdThing")
+    assert err.startswith(f"{path}:6:15: error: skill 'isFoodOn' reads world-model entry "
+                          "'held' (HeldObject) that no skill in this tree writes")
+    assert err.endswith("(written by holdThing, not called here; in verify FoodOn(obj) of "
+                        "action look)")
+
+
+def test_two_writers_of_one_entry_disagree_on_its_type(tmp_path):
+    path = _entry_tree(tmp_path, "action: hold(spoon)", "skill: holdAsPose", domain=ENTRY_DOMAIN)
+    assert _entry_errors(path, "holdThing", "holdAsPose", "isFoodOn") == [
+        f"{path}:6:7: error: found skill 'holdAsPose' writes world-model entry 'held' as Pose, "
+        f"expected HeldObject, as skill 'holdThing' writes it ({path}:5:15)"]
+
+
+def test_an_entry_of_an_unregistered_type_is_an_error(tmp_path, capsys):
+    from core_fakes import make_entry_skills
+
+    from adl_exec.registry import SkillRegistry
+    path = _entry_tree(tmp_path, "skill: writeOdd")
+    registry = SkillRegistry(make_entry_skills("writeOdd"), discover=False)
+    assert main(["validate", str(path)], registry=registry) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"{path}:5:7: error: found skill 'writeOdd' writes world-model entry 'odd' of the "
+        "unregistered value type 'Oddity', expected a value type of the core or of a plug-in "
+        "(entry-point group adl_exec.value_types)")
+
+
+def test_shipped_trees_declare_every_entry_they_read():
+    """The real skills' reads/writes in the shipped trees: nothing read that is never written."""
+    from pathlib import Path
+
+    from adl_exec.registry import SkillRegistry
+    from adl_exec.schema import skill_calls
+    root = Path(__file__).parents[1] / "trees"
+    registry = SkillRegistry()
+    for name in ("open_door.yaml", "self_feeding.yaml"):
+        spec = load_task(root / name, registry)
+        calls = skill_calls(spec.root, spec.domain, registry)
+        reads = {r for c in calls for r in c.cls.reads}
+        writes = {e.name for c in calls for e in c.cls.writes}
+        assert reads and reads <= writes, (name, reads - writes)

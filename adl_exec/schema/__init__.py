@@ -6,7 +6,8 @@ value type after each skill output) is checked here, before anything runs.
 
 One job per module: ``checker`` (positioned helpers), ``domain``, ``world``, ``tree`` (nodes),
 ``includes`` (file references and subtree expansion), ``typeflow`` (port types),
-``task`` (loading a task and a subtree file).  This module re-exports the public names.
+``entries`` (world-model entries the tree's skills read and write), ``task`` (loading a
+task and a subtree file).  This module re-exports the public names.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from adl_exec.schema.domain import (
     unknown_skill,
     unknown_skill_hint,
 )
+from adl_exec.schema.entries import SkillCall, check_entries, skill_calls
 from adl_exec.schema.includes import (
     MAX_INCLUDE_DEPTH,
     MAX_INCLUDES,
@@ -49,8 +51,9 @@ _tname = tname
 
 __all__ = [
     "COMPOSITES", "DECORATORS", "IDENT", "LEAF_SIBLINGS", "MAX_INCLUDES", "MAX_INCLUDE_DEPTH",
-    "MAX_TREE_NODES", "NODE_KINDS", "SCOPES", "Checker", "TreeLoader", "TypeFlow",
-    "action_defaults", "arg_problem", "check_atom", "check_domain", "check_skill_call",
+    "MAX_TREE_NODES", "NODE_KINDS", "SCOPES", "Checker", "SkillCall", "TreeLoader", "TypeFlow",
+    "action_defaults", "arg_problem", "check_atom", "check_domain", "check_entries",
+    "check_skill_call", "skill_calls",
     "check_world", "detect_kind", "expand_include", "load_domain", "load_ref", "load_subtree",
     "load_task", "load_world", "ref_path", "show", "sub_doc", "task_params", "tname",
     "unknown_skill", "unknown_skill_hint",

@@ -11,6 +11,7 @@ from adl_exec.errors import SpecErrors, did_you_mean
 from adl_exec.registry import SkillRegistry
 from adl_exec.schema.checker import IDENT, Checker, show
 from adl_exec.schema.domain import check_atom, check_domain
+from adl_exec.schema.entries import check_entries
 from adl_exec.schema.includes import load_ref, ref_path
 from adl_exec.schema.tree import TreeLoader
 from adl_exec.schema.typeflow import TypeFlow
@@ -112,6 +113,7 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
     if check_types and root is not None and domain is not None and not errors:
         types = {name: "JointConfig" for name in (world.named_configs if world else {})}
         TypeFlow(domain, registry, errors, types).node(root)
+        check_entries(root, domain, registry, errors)     # world-model entries read/written
     errors.raise_if_any()
     assert root is not None and domain is not None
     return TaskSpec(task or "?", doc.file, domain, root, str(top.get("description", "")),
