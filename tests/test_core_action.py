@@ -162,5 +162,25 @@ def test_describe_values():
     assert len(describe(list(range(50)))) == 13
 
 
-def test_py_trees_sanity():
-    assert py_trees.decorators.Retry and py_trees.decorators.Repeat
+def test_retry_and_repeat_over_py_trees():
+    """The builder's Retry/Repeat (adl_exec.decorators) on the installed py_trees: a child that
+    fails twice then succeeds, ticked to the end."""
+    from adl_exec.decorators import Repeat, Retry
+
+    def run(root: py_trees.behaviour.Behaviour) -> list[PT]:
+        out: list[PT] = []
+        while not out or out[-1] == PT.RUNNING:
+            root.tick_once()
+            out.append(root.status)
+        return out
+
+    def child(*queue: PT) -> py_trees.behaviour.Behaviour:
+        return py_trees.behaviours.StatusQueue("c", list(queue), None)
+
+    F, S, R = PT.FAILURE, PT.SUCCESS, PT.RUNNING
+    assert run(Retry("r", child(F, F, S), num_failures=3)) == [R, R, S]
+    short = Retry("r", child(F, F, S), num_failures=2)
+    assert run(short) == [R, F] and short.feedback_message.startswith("failed 2 times")
+    assert run(Repeat("p", child(S, S), num_success=2)) == [R, S]
+    again = Repeat("p", child(S, F), num_success=2)
+    assert run(again) == [R, F] and again.feedback_message.startswith("failed in round 2")

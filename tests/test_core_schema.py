@@ -86,9 +86,7 @@ def test_bad_world_reports_all_errors(fixtures):
 
 def test_real_door_world_validates():
     from pathlib import Path
-    world = Path(__file__).parents[1] / "worlds" / "door.yaml"
-    if not world.exists():
-        pytest.skip("no worlds/door.yaml")
+    world = Path(__file__).parents[1] / "worlds" / "door.yaml"   # shipped: no skip if gone
     assert load_world(world).backend == "pybullet"
 
 
