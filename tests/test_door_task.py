@@ -8,7 +8,6 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 from sim_helpers import ROOT, make_backend, run_skill
 
@@ -98,6 +97,6 @@ def test_closing_on_nothing_is_not_a_grasp():
         assert run_skill(CloseGripper, ctx, gripper="gripper").status == Status.SUCCESS
         held = run_skill(GraspHeld, ctx, obj=None, gripper="gripper")
         assert held.status == Status.FAILURE and "nothing" in held.reason
-        assert np.isfinite(backend.time)
+        assert ctx.gripper.width() < 0.004      # the fingers met (skills.gripper.MIN_HELD_WIDTH)
     finally:
         backend.close()
