@@ -38,13 +38,13 @@ def arg_problem(arg: Arg, param: Param, types: dict[str, str]) -> tuple[str, str
         return f"literal {arg} ({have})", f"{_either(want)} for input '{param.name}'"
     if want == "Symbol":
         return None
-    have = types.get(arg.name)
-    if have is None:
+    bound = types.get(arg.name)
+    if bound is None:
         return (f"symbol {arg.name!r} that nothing has bound yet",
                 f"a {_either(want)} value for input '{param.name}' (bind it with an earlier "
                 "skill output)")
-    if not types_compatible(have, want):
-        return (f"symbol {arg.name!r} of type {_either(have)}",
+    if not types_compatible(bound, want):
+        return (f"symbol {arg.name!r} of type {_either(bound)}",
                 f"{_either(want)} for input '{param.name}'")
     return None
 
