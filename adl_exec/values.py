@@ -14,6 +14,7 @@ A parameter may accept alternatives, written ``"A|B"`` (each one a registered na
 from __future__ import annotations
 
 import re
+import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from importlib.metadata import entry_points
@@ -71,11 +72,21 @@ class ValueTypes(Mapping[str, str]):
         self._source: dict[str, str] = dict.fromkeys(core, "adl_exec")
         self._problems: list[TypeProblem] = []
         self._pending = discover
+        self._lock = threading.RLock()   # serve's threads may look up types at once
+        self._loading = False
 
     def _discover(self) -> None:
         if not self._pending:
             return
-        self._pending = False
+        with self._lock:   # other threads wait; a plug-in's own import may look types up
+            if self._pending and not self._loading:
+                self._loading = True
+                try:
+                    self._load_entry_points()
+                finally:
+                    self._loading, self._pending = False, False
+
+    def _load_entry_points(self) -> None:
         for ep in sorted(entry_points(group=VALUE_TYPE_GROUP), key=lambda e: e.name):
             try:
                 obj = ep.load()
