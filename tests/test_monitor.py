@@ -168,3 +168,45 @@ def test_perception_points_are_projected() -> None:
     found = dict(_points({"handle": {"pivot": [1, 2, 3], "length": 0.1, "kind": "lever"},
                           "door": {"normal": [0, 0, 1.0], "flag": [True, False, True]}}))
     assert found == {"handle.pivot": [1.0, 2.0, 3.0], "door.normal": [0.0, 0.0, 1.0]}
+
+
+def test_samples_read_the_world_without_closing_a_bite() -> None:
+    import numpy as np
+
+    from adl_exec.monitor.probe import measure
+
+    class Door:
+        kind = "articulated"
+
+        def measures(self) -> dict:
+            return {"door_angle_deg": 12.5, "door_max_angle_deg": 20.0, "door_unlatched": True}
+
+    class Scorer:
+        kind = "bite_scorer"
+
+        def tilt_deg(self) -> float:
+            return 3.0
+
+        def on_spoon(self) -> np.ndarray:
+            return np.array([True, False, True])
+
+        def head_clearance(self, body: int) -> float:
+            return 0.2 if body == 7 else -1.0
+
+        def measures(self) -> dict:           # the scorer's summary closes the current bite
+            raise AssertionError("a sample must not ask the bite scorer for its summary")
+
+    class Robot:
+        body = 7
+
+        def joint_state(self) -> tuple:
+            return np.zeros(7), np.array([0.1, -0.5, 0, 0, 0, 0, 0.2])
+
+    class Backend:
+        robot = Robot()
+        entities = {"door": Door(), "feeding": Scorer()}
+
+    assert measure(Backend()) == {
+        "joint_speed_max_rad_s": 0.5, "joint_speeds_rad_s": [0.1, -0.5, 0, 0, 0, 0, 0.2],
+        "door_angle_deg": 12.5, "spoon_tilt_deg": 3.0, "food_on_spoon": 2,
+        "head_clearance_m": 0.2}

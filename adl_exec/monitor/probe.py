@@ -14,7 +14,6 @@ raises into the run: a failure is logged once as an ``error`` event and that par
 
 from __future__ import annotations
 
-import math
 import traceback
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -156,7 +155,9 @@ class RunProbe:
 
 
 def measure(backend: Any) -> dict[str, Any]:
-    """The values plotted over sim time (evaluator's view; what the world has)."""
+    """The values plotted over sim time (the evaluator's view of the world's entities): joint
+    speeds, every articulated part's angle or travel (a door, a drawer, a handle), and for a
+    feeding scene the spoon's tilt, the food on it and the clearance from the user's head."""
     out: dict[str, Any] = {}
     robot = getattr(backend, "robot", None)
     if robot is not None and hasattr(robot, "joint_state"):
@@ -164,14 +165,16 @@ def measure(backend: Any) -> dict[str, Any]:
         qd = np.asarray(qd, float)
         out["joint_speed_max_rad_s"] = round(float(np.max(np.abs(qd))), 4)
         out["joint_speeds_rad_s"] = [round(float(v), 4) for v in qd]
-    door = getattr(backend, "_truth", {}).get("door")
-    if door is not None:
-        out["door_angle_deg"] = round(math.degrees(door.door_angle()), 3)
-        out["handle_angle_deg"] = round(math.degrees(door.handle_angle()), 3)
-    scene = getattr(backend, "feeding", None)
-    if scene is not None:
-        out["spoon_tilt_deg"] = round(float(scene.tilt_deg()), 3)
-        out["food_on_spoon"] = int(np.asarray(scene.on_spoon()).sum())
-        if robot is not None:
-            out["head_clearance_m"] = round(float(scene.head_clearance(robot.body)), 4)
+    for entity in dict(getattr(backend, "entities", {}) or {}).values():
+        kind = getattr(entity, "kind", "")
+        if kind == "articulated":
+            for key, value in entity.measures().items():   # read-only: joint angles now
+                if "_max_" not in key and isinstance(value, float | int) \
+                        and not isinstance(value, bool):
+                    out[key] = round(float(value), 4)
+        elif kind == "bite_scorer":      # its measures() closes the bite: only read the scene
+            out["spoon_tilt_deg"] = round(float(entity.tilt_deg()), 3)
+            out["food_on_spoon"] = int(np.asarray(entity.on_spoon()).sum())
+            if robot is not None:
+                out["head_clearance_m"] = round(float(entity.head_clearance(robot.body)), 4)
     return out

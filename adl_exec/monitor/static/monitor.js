@@ -9,12 +9,15 @@ const api = (path, extra) => "api/" + path + Q + (extra ? "&" + extra : "");
 const $ = (id) => document.getElementById(id);
 const SVGNS = "http://www.w3.org/2000/svg";
 const BOX_W = 168, BOX_H = 22, COL_W = 196, ROW_H = 27, LOG_MAX = 400;
-const PLOTS = [["joint_speed_max_rad_s", "fastest joint, rad/s"],
-  ["door_angle_deg", "door opening, deg"], ["handle_angle_deg", "handle angle, deg"],
-  ["spoon_tilt_deg", "spoon tilt, deg"], ["food_on_spoon", "food on the spoon, pieces"],
-  ["head_clearance_m", "head clearance, m"]];
+const LABELS = { joint_speed_max_rad_s: "fastest joint, rad/s", door_angle_deg: "door opening, deg",
+  handle_angle_deg: "handle angle, deg", spoon_tilt_deg: "spoon tilt, deg",
+  food_on_spoon: "food on the spoon, pieces", head_clearance_m: "head clearance, m" };
+const label = (k) => LABELS[k] || k.replace(/_/g, " ").replace(/ (deg|m|rad s)$/, ", $1");
 
 window.__seen = {};        // seq -> wall ms when a tick_status reached the page (benchmark)
+window.__connected = null; // wall ms when the live stream opened (earlier lines are history)
+const HEAVY_MS = 250;      // the log, plots, pictures and details redraw at most this often
+let lastHeavy = 0;
 
 function freshState() {
   return { run: -1, task: "-", tree: [], byId: {}, status: {}, calls: {}, bySeq: {},
@@ -58,7 +61,10 @@ function apply(e) {
     case "sample": S.samples.push([e.t_sim || 0, e.values || {}]); break;
     case "camera":
       S.camera = e;
-      if (e.perception && e.perception.length) S.perception = e;
+      // the perception picture: the latest frame with marks (a check like isFoodOnSpoon
+      // reports no points: its frame shows only when no detector has drawn anything yet)
+      if (e.perception && e.perception.length && (e.marks.length || !S.perception ||
+          !S.perception.marks.length)) S.perception = e;
       break;
     case "command": if (e.command === "pause") S.state = "paused";
       else if (e.command === "resume") S.state = "running"; break;
@@ -125,13 +131,19 @@ function drawTree() {
     const tip = document.createElementNS(SVGNS, "title");
     tip.textContent = `${n.name} (${n.kind})`;
     g.append(r, t, tip);
-    g.addEventListener("click", () => { selected = n.id; dirty = true; });
+    g.addEventListener("click", () => { selected = n.id; dirty = true; lastHeavy = 0; });
     svg.appendChild(g);
   });
   treeDirty = false;
 }
 
+let shownTip = null;
 function paintTree() {
+  if (S.tip !== shownTip) {          // keep the running action in view
+    shownTip = S.tip;
+    const g = S.tip && document.querySelector(`#tree .node[data-id="${S.tip}"]`);
+    if (g) g.scrollIntoView({ block: "nearest", inline: "nearest" });
+  }
   document.querySelectorAll("#tree .node").forEach((g) => {
     const id = g.getAttribute("data-id");
     const st = S.status[id] || "INVALID";
@@ -188,7 +200,11 @@ function drawCamera() {
 
 function drawPlots() {
   const box = $("plots");
-  const keys = PLOTS.filter(([k]) => S.samples.some(([, v]) => typeof v[k] === "number"));
+  const names = [];
+  S.samples.forEach(([, v]) => Object.keys(v).forEach((k) => {
+    if (typeof v[k] === "number" && !names.includes(k)) names.push(k);
+  }));
+  const keys = names.map((k) => [k, label(k)]);
   if (box.childElementCount !== keys.length) {
     box.replaceChildren(...keys.map(([k, label]) => {
       const d = document.createElement("div");
@@ -202,7 +218,7 @@ function drawPlots() {
     const d = box.querySelector(`[data-key="${k}"]`);
     const pts = S.samples.filter(([, v]) => typeof v[k] === "number").map(([t, v]) => [t, v[k]]);
     let lo = Math.min(...pts.map((p) => p[1])), hi = Math.max(...pts.map((p) => p[1]));
-    if (hi - lo < 1e-9) { hi += 1; lo -= 1; }
+    if (hi - lo < 1e-9) { const pad = Math.abs(hi) * 0.1 || 1; hi += pad; lo -= pad; }
     d.querySelector("polyline").setAttribute("points", pts.map(([t, v]) =>
       `${(300 * t / tMax).toFixed(1)},${(76 - 72 * (v - lo) / (hi - lo)).toFixed(1)}`).join(" "));
     d.querySelector(".v").textContent = String(pts[pts.length - 1][1]) +
@@ -249,15 +265,18 @@ function drawLog() {
 
 function render() {
   if (!dirty) return;
-  dirty = false;
+  const now = performance.timeOrigin + performance.now();
   if (treeDirty) drawTree();
   paintTree();
   $("task").textContent = S.task;
   $("simtime").textContent = S.simTime.toFixed(2);
   $("runstate").textContent = S.state;
   $("action").textContent = S.tip && S.byId[S.tip] ? S.byId[S.tip].name : "-";
-  drawDetails(); drawCamera(); drawPlots(); drawLog();
-  const now = performance.timeOrigin + performance.now();
+  if (mode === "replay" || now - lastHeavy >= HEAVY_MS || S.state.startsWith("ended")) {
+    drawDetails(); drawCamera(); drawPlots(); drawLog();
+    lastHeavy = now;
+    dirty = false;
+  }
   for (let i = S.log.length - 1; i >= 0 && i >= S.log.length - 200; i--) {
     const e = S.log[i];
     if (e.kind === "tick_status" && !(e.seq in window.__seen)) window.__seen[e.seq] = now;
@@ -291,8 +310,8 @@ async function start() {
     b.disabled = !info.controls.includes(b.dataset.cmd);
     b.addEventListener("click", () => command(b.dataset.cmd));
   });
-  $("filter").addEventListener("input", () => { dirty = true; });
-  $("kinds").addEventListener("change", () => { dirty = true; });
+  $("filter").addEventListener("input", () => { dirty = true; lastHeavy = 0; });
+  $("kinds").addEventListener("change", () => { dirty = true; lastHeavy = 0; });
   requestAnimationFrame(loop);
   if (mode === "replay") {
     $("buttons").hidden = true;
@@ -315,6 +334,7 @@ async function start() {
     return;
   }
   const es = new EventSource(api("stream", "since=0"));
+  es.onopen = () => { window.__connected = performance.timeOrigin + performance.now(); };
   es.onmessage = (m) => apply(JSON.parse(m.data));
   es.onerror = () => { $("runstate").textContent = S.state + " (stream closed)"; };
 }
