@@ -20,6 +20,7 @@ import numpy as np
 import pybullet as p
 
 from skills.sim.door import Door, DoorSpec
+from skills.sim.urdf import Shape, static_shapes
 
 
 def _unit(v) -> np.ndarray:
@@ -142,34 +143,38 @@ def feature_texture(rng: np.random.Generator, size: tuple[int, int] = (1024, 153
 
 
 # ---------------------------------------------------------------------------------- bodies
+def _box(half, rgba, at=(0.0, 0.0, 0.0)) -> Shape:
+    return Shape("box", tuple(2 * h for h in half), tuple(at), rgba=tuple(rgba))
+
+
+def _cyl(radius: float, length: float, rgba, at=(0.0, 0.0, 0.0)) -> Shape:
+    return Shape("cylinder", (radius, length), tuple(at), rgba=tuple(rgba))
+
+
 def _multi(client: int, shapes: list[dict], pos, quat=(0, 0, 0, 1)) -> list[int]:
-    """Static bodies, one per shape dict (box/cylinder/sphere), placed in the frame pos/quat."""
-    bodies = []
-    for s in shapes:
-        kw = {k: v for k, v in s.items() if k not in ("rgba", "frame_pos", "frame_quat")}
-        fp, fq = s.get("frame_pos", [0, 0, 0]), s.get("frame_quat", [0, 0, 0, 1])
-        wp, wq = p.multiplyTransforms(list(pos), list(quat), fp, fq)
-        vis = p.createVisualShape(rgbaColor=s.get("rgba", [0.8, 0.8, 0.8, 1]),
-                                  physicsClientId=client, **kw)
-        ckw = dict(kw)
-        if ckw.get("shapeType") == p.GEOM_CYLINDER:
-            ckw["height"] = ckw.pop("length")
-        col = p.createCollisionShape(physicsClientId=client, **ckw)
-        bodies.append(p.createMultiBody(0, col, vis, wp, wq, physicsClientId=client))
-    return bodies
+    """Static bodies from pybullet-style shape dicts (``shapeType``, ``halfExtents`` /
+    ``radius`` / ``length``, ``rgba``, ``frame_pos``): for older callers of ``static_shapes``."""
+    out = []
+    for d in shapes:
+        at, rgba = d.get("frame_pos", [0, 0, 0]), d.get("rgba", [0.8, 0.8, 0.8, 1])
+        if d["shapeType"] == p.GEOM_BOX:
+            out.append(_box(d["halfExtents"], rgba, at))
+        elif d["shapeType"] == p.GEOM_CYLINDER:
+            out.append(_cyl(d["radius"], d["length"], rgba, at))
+        else:
+            out.append(Shape("sphere", (d["radius"],), tuple(at), rgba=tuple(rgba)))
+    return static_shapes(client, out, pos, quat)
 
 
 def add_table(client: int, centre_xy, size=(0.8, 1.2), height: float = 0.72,
               rgba=(0.55, 0.42, 0.30, 1)) -> dict:
     """A table: a 3 cm top on four legs.  Returns the body and the top's height."""
     sx, sy = size
-    top = {"shapeType": p.GEOM_BOX, "halfExtents": [sx / 2, sy / 2, 0.015], "rgba": rgba,
-           "frame_pos": [0, 0, height - 0.015]}
-    legs = [{"shapeType": p.GEOM_BOX, "halfExtents": [0.025, 0.025, (height - 0.03) / 2],
-             "rgba": rgba, "frame_pos": [dx * (sx / 2 - 0.05), dy * (sy / 2 - 0.05),
-                                         (height - 0.03) / 2]}
+    top = _box([sx / 2, sy / 2, 0.015], rgba, [0, 0, height - 0.015])
+    legs = [_box([0.025, 0.025, (height - 0.03) / 2], rgba,
+                 [dx * (sx / 2 - 0.05), dy * (sy / 2 - 0.05), (height - 0.03) / 2])
             for dx in (-1, 1) for dy in (-1, 1)]
-    body = _multi(client, [top] + legs, [centre_xy[0], centre_xy[1], 0.0])
+    body = static_shapes(client, [top] + legs, [centre_xy[0], centre_xy[1], 0.0])
     return {"bodies": body, "top_z": height}
 
 
@@ -190,13 +195,11 @@ def add_rod(client: int, centre, axis, length: float, radius: float, rgba,
             cap: tuple[float, float] | None = None) -> dict:
     """A pen- or marker-like rod (optionally with a thicker cap at the +axis end)."""
     axis = _unit(axis)
-    shapes = [{"shapeType": p.GEOM_CYLINDER, "radius": radius, "length": length, "rgba": rgba}]
+    shapes = [_cyl(radius, length, rgba)]
     if cap is not None:
         cap_len, cap_r = cap
-        shapes.append({"shapeType": p.GEOM_CYLINDER, "radius": cap_r, "length": cap_len,
-                       "rgba": [0.1, 0.1, 0.1, 1],
-                       "frame_pos": [0, 0, length / 2 - cap_len / 2]})
-    body = _multi(client, shapes, centre, quat_from_z(axis))
+        shapes.append(_cyl(cap_r, cap_len, [0.1, 0.1, 0.1, 1], [0, 0, length / 2 - cap_len / 2]))
+    body = static_shapes(client, shapes, centre, quat_from_z(axis))
     return {"bodies": body, "centre": np.asarray(centre, float), "axis": axis, "length": length,
             "radius": radius}
 
@@ -214,19 +217,15 @@ def add_spoon(client: int, scoop_centre, axis, handle_length: float = 0.13,
     axis = _unit(axis)
     scoop_len, scoop_w = 0.055, 0.038
     h_centre = scoop_len / 2 + handle_length / 2  # along the axis, from the scoop centre
-    shapes = [
-        {"shapeType": p.GEOM_CYLINDER, "radius": handle_radius, "length": handle_length,
-         "rgba": rgba, "frame_pos": [0, 0, h_centre]},
-        {"shapeType": p.GEOM_BOX, "halfExtents": [scoop_w / 2, 0.004, scoop_len / 2],
-         "rgba": rgba},
-    ]
+    shapes = [_cyl(handle_radius, handle_length, rgba, [0, 0, h_centre]),
+              _box([scoop_w / 2, 0.004, scoop_len / 2], rgba)]
     # orient the scoop's flat side to face up: the body's x axis horizontal, across the spoon
     z = axis
     x = np.cross([0.0, 0.0, 1.0], z)
     x = _unit(x) if np.linalg.norm(x) > 1e-6 else np.array([1.0, 0.0, 0.0])
     y = np.cross(z, x)
     R = np.column_stack([x, y, z])
-    body = _multi(client, shapes, scoop_centre, rot_to_quat(R))
+    body = static_shapes(client, shapes, scoop_centre, rot_to_quat(R))
     c = np.asarray(scoop_centre, float)
     end = c + axis * (scoop_len / 2 + handle_length)
     return {"bodies": body, "axis": axis, "end": end,
@@ -278,15 +277,10 @@ def add_knob_door(client: int, spec: DoorSpec, knob_radius: float = KNOB_RADIUS)
     face = origin + R @ np.array([0.0, local_y, spec.handle_height])
     stem_len = KNOB_STANDOFF - knob_radius * 0.6
     metal = [0.75, 0.72, 0.55, 1]
-    shapes = [
-        {"shapeType": p.GEOM_CYLINDER, "radius": 0.028, "length": 0.008, "rgba": metal,
-         "frame_pos": [0, 0, 0.004]},
-        {"shapeType": p.GEOM_CYLINDER, "radius": 0.011, "length": stem_len, "rgba": metal,
-         "frame_pos": [0, 0, stem_len / 2]},
-        {"shapeType": p.GEOM_SPHERE, "radius": knob_radius, "rgba": metal,
-         "frame_pos": [0, 0, KNOB_STANDOFF]},
-    ]
-    body = _multi(client, shapes, face, quat_from_z(axis))
+    shapes = [_cyl(0.028, 0.008, metal, [0, 0, 0.004]),
+              _cyl(0.011, stem_len, metal, [0, 0, stem_len / 2]),
+              Shape("sphere", (knob_radius,), (0, 0, KNOB_STANDOFF), rgba=tuple(metal))]
+    body = static_shapes(client, shapes, face, quat_from_z(axis))
     return {"door": door, "knob_bodies": body, "pivot": face + axis * KNOB_STANDOFF, "axis": axis,
             "radius": knob_radius}
 
