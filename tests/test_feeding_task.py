@@ -215,7 +215,9 @@ def test_stop_while_feeding(tmp_path):
 # ---------------------------------------------------------- d. an empty spoon: scoop again
 def no_food_world(tmp_path: Path) -> Path:
     world = yaml.safe_load(WORLD.read_text())
-    world["feeding"]["food"]["count"] = 0
+    food = [e for e in world["entities"] if e["kind"] == "food"]
+    assert len(food) == 1, "the feeding world has one food entity"
+    food[0]["count"] = 0
     path = tmp_path / "feeding_no_food.yaml"
     path.write_text(yaml.safe_dump(world, sort_keys=False))
     return path
