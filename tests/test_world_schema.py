@@ -97,6 +97,10 @@ CASES = [
      r"food 'fod', no entity listed before user.*did you mean 'food'"),
     ("feeding", "    spoon: spoon\n", "    spoon: bowl\n", "spoon: bowl",
      r"spoon 'bowl' is a bowl, expected a spoon entity"),
+    ("feeding", "radius: 0.0075", "radius: 0.019", "radius: 0.019",
+     r"food radius 0.019 m, expected at most 0.0132 m"),
+    ("feeding", "x: {nominal: 0.52, range: 0.06}", "x: {nominal: 0.85, range: 0.06}", "x: {",
+     r"expected a bowl on the table top \(0.32 to 0.92 m along x\)"),
     ("chest", "joint: prismatic", "joint: prismatc", "prismatc", r"did you mean 'prismatic'"),
 ]
 
@@ -188,6 +192,15 @@ def test_each_kind_validates_and_refuses_unknown_keys_and_wrong_types(tmp_path, 
     wrong = re.compile(rf"found 'soon', expected (a number|an integer).* for {key}")
     assert rc == 2 and any(wrong.search(e) for e in lines), lines
     assert all(f":{last}:" in e for e in lines), lines
+
+
+@pytest.mark.parametrize("file", ["/etc/passwd.urdf", "../../x.urdf", "a/../../b.urdf",
+                                  "cube.obj"])
+def test_a_urdf_entity_reads_only_urdf_files_below_the_world(tmp_path, capsys, file):
+    path = tmp_path / "w.yaml"
+    path.write_text(world_with("urdf").replace("file: cube.urdf", f"file: '{file}'"))
+    rc, lines = validate(path, capsys)
+    assert rc == 2 and "a .urdf path relative to the world's folder" in lines[0], lines
 
 
 def test_a_typo_is_reported_once_not_also_as_missing(tmp_path, capsys):

@@ -19,7 +19,7 @@ from importlib import import_module
 from importlib.metadata import entry_points
 from typing import Any
 
-from adl_exec.worlds.fields import Ident, Section
+from adl_exec.worlds.fields import Ident, Problem, Section
 
 KIND_GROUP = "adl_exec.world_kinds"
 
@@ -41,6 +41,8 @@ class WorldKind:
     build: str
     refs: dict[str, tuple[str, ...]] = field(default_factory=dict)
     doc: str = ""
+    # rules against the entities it names: (its section, earlier sections by name) -> problems
+    relate: Callable[[Any, dict[str, Any]], list[Problem]] | None = None
 
     def builder(self) -> Callable[[Any, Any], Any]:
         module, _, func = self.build.partition(":")

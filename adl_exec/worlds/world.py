@@ -43,7 +43,8 @@ class World(Section):
     skill_params: dict[Ident, dict[Ident, Any]] = {}
 
 
-def _entity_errors(doc: Doc, i: int, data: Any, seen: dict[str, str]) -> list[SpecError]:
+def _entity_errors(doc: Doc, i: int, data: Any, seen: dict[str, str],
+                   models: dict[str, Any]) -> list[SpecError]:
     at: tuple[Any, ...] = ("entities", i)
     kinds = world_kinds()
     kind = data.get("kind")
@@ -59,9 +60,10 @@ def _entity_errors(doc: Doc, i: int, data: Any, seen: dict[str, str]) -> list[Sp
     title = str(data.get("name")) if isinstance(data.get("name"), str) else f"entities[{i}]"
     found: list[SpecError] = []
     try:
-        spec.schema.model_validate(data)
+        model = spec.schema.model_validate(data)
     except ValidationError as exc:
         found += Translator(doc, spec.schema, base=at, title=title).translate(exc)
+        model = None
     for key, allowed in spec.refs.items():
         ref = data.get(key)
         if ref is None or not isinstance(ref, str):
@@ -74,6 +76,11 @@ def _entity_errors(doc: Doc, i: int, data: Any, seen: dict[str, str]) -> list[Sp
         elif allowed and seen[ref] not in allowed:
             found.append(doc.error(at + (key,), f"{key} {ref!r} is a {seen[ref]}",
                                    f"a {' or '.join(allowed)} entity"))
+    if model is not None and not found:
+        models[str(data.get("name"))] = model
+        if spec.relate is not None:
+            found += [doc.error(at + tuple(p.at), p.found, p.expected.replace("{for}", ""),
+                                p.hint) for p in spec.relate(model, models)]
     return found
 
 
@@ -84,11 +91,12 @@ def entity_problems(doc: Doc) -> list[SpecError]:
     if not isinstance(entities, list):
         return found
     seen: dict[str, str] = {}
+    models: dict[str, Any] = {}          # the valid sections so far, by name
     counts: dict[str, list[int]] = {}
     for i, data in enumerate(entities):
         if not isinstance(data, dict):
             continue
-        found += _entity_errors(doc, i, data, seen)
+        found += _entity_errors(doc, i, data, seen, models)
         name, kind = data.get("name"), data.get("kind")
         if isinstance(name, str):
             if name in seen:

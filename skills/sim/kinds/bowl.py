@@ -89,5 +89,24 @@ def build(section: BowlSection, ctx: Any) -> Bowl:
     return Bowl(section, ctx)
 
 
+def on_the_table(bowl: BowlSection, earlier: dict) -> list:
+    """The bowl stands on its table for every draw of its position and radius."""
+    from adl_exec.worlds.fields import Problem, high, low
+
+    table = earlier.get(bowl.table)
+    if table is None:
+        return []
+    found = []
+    rim = high(bowl.radius)
+    for axis, i, value in (("x", 0, bowl.x), ("y", 1, bowl.y)):
+        lo_edge = table.centre[i] - table.size[i] / 2
+        hi_edge = table.centre[i] + table.size[i] / 2
+        if low(value) - rim < lo_edge or high(value) + rim > hi_edge:
+            found.append(Problem((axis,), f"bowl {axis} from {low(value):g} to {high(value):g} m "
+                                 f"with a rim of {rim:g} m", f"a bowl on the table top "
+                                 f"({lo_edge:g} to {hi_edge:g} m along {axis}), for every draw"))
+    return found
+
+
 KIND = WorldKind("bowl", BowlSection, "skills.sim.kinds.bowl:build", refs={"table": ("table",)},
-                 doc="a static bowl on a table")
+                 doc="a static bowl on a table", relate=on_the_table)

@@ -106,5 +106,20 @@ def build(section: FoodSection, ctx: Any) -> Food:
     return Food(section, ctx)
 
 
+def fits_the_container(food: FoodSection, earlier: dict) -> list:
+    """One layer of food fits the smallest container drawn."""
+    from adl_exec.worlds.fields import Problem, low
+
+    box = earlier.get(food.container)
+    if box is None or not food.count:
+        return []
+    widest = FOOD_SPREAD * low(box.radius) / (1.0 + FOOD_PITCH)
+    if food.radius > widest:
+        return [Problem(("radius",), f"food radius {food.radius:g} m", f"at most {widest:.4f} m, "
+                        "so a layer of food fits the smallest bowl drawn")]
+    return []
+
+
 KIND = WorldKind("food", FoodSection, "skills.sim.kinds.food:build",
-                 refs={"container": ("bowl",)}, doc="food particles poured into a container")
+                 refs={"container": ("bowl",)}, doc="food particles poured into a container",
+                 relate=fits_the_container)

@@ -3,20 +3,32 @@ pybullet_data), with a (possibly randomised) pose, a scale, fixed or free."""
 
 from __future__ import annotations
 
-from typing import Any
+from pathlib import PurePosixPath
+from typing import Annotated, Any
 
-from pydantic import Field
+from pydantic import AfterValidator, Field
 
-from adl_exec.worlds.fields import Name
+from adl_exec.worlds.fields import Name, Problem, problems
 from adl_exec.worlds.kinds import EntitySection, WorldKind
 from adl_exec.worlds.sections import Placement
 from skills.sim.kinds.base import Entity, draw_placement
 
 
+def _relative(path: str) -> str:
+    """A URDF is named relative to the world's folder (or pybullet_data): no absolute paths,
+    no ``..`` (a world must not make the simulator read any file on the machine)."""
+    parts = PurePosixPath(path.replace("\\", "/")).parts
+    if path.startswith(("/", "\\")) or ":" in path or ".." in parts or \
+            not path.endswith(".urdf"):
+        raise problems([Problem((), repr(path), "a .urdf path relative to the world's folder, "
+                                "without '..'{for}")])
+    return path
+
+
 class UrdfSection(EntitySection):
     """``file`` (a .urdf), ``pose``, ``scale`` (global scaling) and ``fixed``."""
 
-    file: Name
+    file: Annotated[Name, AfterValidator(_relative)]
     pose: Placement
     scale: float = Field(1.0, gt=0.0, le=100.0)
     fixed: bool = True
