@@ -42,9 +42,9 @@ def _cmd(task: str, seed: int, out: Path, monitor: bool, extra: list[str]) -> li
 
 
 def _watch(url: str, proc: subprocess.Popen, shot: Path | None,
-           shot_when: str) -> tuple[list[tuple[int, float]], float]:
-    """Open the page until the run ends: the wall time (s) each seq was drawn, and when the
-    live stream opened."""
+           shot_when: str) -> tuple[list[tuple[int, float, float]], float]:
+    """Open the page until the run ends: the wall times (s) each seq was drawn and received,
+    and when the live stream opened."""
     from playwright.sync_api import sync_playwright
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
@@ -64,9 +64,10 @@ def _watch(url: str, proc: subprocess.Popen, shot: Path | None,
         except Exception:
             pass
         seen = page.evaluate("window.__seen")
+        recv = page.evaluate("window.__recv")
         opened = (page.evaluate("window.__connected") or 0) / 1000.0
         browser.close()
-    return [(int(k), v / 1000.0) for k, v in seen.items()], opened
+    return [(int(k), v / 1000.0, recv.get(k, v) / 1000.0) for k, v in seen.items()], opened
 
 
 def trial(task: str, seed: int, mode: str, extra: list[str], shot: Path | None = None,
@@ -80,7 +81,7 @@ def trial(task: str, seed: int, mode: str, extra: list[str], shot: Path | None =
             proc = subprocess.Popen(_cmd(task, seed, out, mode != "plain", extra), cwd=ROOT,
                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                     text=True)
-            seen: list[tuple[int, float]] = []
+            seen: list[tuple[int, float, float]] = []
             opened = 0.0
             if mode != "plain":
                 assert proc.stdout is not None
@@ -99,8 +100,10 @@ def trial(task: str, seed: int, mode: str, extra: list[str], shot: Path | None =
                            if e.get("kind") == "tick_status"}
                 # only changes written after the page's stream opened: earlier ones arrive
                 # as history when it connects
-                lat = [t - written[s] for s, t in seen if s in written and written[s] > opened]
+                live = [(s, t, r) for s, t, r in seen if s in written and written[s] > opened]
+                lat = [t - written[s] for s, t, _ in live]
                 rec["latency_s"] = [round(x, 4) for x in lat]
+                rec["stream_s"] = [round(r - written[s], 4) for s, _, r in live]
                 rec["changes"] = len(written)
                 rec["changes_live"] = len(lat)
     except Exception as exc:
@@ -116,19 +119,23 @@ def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
         walls = [t["wall_s"] for t in ok if t["mode"] == mode]
         out[mode] = {"n": len(walls), "wall_s_median": round(statistics.median(walls), 3)
                      if walls else None}
-    base = {t["seed"]: t["wall_s"] for t in ok if t["mode"] == "plain"}
-    for mode in MODES[1:]:
-        ratios = [t["wall_s"] / base[t["seed"]] for t in ok
-                  if t["mode"] == mode and t["seed"] in base and base[t["seed"]] > 0]
+    base: dict[int, list[float]] = {}
+    for t in ok:
+        if t["mode"] == "plain":
+            base.setdefault(t["seed"], []).append(t["wall_s"])
+    plain = {seed: statistics.median(w) for seed, w in base.items()}
+    for mode in MODES[1:]:        # each run against the median plain run of its seed
+        ratios = [t["wall_s"] / plain[t["seed"]] for t in ok
+                  if t["mode"] == mode and t["seed"] in plain and plain[t["seed"]] > 0]
         out[mode]["ratio_to_plain_median"] = round(statistics.median(ratios), 3) \
             if ratios else None
         out[mode]["ratios"] = [round(r, 3) for r in ratios]
-    lat = [x for t in ok for x in t.get("latency_s", [])]
-    if lat:
-        lat.sort()
-        out["latency_s"] = {"n": len(lat), "median": round(statistics.median(lat), 4),
-                            "p90": round(lat[int(0.9 * (len(lat) - 1))], 4),
-                            "max": round(lat[-1], 4)}
+    for key in ("latency_s", "stream_s"):   # to the page's paint / to the stream's arrival
+        lat = sorted(x for t in ok for x in t.get(key, []))
+        if lat:
+            out[key] = {"n": len(lat), "median": round(statistics.median(lat), 4),
+                        "p90": round(lat[int(0.9 * (len(lat) - 1))], 4),
+                        "max": round(lat[-1], 4)}
     out["errors"] = [f"{t['mode']} seed {t['seed']}: {t['error']}" for t in trials
                      if "error" in t]
     return out
@@ -138,18 +145,21 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--task", default="open the door")
     ap.add_argument("--seeds", default="1-3")
+    ap.add_argument("--repeats", type=int, default=1, help="runs of each mode per seed")
     ap.add_argument("--out", default=str(ROOT / "benchmarks/results/monitor.json"))
     ap.add_argument("--feeding-screenshot", metavar="PNG",
                     help="also run 'feed me' with the page open and save it during a bite")
     args = ap.parse_args(argv)
     trials: list[dict[str, Any]] = []
     try:
-        for i, seed in enumerate(_seeds(args.seeds)):
+        rounds = [(r, s) for r in range(args.repeats) for s in _seeds(args.seeds)]
+        for i, (_, seed) in enumerate(rounds):
             order = MODES[i % 3:] + MODES[:i % 3]
             for mode in order:
                 rec = trial(args.task, seed, mode, [])
                 print(json.dumps({k: v for k, v in rec.items()
-                                  if k not in ("latency_s", "traceback")}), flush=True)
+                                  if k not in ("latency_s", "stream_s", "traceback")}),
+                      flush=True)
                 trials.append(rec)
         shot: dict[str, Any] | None = None
         if args.feeding_screenshot:
@@ -159,8 +169,10 @@ def main(argv: list[str] | None = None) -> int:
             shot = trial("feed me", 1, "monitor+page", ["--set", "bites=1"],
                          Path(args.feeding_screenshot), when)
             shot.pop("latency_s", None)
+            shot.pop("stream_s", None)
             print(json.dumps({k: v for k, v in shot.items() if k != "traceback"}), flush=True)
-        report = {"task": args.task, "seeds": _seeds(args.seeds),
+        report = {"task": args.task, "seeds": _seeds(args.seeds), "repeats": args.repeats,
+                  "load_avg_1min_at_end": round(__import__("os").getloadavg()[0], 2),
                   "summary": summarise(trials), "trials": trials, "feeding_screenshot": shot,
                   "when": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -15,6 +15,7 @@ const LABELS = { joint_speed_max_rad_s: "fastest joint, rad/s", door_angle_deg: 
 const label = (k) => LABELS[k] || k.replace(/_/g, " ").replace(/ (deg|m|rad s)$/, ", $1");
 
 window.__seen = {};        // seq -> wall ms when a tick_status reached the page (benchmark)
+window.__recv = {};        // seq -> wall ms when its stream message arrived (benchmark)
 window.__connected = null; // wall ms when the live stream opened (earlier lines are history)
 const HEAVY_MS = 250;      // the log, plots, pictures and details redraw at most this often
 let lastHeavy = 0;
@@ -335,7 +336,11 @@ async function start() {
   }
   const es = new EventSource(api("stream", "since=0"));
   es.onopen = () => { window.__connected = performance.timeOrigin + performance.now(); };
-  es.onmessage = (m) => apply(JSON.parse(m.data));
+  es.onmessage = (m) => {
+    const e = JSON.parse(m.data);
+    if (e.kind === "tick_status") window.__recv[e.seq] = performance.timeOrigin + performance.now();
+    apply(e);
+  };
   es.onerror = () => { $("runstate").textContent = S.state + " (stream closed)"; };
 }
 start();
