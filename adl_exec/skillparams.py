@@ -74,7 +74,7 @@ def build_params(cls: type[T], overrides: Mapping[str, Any], skill: str,
                 f"known: {', '.join(sorted(fields))}", skill, where.lstrip("."))
         current = getattr(defaults, name)
         values[name] = _coerce(current, hints.get(name), value, skill, where)
-    return dataclasses.replace(defaults, **values)  # type: ignore[type-var]
+    return dataclasses.replace(defaults, **values)
 
 
 def _coerce(current: Any, hint: Any, value: Any, skill: str, where: str) -> Any:

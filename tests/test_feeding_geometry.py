@@ -139,3 +139,16 @@ def test_a_scoop_parameter_override_changes_the_scoop():
         far = -U_REST[:2]            # the drag runs from the handle's side to the far wall
         reach.append(float(np.max((edges[:, :2] - BOWL.centre[:2]) @ far)))
     assert reach[0] - reach[1] == pytest.approx(0.03 - SCOOP.wall_margin_m, abs=0.004)
+
+
+def test_food_perception_imports_no_feeding_skill():
+    """The food check is perception: importing it (in a fresh process) loads nothing of the
+    feeding skills, which import it (the old skills.feeding <-> perception.food cycle)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, skills.perception.food; "
+            "print(sorted(m for m in sys.modules if m.startswith('skills.feeding')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

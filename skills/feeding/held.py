@@ -20,7 +20,7 @@ from adl_exec.worldmodel import Entry
 from skills.feeding.common import motion
 from skills.motion.service import MotionService
 from skills.motion.values import HeldObject
-from skills.perception.food import FoodCheckParams, check_food, scoop_frame
+from skills.perception.food import FoodCheckParams, capture, check_food, scoop_frame
 from skills.spoon_model import (
     HANDLE_RISE,
     NECK_LEN,
@@ -116,7 +116,7 @@ class RefineHeldSpoon(Skill):
         P = params_for(RefineParams, self.ctx, self.name)
         check = params_for(FoodCheckParams, self.ctx, "isFoodOnSpoon")  # measured alike
         held = inputs["held"]
-        out = check_food(self.ctx.camera.capture(), scoop_frame(self.ctx, held), check)
+        out = check_food(capture(self.ctx), scoop_frame(self.ctx, held), check)
         if isinstance(out, str):
             why = out
         elif P.need_floor and not out.floor_seen:

@@ -21,6 +21,7 @@ from skills.feeding.bowl import BowlPrior, add_bowl_prior
 from skills.feeding.common import motion
 from skills.feeding.frames import level_frame
 from skills.perception.cloud import pixel_points, ransac_planes, strided_pixels
+from skills.perception.food import capture
 from skills.perception.frame import Frame
 
 
@@ -87,7 +88,7 @@ class UpdateFeedingScene(Skill):
         scene = motion(self.ctx).scene
         bowl, mouth = inputs["bowl"], inputs["mouth"]
         c = np.asarray(bowl.centre, float)
-        table_z = table_height(self.ctx.camera.capture(), c, P, int(self.ctx.seed))
+        table_z = table_height(capture(self.ctx), c, P, int(self.ctx.seed))
         if table_z is None:
             return SkillResult.failure("no table plane under the bowl in the camera's view")
         top = np.array([c[0] + P.table_offset_x_m, c[1], table_z - P.table_half_m[2]])

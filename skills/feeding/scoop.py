@@ -28,7 +28,7 @@ from skills.feeding.common import CLEAR, IN_BOWL, motion, start_q
 from skills.feeding.frames import level_frame, pitched_frame, spoon_poses, tcp_for
 from skills.motion.service import MotionError, MotionService
 from skills.motion.values import ArmPose, HeldObject
-from skills.perception.food import food_in_bowl
+from skills.perception.food import capture, food_in_bowl, scoop_frame
 from skills.spoon_model import SCOOP_LEN, SCOOP_PLATE, SCOOP_W, SCOOP_WALL
 
 
@@ -230,8 +230,8 @@ class IsScoopPossible(Skill):
         """The food the camera sees in the bowl now (skills/perception/food.py)."""
         c = np.asarray(bowl.centre, float)
         floor = bowl_floor(table_z, bowl, P.bowl)
-        frame = self.ctx.camera.capture()
+        frame = capture(self.ctx)
         R = float(bowl.radius)
         return food_in_bowl(frame, c, R, floor,
                             lambda h: bowl_wall_radius(R, c[2] - floor, h, P.bowl),
-                            held.frame_at(self.ctx.arm.tcp_pose()), clear_m=P.food_clear_m)
+                            scoop_frame(self.ctx, held), clear_m=P.food_clear_m)

@@ -230,8 +230,22 @@ def food_in_bowl(frame: Frame, centre: np.ndarray, radius: float, floor: float,
     return pts
 
 
+class NoDevice(RuntimeError):
+    """The skill context lacks a device the skill needs (a camera, an arm)."""
+
+
+def capture(ctx: Any) -> Frame:
+    """One frame from the context's camera as it points now."""
+    if ctx.camera is None:
+        raise NoDevice("the robot has no camera")
+    frame: Frame = ctx.camera.capture()
+    return frame
+
+
 def scoop_frame(ctx: Any, held: Any) -> np.ndarray:
     """The held spoon's frame (world, 4x4) where the hand's encoders put it now."""
+    if ctx.arm is None:
+        raise NoDevice("the robot has no arm")
     return np.asarray(held.frame_at(ctx.arm.tcp_pose()), float)
 
 
@@ -249,7 +263,7 @@ class IsFoodOnSpoon(Skill):
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         P = params_for(FoodCheckParams, self.ctx, self.name)
-        out = check_food(self.ctx.camera.capture(), scoop_frame(self.ctx, inputs["held"]), P)
+        out = check_food(capture(self.ctx), scoop_frame(self.ctx, inputs["held"]), P)
         if isinstance(out, str):
             return SkillResult.failure(out)
         if not out.has_food:
