@@ -131,7 +131,9 @@ def model_action(action: ActionDef, registry: SkillRegistry, domain: Domain,
         elif param not in bound:
             read_first.setdefault(param, []).append(type_name)
     for p in action.params:
-        if p in bound and p not in in_pre:
+        # a param read before any skill binds it is chosen, even when a later skill rebinds
+        # it (grabFood's held, which refineHeldSpoon replaces by the located estimate)
+        if p in bound and p not in in_pre and p not in read_first:
             if p in in_atoms:
                 const = p if p in known_effects else f"{action.name}_{p}"
                 am.create[p] = const
