@@ -7,11 +7,14 @@ units (``depth_m``, ``pitch_deg``, ``speed_frac``) and whose defaults are the tu
     class ScoopParams:
         pitch_deg: float = 25.0     # tip down while dipping and dragging
 
-and builds it with ``params_for(ScoopParams, self.ctx, self.name)``.  The overrides come from
+declares it on the skill class (``tuning = ScoopParams``) and builds it with
+``params_for(ScoopParams, self.ctx, self.name)``.  The overrides come from
 ``ctx.params[skill name]`` (the world file's optional ``skill_params:`` section): a mapping of
 field name to value; a field that is itself a parameter dataclass takes a nested mapping.  An
 unknown field is a ``UnknownSkillParam`` naming the skill, the field and the known fields; a
 value of the wrong kind (text for a number, a number for a list) is a ``BadSkillParam``.
+``check_params_table`` checks a whole table up front (before a run), from the skills' declared
+``tuning`` classes.
 """
 
 from __future__ import annotations
@@ -116,6 +119,26 @@ def _coerce(current: Any, hint: Any, value: Any, skill: str, where: str) -> Any:
             raise bad("text")
         return value
     return value
+
+
+def tuning_of(skill_cls: Any) -> type | None:
+    """The parameter dataclass a skill class declares as ``tuning`` (None: it has none)."""
+    cls = getattr(skill_cls, "tuning", None)
+    return cls if dataclasses.is_dataclass(cls) and isinstance(cls, type) else None
+
+
+def check_params_table(table: Mapping[str, Any], classes: Mapping[str, type]) -> None:
+    """Check a whole ``skill_params`` table before a run: each key names a known parameter
+    set (``classes``: skill name -> its parameter dataclass, e.g. from the registry's skill
+    classes' ``tuning``), each override fits it.  Raises the first error found."""
+    for skill, overrides in table.items():
+        cls = classes.get(str(skill))
+        if cls is None:
+            near = difflib.get_close_matches(str(skill), list(classes), n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise UnknownSkillParam(f"skill_params.{skill}: no skill with tuning parameters is "
+                                    f"called {skill!r}{hint}", str(skill), "")
+        build_params(cls, overrides or {}, str(skill))
 
 
 def describe_params(obj: Any) -> dict[str, Any]:

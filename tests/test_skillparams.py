@@ -85,3 +85,23 @@ def test_feeding_skills_parameters_are_overridable():
     assert params_for(ScoopParams, c, "isScoopPossible").pitch_deg == 20.0
     assert params_for(TraceBackParams, c, "isTraceBackPossible").retreat_m == 0.08
     assert params_for(FoodCheckParams, c, "isFoodOnSpoon").min_points == 20
+
+
+def test_a_whole_table_is_checked_from_the_skills_declared_tuning():
+    """check_params_table: the registry's skill classes declare their parameter dataclass
+    (``tuning``); a table naming a skill without one, or a wrong field, is refused up front."""
+    from adl_exec.registry import SkillRegistry
+    from adl_exec.skillparams import check_params_table, tuning_of
+    from skills.feeding.grasp import TUNING
+
+    registry = SkillRegistry()
+    classes = {name: t for name in registry.names()
+               if (t := tuning_of(registry.get(name))) is not None}
+    classes.update(TUNING)
+    assert {"isScoopPossible", "isFeedPossible", "isTraceBackPossible", "refineHeldSpoon",
+            "updateFeedingScene", "isFoodOnSpoon", "isGraspPossible.spoon"} <= set(classes)
+    check_params_table({"isScoopPossible": {"pitch_deg": 20}, "isFoodOnSpoon": {}}, classes)
+    with pytest.raises(UnknownSkillParam, match="did you mean 'isScoopPossible'"):
+        check_params_table({"isScoopPosible": {"pitch_deg": 20}}, classes)
+    with pytest.raises(UnknownSkillParam, match="skill_params.isFeedPossible.standof_m"):
+        check_params_table({"isFeedPossible": {"standof_m": 0.04}}, classes)

@@ -7,7 +7,7 @@ Only the spoon's tip may enter the user's clearance zone, and only on that final
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -69,6 +69,7 @@ def feed_reachable(motion: MotionService, held: HeldObject, mouth: Any, q_seed: 
 
 class IsFeedPossible(Skill):
     name = "isFeedPossible"
+    tuning: ClassVar[type] = FeedParams
     description = ("Plan feeding: a level transport (OMPL + optimiser, hard tilt tolerance) to "
                    "in front of the mouth, then a slow jerk-limited approach.")
     params = (Param("traj", "Trajectory", "out", "transport + approach"),

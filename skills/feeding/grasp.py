@@ -25,7 +25,7 @@ from skills.motion.values import ArmPose, Grasp, HeldObject
 from skills.spoon_model import spoon_frame_from_handle
 
 SPOON_GRASP_READS = ("bowl", "mouth", "table_z")
-SPOON_GRASP_KEY = "isGraspPossible.spoon"   # its skill_params key
+SPOON_GRASP_KEY = "isGraspPossible.spoon"   # its skill_params key (a strategy, not a skill)
 
 
 @dataclass(frozen=True)
@@ -98,3 +98,6 @@ def spoon_grasp(ctx: Any, spoon: Any, world: Any = None) -> SkillResult:
     return SkillResult.failure(
         f"no grasp on the spoon's handle at {np.round(spoon.point, 3).tolist()} lets the arm "
         f"scoop: {len(options)} reachable postures of {len(cands)} grasp poses (last: {why})")
+
+
+TUNING: dict[str, type] = {SPOON_GRASP_KEY: SpoonGraspParams}   # for check_params_table

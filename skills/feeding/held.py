@@ -105,6 +105,7 @@ class RefineHeldSpoon(Skill):
     """Locate the held spoon in the hand from one frame of the camera as it points."""
 
     name = "refineHeldSpoon"
+    tuning: ClassVar[type] = RefineParams
     description = ("Locate the held spoon in the hand from one RGB-D frame (the scoop's tip, "
                    "side walls and floor) and correct the estimate; unchanged when the scoop's "
                    "floor is not seen well enough.")

@@ -74,6 +74,7 @@ def torso_zone(mouth: Any, params: SceneParams = SceneParams()) -> tuple[Pose, n
 
 class UpdateFeedingScene(Skill):
     name = "updateFeedingScene"
+    tuning: ClassVar[type] = SceneParams
     description = "Put the perceived table, bowl and user (with a clearance zone) in the scene."
     params = (Param("bowl", "BowlEstimate", "in", "the perceived bowl"),
               Param("mouth", "MouthEstimate", "in", "the perceived mouth and head"))

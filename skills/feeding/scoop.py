@@ -181,6 +181,7 @@ def scoop_order(food: np.ndarray, bowl: Any, u_rest: np.ndarray, done: int,
 
 class IsScoopPossible(Skill):
     name = "isScoopPossible"
+    tuning: ClassVar[type] = ScoopParams
     description = "Plan the scoop: dip into the food, roll level, lift above the rim."
     params = (Param("traj", "Trajectory", "out", "the scooping trajectory"),
               Param("end", "Pose", "out", "the arm pose with the spoon lifted, level"),

@@ -118,6 +118,7 @@ def first_retreat(motion: MotionService, q0: np.ndarray, mouth: Any,
 
 class IsTraceBackPossible(Skill):
     name = "isTraceBackPossible"
+    tuning: ClassVar[type] = TraceBackParams
     description = "Plan the way back: out of the mouth slowly, above the bowl, into the food."
     params = (Param("traj", "Trajectory", "out", "retreat + transport + descent"),
               Param("end", "Pose", "out", "the arm pose with the spoon back in the bowl"),

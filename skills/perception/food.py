@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -254,6 +254,7 @@ class IsFoodOnSpoon(Skill):
     points now; nothing is moved and no estimate is changed."""
 
     name = "isFoodOnSpoon"
+    tuning: ClassVar[type] = FoodCheckParams
     description = ("Count depth points above the held spoon's scoop floor in one frame from "
                    "the camera as it points: food or empty (moves nothing).")
     params = (
