@@ -169,7 +169,7 @@ def simulated_user_commands(backend: Any, events: EventLog) -> list[str]:
     return [str(c) for c in _safe(said, events, "user_commands", []) or []]
 
 
-def skill_context(backend: Any, world: dict[str, Any], seed: int, faults: Any,
+def skill_context(backend: Any, world: dict[str, Any], seed: int,
                   events: Any) -> SkillContext:
     """The skills' context: the devices the backend offers (``backend.devices()``), the run's
     seed and generator, per-skill parameters from the world's ``skill_params:``; never the
@@ -181,7 +181,12 @@ def skill_context(backend: Any, world: dict[str, Any], seed: int, faults: Any,
                         model=getattr(devices, "model", None),
                         params={str(k): dict(v) for k, v in
                                 (world.get("skill_params") or {}).items()},
-                        rng=np.random.default_rng(seed), seed=seed, faults=faults, events=events)
+                        rng=np.random.default_rng(seed), seed=seed, events=events)
+
+
+def skill_clock_reader(clock: Any) -> Callable[[], float]:
+    """A reader of ``clock.time`` (s) for the event log."""
+    return lambda: float(clock.time)
 
 
 def evaluator_of(backend: Any) -> Any:
@@ -367,11 +372,13 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
                          traceback=traceback.format_exc())
             summary["outcome"] = "crash"
             return summary
-        events.sim_clock = lambda: backend.time
         injector.backend = backend
-        ctx = skill_context(backend, spec.world.data, seed, injector, events)
+        ctx = skill_context(backend, spec.world.data, seed, events)
+        # the log reads the skills' clock: the event sink handed to skills holds no backend
+        events.sim_clock = skill_clock_reader(ctx.clock if ctx.clock is not None else backend)
         rt = Runtime(registry, ctx, spec.domain, WorldState(ground(c) for c in spec.init),
-                     deadlines=deadlines, backend=backend, evaluator=evaluator_of(backend))
+                     deadlines=deadlines, backend=backend, evaluator=evaluator_of(backend),
+                     faults=injector)
         for name, q in spec.world.named_configs.items():
             rt.bindings.bind(name, np.asarray(q, dtype=float), "JointConfig")
         root = build(spec.root, rt)

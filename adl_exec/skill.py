@@ -107,8 +107,8 @@ class NoFaults:
 class SkillContext:
     """Everything a skill may use, and nothing else: the devices (typed Protocols from
     adl_exec/interfaces.py), the robot model, the clock, the robot-side motion service (the
-    planning scene every motion skill shares), the world model, the run's random generator,
-    the fault injector and the event sink.  The simulator's truth is not reachable from here.
+    planning scene every motion skill shares), the world model, the run's seed and random
+    generator, and the event sink.  The simulator's truth is not reachable from here.
 
     ``params`` are per-skill parameter overrides from YAML (skill name -> field -> value).
     ``user_events`` is the inbox of what the user said that is not a control command (e.g.
@@ -126,7 +126,6 @@ class SkillContext:
     params: dict[str, dict[str, Any]] = field(default_factory=dict)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     seed: int = 0
-    faults: Any = field(default_factory=NoFaults)
     events: EventSink = field(default_factory=NullEvents)
     user_events: list[dict[str, Any]] = field(default_factory=list)
 

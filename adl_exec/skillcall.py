@@ -41,6 +41,7 @@ class Runtime:
     # the runner's side, never handed to skills: the backend (brake) and its evaluator
     backend: Any = None
     evaluator: Any = None
+    faults: Any = None          # the fault injector (it can reach the backend's sim faults)
 
     def sim_time(self) -> float:
         """The backend's clock (s) when the runner gave one, else the skills' clock."""
@@ -121,7 +122,7 @@ class SkillCall:
         why = self._resolve()
         if why:
             return self._finish(SkillResult.failure(why))
-        faults = self.rt.ctx.faults
+        faults = self.rt.faults
         on_call = getattr(faults, "on_call", None)
         self.fault = on_call(self.cls.name, self.inputs, self.rt.sim_time()) if on_call else None
         effect = self.fault.type.effect if self.fault else ""

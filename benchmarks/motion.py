@@ -304,8 +304,10 @@ def main() -> int:
     per_scene = {"door": (20, 0), "feeding": (20, 14), "shelf": (20, 8)}
     if args.quick:
         per_scene = {"door": (4, 0), "feeding": (5, 4), "shelf": (4, 2)}
-    world = {"physics": {"rate_hz": 240}, "robot": {"base": {"position": [0, 0, 0.6]},
-                                                    "named_configs": {"home": HOME.tolist()}}}
+    world = {"physics": {"rate_hz": 240},
+             "entities": [{"kind": "robot", "name": "arm", "description": "franka_panda",
+                           "base": {"position": [0, 0, 0.6]},
+                           "named_configs": {"home": HOME.tolist()}}]}
     sim = PybulletBackend(world, args.seed)
     ours: list[tuple[Query, Outcome]] = []
     base: list[tuple[Query, Outcome]] = []

@@ -50,7 +50,7 @@ from skills.perception.known_object import build_model, detect_objects  # noqa: 
 from skills.perception.spoon import detect_spoon_in_bowl  # noqa: E402
 from skills.sim import objects as ob  # noqa: E402
 from skills.sim.camera import RGBDCamera, enable_egl  # noqa: E402
-from skills.sim.door import Door, sample_door_spec  # noqa: E402
+from skills.sim.door import Door, door_params, sample_door_spec  # noqa: E402
 from skills.sim.quiet import quiet_c_output  # noqa: E402
 
 cv2.setNumThreads(1)  # the detectors are timed on one core
@@ -89,8 +89,13 @@ SECOND_VIEW_SHIFT = np.array([0.0, 0.15, 0.08])  # m; y sign drawn per scene
 OCCLUDED_BELOW = 0.5  # visible fraction under which a scene's handle counts as occluded
 
 
+def _entity(world: dict, name: str) -> dict:
+    """The world file's entity section called ``name``."""
+    return next(e for e in world["entities"] if e.get("name") == name)
+
+
 def _head_pose(world: dict, rng: np.random.Generator, shift=(0.0, 0.0, 0.0)) -> dict:
-    cfg = dict(world["camera"])
+    cfg = dict(_entity(world, "head"))
     cfg["position"] = (np.array(cfg["position"]) + np.asarray(shift)
                        + rng.uniform(-1, 1, 3) * HEAD_POS_JITTER).tolist()
     cfg["look_at"] = (np.array(cfg["look_at"]) + rng.uniform(-1, 1, 3)
@@ -104,21 +109,23 @@ def handle_scene(seed: int, absent: bool = False) -> dict:
     rng = np.random.default_rng(10_000 + seed)
     world = yaml.safe_load((ROOT / "worlds" / "door.yaml").read_text())
     kind = "knob" if seed % 2 else "lever"
-    world["door"]["hinge_side"] = "right" if (seed // 2) % 2 else "left"
-    world["door"]["distance"] = {"nominal": 0.78, "range": 0.14}
-    world["door"]["yaw_deg"] = {"nominal": 0.0, "range": 20.0}
+    door_cfg = door_params(_entity(world, "door"))
+    door_cfg["hinge_side"] = "right" if (seed // 2) % 2 else "left"
+    door_cfg["distance"] = {"nominal": 0.78, "range": 0.14}
+    door_cfg["yaw_deg"] = {"nominal": 0.0, "range": 20.0}
     if absent:
-        world["door"]["with_handle"] = False
+        door_cfg["with_handle"] = False
+    arm = _entity(world, "arm")
     c = client()
-    half = [v / 2 for v in world["robot"]["pedestal"]["size"]]
+    half = [v / 2 for v in arm["mount"]["pedestal"]["size"]]
     p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c),
                       p.createVisualShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c),
                       [0, 0, half[2]], physicsClientId=c)
-    robot = p.loadURDF("franka_panda/panda.urdf", world["robot"]["base"]["position"],
+    robot = p.loadURDF("franka_panda/panda.urdf", arm["base"]["position"],
                        useFixedBase=True, physicsClientId=c)
-    for j, q in enumerate(world["robot"]["named_configs"]["home"]):
+    for j, q in enumerate(arm["named_configs"]["home"]):
         p.resetJointState(robot, j, q, physicsClientId=c)
-    spec = sample_door_spec(world["door"], rng)
+    spec = sample_door_spec(door_cfg, rng)
     truth: dict = {"kind": kind}
     parts: set = set()  # (body, link) pairs of the handle, for the visibility rays
     if absent:

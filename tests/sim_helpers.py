@@ -8,7 +8,7 @@ from typing import Any
 import yaml
 
 from adl_exec.runner import skill_context
-from adl_exec.skill import NoFaults, NullEvents, Skill, SkillContext, SkillResult, Status
+from adl_exec.skill import NullEvents, Skill, SkillContext, SkillResult, Status
 from skills.sim.backend import PybulletBackend
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +26,7 @@ def make_backend(seed: int, world: dict | None = None) -> tuple[PybulletBackend,
     """A simulated world and the skill context the runner would give its skills."""
     world = world or door_world()
     backend = PybulletBackend(world, seed)
-    ctx = skill_context(backend, world, seed, NoFaults(), NullEvents())
+    ctx = skill_context(backend, world, seed, NullEvents())
     _BACKENDS[id(ctx)] = backend
     return backend, ctx
 
@@ -43,3 +43,12 @@ def run_skill(cls: type[Skill], ctx: SkillContext, max_sim_s: float = 60.0,
         backend.advance(0.02)
         result = skill.tick()
     return result
+
+
+def entity(world: dict, name: str) -> dict:
+    """The world file's entity section called ``name`` (worlds are lists of entities)."""
+    for section in world["entities"]:
+        if section.get("name") == name:
+            return section
+    raise KeyError(f"no entity {name!r} in the world (has "
+                   f"{[s.get('name') for s in world['entities']]})")

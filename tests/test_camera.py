@@ -100,7 +100,7 @@ def test_dropouts_at_discontinuities_and_beyond_far(client):
 
 
 def test_depth_to_points_puts_objects_where_they_are(client):
-    cfg = WORLD["camera"]  # the tilted head camera at full resolution
+    cfg = next(e for e in WORLD["entities"] if e["kind"] == "camera")  # the tilted head camera
     centre = np.array([0.7, -0.2, 0.9])
     half = np.array([0.05, 0.05, 0.05])
     box(client, centre.tolist(), half.tolist())

@@ -15,7 +15,7 @@ import math
 import pybullet as p
 import pytest
 import yaml
-from sim_helpers import ROOT, door_world, make_backend, run_skill
+from sim_helpers import ROOT, door_world, entity, make_backend, run_skill
 
 from adl_exec.console import ConsoleReporter
 from adl_exec.faultspec import parse_fault_arg
@@ -42,14 +42,14 @@ def _skill_calls(tmp_path, seed, name):
 @pytest.mark.parametrize("sigma", [0.0015, 0.006])     # the world's depth noise, and 4x
 def test_sensed_door_angle_matches_the_true_angle(sigma):
     world = door_world()
-    world["camera"]["noise"]["depth_sigma_at_1m"] = sigma
+    entity(world, "head")["noise"]["depth_sigma_at_1m"] = sigma
     backend, ctx = make_backend(seed=305, world=world)
     try:
         seen = run_skill(DetectHandle, ctx)
         assert seen.status == Status.SUCCESS, seen.reason
         door, truth = seen.outputs["door"], backend._truth["door"]
         for true_deg in (0.0, 12.0, 28.0, 45.0):
-            p.resetJointState(truth.body, truth.hinge_joint, math.radians(true_deg),
+            p.resetJointState(truth.body, truth.index["door"], math.radians(true_deg),
                               physicsClientId=backend.client)
             sensed = sense_door(backend.camera.capture(backend.time), door)
             assert not isinstance(sensed, str), sensed
@@ -94,7 +94,7 @@ def test_noisier_depth_door_swung_past_home_stops_safe_and_says_why(tmp_path):
     hand at home would touch it).  The re-sensed door puts the handle there in the planning
     scene, so no way home is planned through it: a safe stop that names the phase, no strike."""
     world = door_world()
-    world["camera"]["noise"]["depth_sigma_at_1m"] = 0.006
+    entity(world, "head")["noise"]["depth_sigma_at_1m"] = 0.006
     path = tmp_path / "door_noisy.yaml"
     path.write_text(yaml.safe_dump(world))
     s = run_task(TREE, world_path=path, seed=306, out_dir=tmp_path / "seed306",

@@ -172,8 +172,9 @@ def test_level_goal_is_reached_and_every_waypoint_is_level(kin, scene):
 
 def test_level_transport_executed_in_pybullet_stays_level():
     world = {"physics": {"rate_hz": 240},
-             "robot": {"base": {"position": [0, 0, 0.6]},
-                       "named_configs": {"home": [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]}}}
+             "entities": [{"kind": "robot", "name": "arm", "description": "franka_panda",
+                           "base": {"position": [0, 0, 0.6]},
+                           "named_configs": {"home": [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]}}]}
     backend, ctx = make_backend(seed=0, world=world)
     try:
         cons = run_skill(SetConstraints, ctx, kind="level", tolerance=3.0).outputs["constraints"]
@@ -201,8 +202,10 @@ def test_level_transport_executed_in_pybullet_stays_level():
 
 
 def test_unreachable_constrained_goal_fails_with_a_reason():
-    world = {"physics": {"rate_hz": 240}, "robot": {"base": {"position": [0, 0, 0.6]},
-                                                    "named_configs": {"home": Q_A.tolist()}}}
+    world = {"physics": {"rate_hz": 240},
+             "entities": [{"kind": "robot", "name": "arm", "description": "franka_panda",
+                           "base": {"position": [0, 0, 0.6]},
+                           "named_configs": {"home": Q_A.tolist()}}]}
     backend, ctx = make_backend(seed=0, world=world)
     try:
         far = Pose(np.array([1.5, 0.0, 1.0]), np.array([1.0, 0, 0, 0])).matrix()

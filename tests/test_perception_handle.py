@@ -14,12 +14,14 @@ import pybullet as p
 import pybullet_data
 import pytest
 import yaml
+from sim_helpers import entity
 
+from adl_exec.geometry import Pose
 from adl_exec.skill import SkillContext, Status
 from skills.perception.handle import DetectHandle, detect_handle
 from skills.perception.types import DoorEstimate, HandleEstimate
 from skills.sim.camera import RGBDCamera
-from skills.sim.door import Door, sample_door_spec
+from skills.sim.door import Door, door_params, sample_door_spec
 
 WORLD = yaml.safe_load((Path(__file__).resolve().parents[1] / "worlds" / "door.yaml").read_text())
 
@@ -35,25 +37,26 @@ class Scene:
     def __init__(self, seed: int, door_overrides: dict | None = None, with_door=True,
                  with_robot=True):
         world = copy.deepcopy(WORLD)
-        world["door"].update(door_overrides or {})
+        door_cfg = {**door_params(entity(world, "door")), **(door_overrides or {})}
+        arm = entity(world, "arm")
         self.client = c = p.connect(p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
         p.loadURDF("plane.urdf", physicsClientId=c)
         rng = np.random.default_rng(seed)
-        self.door = Door(c, sample_door_spec(world["door"], rng)) if with_door else None
+        self.door = Door(c, sample_door_spec(door_cfg, rng)) if with_door else None
         if with_robot:
-            half = [v / 2 for v in world["robot"]["pedestal"]["size"]]
+            half = [v / 2 for v in arm["mount"]["pedestal"]["size"]]
             p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=half,
                                                         physicsClientId=c),
                               p.createVisualShape(p.GEOM_BOX, halfExtents=half,
                                                   physicsClientId=c),
                               [0, 0, half[2]], physicsClientId=c)
-            robot = p.loadURDF("franka_panda/panda.urdf", world["robot"]["base"]["position"],
+            robot = p.loadURDF("franka_panda/panda.urdf", arm["base"]["position"],
                                useFixedBase=True, physicsClientId=c)
-            for j, q in enumerate(world["robot"]["named_configs"]["home"]):
+            for j, q in enumerate(arm["named_configs"]["home"]):
                 p.resetJointState(robot, j, q, physicsClientId=c)
-        self.camera = RGBDCamera(c, world["camera"], rng)
+        self.camera = RGBDCamera(c, entity(world, "head"), rng)
         self.time = 0.0
 
     def close(self):
@@ -126,11 +129,18 @@ def test_no_door_gives_a_reason():
         scene.close()
 
 
-def test_detect_handle_skill_with_stand_in_backend():
+def context_of(camera: RGBDCamera) -> SkillContext:
+    """A skill context with only a camera (captures at t = 1.25 s) and the robot's base."""
+    T_world_base = Pose(np.array([0.0, 0.0, 0.6]), np.array([0, 0, 0, 1.0])).matrix()
+    model = SimpleNamespace(T_world_base=T_world_base)
+    head = SimpleNamespace(capture=lambda: camera.capture(1.25))
+    return SkillContext(camera=head, model=model)  # type: ignore[arg-type]
+
+
+def test_detect_handle_skill_with_stand_in_devices():
     scene = Scene(3)
     try:
-        backend = SimpleNamespace(camera=scene.camera, time=1.25)
-        skill = DetectHandle(SkillContext(backend=backend))
+        skill = DetectHandle(context_of(scene.camera))
         assert DetectHandle.name == "detect_handle"
         assert [pr.name for pr in DetectHandle.outputs()] == ["handle", "door"]
         assert DetectHandle.inputs() == ()
@@ -144,8 +154,7 @@ def test_detect_handle_skill_with_stand_in_backend():
         scene.close()
     empty = Scene(0, with_door=False, with_robot=False)
     try:
-        res = DetectHandle(SkillContext(backend=SimpleNamespace(camera=empty.camera,
-                                                                time=0.0))).start({})
+        res = DetectHandle(context_of(empty.camera)).start({})
         assert res.status is Status.FAILURE and res.reason
     finally:
         empty.close()
@@ -172,8 +181,8 @@ def _knob_scene(seed: int, hinge_side: str):
 
     scene = Scene(seed, with_door=False)
     world = copy.deepcopy(WORLD)
-    world["door"]["hinge_side"] = hinge_side
-    spec = sample_door_spec(world["door"], np.random.default_rng(seed))
+    door_cfg = {**door_params(entity(world, "door")), "hinge_side": hinge_side}
+    spec = sample_door_spec(door_cfg, np.random.default_rng(seed))
     return scene, add_knob_door(scene.client, spec)
 
 

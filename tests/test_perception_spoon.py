@@ -57,8 +57,8 @@ def test_no_spoon_reports_nothing_found():
 
 def test_skill_outputs_typed_values():
     sc = bench.spoon_scene(2)
-    camera = SimpleNamespace(capture=lambda stamp=0.0: sc["frame"])
-    res = DetectSpoonInBowl(SkillContext(SimpleNamespace(camera=camera, time=0.0))).start({})
+    camera = SimpleNamespace(capture=lambda: sc["frame"])
+    res = DetectSpoonInBowl(SkillContext(camera=camera)).start({})  # type: ignore[arg-type]
     assert res.status is Status.SUCCESS, res.reason
     assert isinstance(res.outputs["spoon"], SpoonEstimate)
     assert isinstance(res.outputs["bowl"], BowlEstimate)

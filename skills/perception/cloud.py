@@ -25,28 +25,57 @@ def fit_plane(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c, evecs[:, 0]
 
 
+def segment_plane(pts: np.ndarray, threshold: float, iterations: int,
+                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """RANSAC plane through (N, 3) points: (unit normal n, offset d) with n.x + d = 0 for the
+    hypothesis with most points within ``threshold`` m, refitted by least squares on them, and
+    the inliers' indices.  All ``iterations`` hypotheses are drawn at once from ``rng``, so a
+    seed gives the same plane on any machine and thread count (open3d's segment_plane draws
+    on OpenMP threads and does not repeat)."""
+    triples = pts[rng.integers(0, len(pts), size=(iterations, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    ok = length > 1e-12
+    normals = normals[ok] / length[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, triples[ok, 0])
+    counts = np.zeros(len(normals), dtype=int)
+    for s in range(0, len(normals), 64):      # (N, 64) distances at a time
+        d = np.abs(pts @ normals[s:s + 64].T + offsets[s:s + 64])
+        counts[s:s + 64] = (d < threshold).sum(axis=0)
+    if len(counts) == 0:
+        return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=int)
+    best = int(np.argmax(counts))
+    inl = np.flatnonzero(np.abs(pts @ normals[best] + offsets[best]) < threshold)
+    if len(inl) >= 3:
+        c, n = fit_plane(pts[inl])
+        n = n if n @ normals[best] > 0 else -n
+        inl = np.flatnonzero(np.abs((pts - c) @ n) < threshold)
+        return np.append(n, -n @ c), inl
+    return np.append(normals[best], offsets[best]), inl
+
+
 def ransac_planes(pts: np.ndarray, voxel: float, threshold: float, n_planes: int = 4,
                   min_inliers: int = 200, seed: int = 0, iterations: int = 300):
     """Up to ``n_planes`` RANSAC planes, largest first, on a voxel-downsampled copy (open3d).
 
     Yields (centroid, unit normal, n_inliers_downsampled) with the normal's sign arbitrary.
     """
-    o3d.utility.random.seed(seed)
-    down = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    rng = np.random.default_rng(seed)
+    down = np.asarray(pts, float)
     if voxel > 0:  # voxel = 0: the caller already subsampled
-        down = down.voxel_down_sample(voxel)
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(down))
+        down = np.asarray(cloud.voxel_down_sample(voxel).points)
     for _ in range(n_planes):
-        if len(down.points) < min_inliers:
+        if len(down) < min_inliers:
             return
-        model, inl = down.segment_plane(distance_threshold=threshold, ransac_n=3,
-                                        num_iterations=iterations)
+        model, inl = segment_plane(down, threshold, iterations, rng)
         if len(inl) < min_inliers:
             return
         n = np.asarray(model[:3], float)
         n /= np.linalg.norm(n)
-        c = np.asarray(down.points)[inl].mean(axis=0)
+        c = down[inl].mean(axis=0)
         yield c, n, len(inl)
-        down = down.select_by_index(inl, invert=True)
+        down = np.delete(down, inl, axis=0)
 
 
 def refine_plane(pts: np.ndarray, p0: np.ndarray, n: np.ndarray,

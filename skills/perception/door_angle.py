@@ -27,10 +27,8 @@ import numpy as np
 
 from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
-from skills.motion.service import motion_service
 from skills.perception.cloud import pixel_points, refine_plane, strided_pixels
 from skills.perception.types import DoorEstimate, HandleEstimate
-from skills.scene_update import place_door
 
 SWEEP_DEG = (-5.0, 100.0, 0.5)   # the angles tried (deg): start, stop, step
 FACE_TOLERANCE = 0.02            # m: a point this close to the panel's face is on it
@@ -147,6 +145,11 @@ class SenseDoor(Skill):
     reads_optional = ("perceived_door", "perceived_handle")
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
+        # the planning scene is the motion stack's (a pybullet collision world): imported here
+        # so that the perception package itself needs no physics engine
+        from skills.motion.service import motion_service
+        from skills.scene_update import place_door
+
         motion = motion_service(self.ctx)
         door, handle = self.world.get("perceived_door"), self.world.get("perceived_handle")
         if door is None or handle is None:
