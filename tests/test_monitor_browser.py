@@ -15,7 +15,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
 from playwright import sync_api
 
 CHROMIUM = "/usr/bin/chromium"       # the system's (scripts/setup.sh installs it with apt)
@@ -73,8 +72,13 @@ def stopped_run(browser, tmp_path_factory) -> Iterator[dict]:
         state = page.inner_text("#runstate")
         cleanup = _status_of(page, "reset gripper and contacts")
         page.locator('#tree .node[data-name="detect_handle"]').first.click()
+        page.wait_for_function("document.getElementById('nodeinfo').textContent"
+                               ".includes('last call detect_handle')", timeout=10_000)
         details = page.inner_text("#nodeinfo")
         page.fill("#filter", "kind:command")
+        page.wait_for_function("document.querySelectorAll('#log div').length > 0 && "
+                               "[...document.querySelectorAll('#log div')].every("
+                               "d => d.dataset.kind === 'command')", timeout=10_000)
         log = page.inner_text("#log")
     finally:
         page.close()

@@ -39,9 +39,10 @@ class RunMonitor:
     """``run --monitor``: the page's buttons drive this run's Controls."""
 
     def __init__(self, port: int = 0) -> None:
-        from adl_exec.monitor.server import Monitor, controls_sender
+        from adl_exec.monitor.proc import LiveMonitor
+        from adl_exec.monitor.server import controls_sender
         self.controls = Controls()
-        self.monitor = Monitor(controls_sender(self.controls), port).start()
+        self.monitor = LiveMonitor(controls_sender(self.controls), port).start()
         _announce(self.monitor.url)
 
     def run_kwargs(self) -> dict[str, Any]:
@@ -62,8 +63,8 @@ def serve_monitor(args: argparse.Namespace, command: Callable[[str], dict[str, A
     the buttons call ``command`` (the Executive's, as typed commands do)."""
     if not getattr(args, "monitor", False):
         return {}
-    from adl_exec.monitor.server import Monitor
-    mon = Monitor(command, args.monitor_port).start()
+    from adl_exec.monitor.proc import LiveMonitor
+    mon = LiveMonitor(command, args.monitor_port).start()
     _announce(mon.url)
     return {"monitor": mon.probe}
 

@@ -14,7 +14,6 @@ import asyncio
 import json
 import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -77,7 +76,6 @@ class EventHub:
         self._attr = Attributor()
         self._follower: threading.Thread | None = None
         self._stop = threading.Event()
-        self.listeners: list[Callable[[dict[str, Any]], None]] = []
 
     # --- input ---------------------------------------------------------------------------
     def publish(self, rec: dict[str, Any]) -> None:
@@ -87,8 +85,6 @@ class EventHub:
             self._attr.feed(rec)
             self.events.append(rec)
             subs = list(self._subs)
-        for fn in self.listeners:
-            fn(rec)
         for loop, ev in subs:
             try:
                 loop.call_soon_threadsafe(ev.set)

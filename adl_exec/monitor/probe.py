@@ -14,6 +14,7 @@ raises into the run: a failure is logged once as an ``error`` event and that par
 
 from __future__ import annotations
 
+import json
 import traceback
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -74,6 +75,8 @@ class RunProbe:
         self._reset()
 
     def _reset(self) -> None:
+        self.log_pos = 0
+        self.log_rest = b""
         self.next_sample = 0.0
         self.next_frame = 0.0
         self.frames = 0
@@ -87,6 +90,19 @@ class RunProbe:
         (self.out / "monitor").mkdir(parents=True, exist_ok=True)
         if self.on_attach is not None:
             self.on_attach(self.out)
+
+    def _read_log(self) -> None:
+        """The run's own new log lines: a perception call asks for a frame (read here, in the
+        tick thread, so no other thread of this process has to keep up)."""
+        assert self.out is not None
+        with open(self.out / "events.jsonl", "rb") as fh:
+            fh.seek(self.log_pos)
+            data = fh.read()
+        self.log_pos += len(data)
+        *lines, self.log_rest = (self.log_rest + data).split(b"\n")
+        for raw in lines:
+            if b'"kind": "skill_call"' in raw:
+                self.perceived(json.loads(raw))
 
     def perceived(self, record: dict[str, Any]) -> None:
         """A perception skill call was logged: the next frame shows what it found."""
@@ -110,6 +126,7 @@ class RunProbe:
         if self.events is None:
             return
         t = float(backend.time)
+        self._guard("log", self._read_log)
         if t + 1e-9 >= self.next_sample:
             self.next_sample = t + self.sample_period_s
             self._guard("sample", lambda: self.events.event("sample", values=measure(backend)))

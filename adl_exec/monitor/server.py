@@ -76,7 +76,6 @@ class Monitor:
         self.hub = EventHub()
         self.probe = RunProbe(on_attach=lambda out: self.hub.follow(out / "events.jsonl"),
                               camera=camera)
-        self.hub.listeners.append(self.probe.perceived)
         self.web = WebServer(make_app(self.hub, self.token, control, mode), port)
 
     @property
