@@ -21,20 +21,29 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
 from skills.perception.cloud import pixel_points, refine_plane, strided_pixels
 from skills.perception.types import DoorEstimate, HandleEstimate
 
-SWEEP_DEG = (-5.0, 100.0, 0.5)   # the angles tried (deg): start, stop, step
-FACE_TOLERANCE = 0.02            # m: a point this close to the panel's face is on it
-MIN_INLIERS = 150                # points on the panel (stride-2 pixels) to trust an angle
-EDGE_MARGIN = 0.04               # m: the hinge post and the free edge's outline are left out
-DOOR_HEIGHT = (0.3, 1.9)         # m above the floor: what of the panel the camera sees
+
+@dataclass(frozen=True)
+class DoorSenseParams:
+    """senseDoor's tuning (``skill_params: {senseDoor: {...}}`` in a world file)."""
+
+    sweep_deg: tuple[float, float, float] = (-5.0, 100.0, 0.5)   # angles tried: start, stop, step
+    face_tolerance_m: float = 0.02     # a point this close to the panel's face is on it
+    min_inliers: int = 150             # points on the panel (stride-2 pixels) to trust an angle
+    edge_margin_m: float = 0.04        # the hinge post and the free edge's outline are left out
+    door_height_m: tuple[float, float] = (0.3, 1.9)   # above the floor: what the camera sees
+
+
+DEFAULTS = DoorSenseParams()
 
 
 @dataclass
@@ -79,7 +88,8 @@ def rotate_handle(handle: HandleEstimate, door: DoorEstimate, angle_rad: float
                    bar_dir=R @ np.asarray(handle.bar_dir, float))
 
 
-def _door_points(frame: Any, door: DoorEstimate, stride: int = 2) -> np.ndarray:
+def _door_points(frame: Any, door: DoorEstimate, stride: int = 2,
+                 heights: tuple[float, float] = DEFAULTS.door_height_m) -> np.ndarray:
     """Depth points near the door's swing: within its width of the hinge line, in front of
     the closed door's plane (it opens toward the robot), at door height."""
     P = pixel_points(frame, strided_pixels(frame, stride))
@@ -90,41 +100,44 @@ def _door_points(frame: Any, door: DoorEstimate, stride: int = 2) -> np.ndarray:
     flat = rel - np.outer(h, axis)
     r = np.linalg.norm(flat, axis=1)
     keep = ((r < door.width + 0.05) & (rel @ n > -0.03)
-            & (P[:, 2] > DOOR_HEIGHT[0]) & (P[:, 2] < DOOR_HEIGHT[1]))
+            & (P[:, 2] > heights[0]) & (P[:, 2] < heights[1]))
     return P[keep]
 
 
-def sense_door(frame: Any, door: DoorEstimate) -> DoorSensing | str:
+def sense_door(frame: Any, door: DoorEstimate,
+               params: DoorSenseParams = DEFAULTS) -> DoorSensing | str:
     """The door's current angle about the hinge of ``door`` (its first, closed estimate), from
     the depth image; or a reason string when the panel is not seen."""
-    pts = _door_points(frame, door)
-    if len(pts) < MIN_INLIERS:
+    pts = _door_points(frame, door, heights=params.door_height_m)
+    if len(pts) < params.min_inliers:
         return f"too few depth points around the door's swing ({len(pts)})"
     hinge, axis, along = opening_axis(door)
     n0 = unit(np.asarray(door.normal, float))
     rel = pts - hinge
     rel -= np.outer(rel @ axis, axis)
     best = (-1, 0.0)
-    for deg in np.arange(*SWEEP_DEG):
+    for deg in np.arange(*params.sweep_deg):
         R = rotation_about(axis, np.radians(deg))
         a, n = R @ along, R @ n0
         s, d = rel @ a, rel @ n
-        count = int(np.count_nonzero((np.abs(d) < FACE_TOLERANCE) & (s > EDGE_MARGIN)
-                                     & (s < door.width - EDGE_MARGIN)))
+        count = int(np.count_nonzero((np.abs(d) < params.face_tolerance_m)
+                                     & (s > params.edge_margin_m)
+                                     & (s < door.width - params.edge_margin_m)))
         if count > best[0]:
             best = (count, float(deg))
     count, deg = best
-    if count < MIN_INLIERS:
+    if count < params.min_inliers:
         return f"the door's panel is not in view ({count} points on any swing angle)"
     R = rotation_about(axis, np.radians(deg))
     a, n = R @ along, R @ n0
     s = rel @ a
-    on = (s > EDGE_MARGIN) & (s < door.width - EDGE_MARGIN) & (np.abs(rel @ n) < 2 * FACE_TOLERANCE)
+    on = ((s > params.edge_margin_m) & (s < door.width - params.edge_margin_m)
+          & (np.abs(rel @ n) < 2 * params.face_tolerance_m))
     p0, n_fit = refine_plane(pts[on], hinge + R @ (np.asarray(door.point) - hinge), n,
-                             (1.5 * FACE_TOLERANCE, FACE_TOLERANCE))
+                             (1.5 * params.face_tolerance_m, params.face_tolerance_m))
     n_fit = unit(n_fit - axis * (axis @ n_fit))          # the door turns about a vertical
     angle = float(np.arctan2(axis @ np.cross(n0, n_fit), n0 @ n_fit))
-    inl = np.abs((pts[on] - p0) @ n_fit) < FACE_TOLERANCE
+    inl = np.abs((pts[on] - p0) @ n_fit) < params.face_tolerance_m
     rms = float(np.sqrt(np.mean(((pts[on][inl] - p0) @ n_fit) ** 2))) if inl.any() else 0.0
     now = rotate_door(door, angle)
     now = replace(now, n_inliers=int(inl.sum()))
@@ -143,6 +156,7 @@ class SenseDoor(Skill):
         Param("angle", "float", "out", "the door's angle now, degrees (positive = open)"),
     )
     reads_optional = ("perceived_door", "perceived_handle")
+    tuning: ClassVar[type] = DoorSenseParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         # the planning scene is the motion stack's (a pybullet collision world): imported here
@@ -155,7 +169,8 @@ class SenseDoor(Skill):
         if door is None or handle is None:
             return SkillResult.failure("no door has been perceived: nothing to re-sense")
         t0 = time.perf_counter()
-        out = sense_door(self.ctx.camera.capture(), door)
+        out = sense_door(self.ctx.camera.capture(), door,
+                         params_for(DoorSenseParams, self.ctx, self.name))
         dt = round(time.perf_counter() - t0, 4)
         if isinstance(out, str):
             return SkillResult.failure(out, sense_s=dt)

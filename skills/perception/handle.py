@@ -19,16 +19,18 @@ Geometry only -- no intensity, which is unreliable on metal handles (sec. 3.3.1)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import cv2
 import numpy as np
 import open3d as o3d
 
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
 from skills.perception.cloud import (
     curvature_edges,
     depth_edges,
@@ -354,18 +356,33 @@ def _occlusion_note(frame: Frame, dist_img: np.ndarray, door: _Door,
             "(occluded: ask for another view)")
 
 
+@dataclass(frozen=True)
+class HandleDetectParams:
+    """detect_handle's tuning (``skill_params: {detect_handle: {...}}`` in a world file); the
+    region of interest is ahead of the robot's base (m along its x, half width along y)."""
+
+    roi_ahead: tuple[float, float] = (0.3, 1.5)            # m
+    roi_half_width: float = 1.0                            # m
+    min_height: float = 0.3                                # m above the floor
+    voxel: float = 0.01                                    # m, plane search resolution
+    plane_threshold: float = 0.01                          # m, RANSAC inlier distance
+    protrusion: tuple[float, float] = (0.015, 0.13)        # m in front of the door's face
+    handle_length_range: tuple[float, float] = (0.05, 0.25)   # m
+    seed: int = 0                                          # RANSAC's draws
+
+
 def detect_handle(
     frame: Frame,
     robot_base: np.ndarray | None = None,
     *,
-    roi_ahead: tuple[float, float] = (0.3, 1.5),
-    roi_half_width: float = 1.0,
-    min_height: float = 0.3,
-    voxel: float = 0.01,
-    plane_threshold: float = 0.01,
-    protrusion: tuple[float, float] = (0.015, 0.13),
-    handle_length_range: tuple[float, float] = (0.05, 0.25),
-    seed: int = 0,
+    roi_ahead: tuple[float, float] = HandleDetectParams.roi_ahead,
+    roi_half_width: float = HandleDetectParams.roi_half_width,
+    min_height: float = HandleDetectParams.min_height,
+    voxel: float = HandleDetectParams.voxel,
+    plane_threshold: float = HandleDetectParams.plane_threshold,
+    protrusion: tuple[float, float] = HandleDetectParams.protrusion,
+    handle_length_range: tuple[float, float] = HandleDetectParams.handle_length_range,
+    seed: int = HandleDetectParams.seed,
 ) -> tuple[HandleEstimate, DoorEstimate] | str:
     """Find the door's front face, its hinge and its handle (lever or knob) in one depth frame.
 
@@ -502,12 +519,14 @@ class DetectHandle(Skill):
         Param("handle", "HandleEstimate", "out", "the lever's pivot, axis, direction and size"),
         Param("door", "DoorEstimate", "out", "the door's front-face plane and hinge line"),
     )
+    tuning: ClassVar[type] = HandleDetectParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         frame = self.ctx.camera.capture()
         base = self.ctx.model.T_world_base[:3, 3]   # the region of interest is ahead of it
         t0 = time.perf_counter()
-        out = detect_handle(frame, np.asarray(base, float))
+        tuning = params_for(HandleDetectParams, self.ctx, self.name)
+        out = detect_handle(frame, np.asarray(base, float), **dataclasses.asdict(tuning))
         dt = time.perf_counter() - t0
         if isinstance(out, str):
             return SkillResult.failure(out, detect_s=round(dt, 4))

@@ -15,27 +15,41 @@ The camera must already look at the user (a ``lookAt user`` step in the tree).
 from __future__ import annotations
 
 import time
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import cv2
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
 from skills.perception.cloud import pixel_points
 from skills.perception.frame import Frame
 from skills.perception.types import MouthEstimate
 
-MIN_LIPS_PX = 12
-MIN_HEAD_POINTS = 150
-HEAD_RADIUS = (0.05, 0.15)  # m, plausible head sizes
-SEARCH_RADIUS = 0.25        # m, skin points this close to the lips count as head candidates
+
+@dataclass(frozen=True)
+class MouthParams:
+    """detect_mouth's tuning (``skill_params: {detect_mouth: {...}}`` in a world file)."""
+
+    min_lips_px: int = 12                       # a red blob smaller than this is not lips
+    min_head_points: int = 150                  # skin points on the head sphere to trust it
+    head_radius_m: tuple[float, float] = (0.05, 0.15)   # plausible head sizes
+    search_radius_m: float = 0.25    # skin points this close to the lips are head candidates
+    seed: int = 0                    # the sphere fit's draws
+
+
+DEFAULTS = MouthParams()
+MIN_LIPS_PX = DEFAULTS.min_lips_px
+HEAD_RADIUS = DEFAULTS.head_radius_m
 
 
 def _hsv(frame: Frame) -> np.ndarray:
     return cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2HSV)
 
 
-def lips_blobs(frame: Frame, max_blobs: int = 4) -> list[np.ndarray]:
+def lips_blobs(frame: Frame, max_blobs: int = 4,
+               min_px: int = MIN_LIPS_PX) -> list[np.ndarray]:
     """Strongly saturated red (hue within ~14 deg of red), as connected blobs, largest first:
     the lips are one of them (a red object elsewhere in view may be bigger)."""
     hsv = _hsv(frame)
@@ -43,7 +57,7 @@ def lips_blobs(frame: Frame, max_blobs: int = 4) -> list[np.ndarray]:
     red = ((h <= 7) | (h >= 173)) & (s > 150) & (v > 70) & np.isfinite(frame.depth)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(red.astype(np.uint8), connectivity=8)
     order = 1 + np.argsort(-stats[1:, cv2.CC_STAT_AREA])
-    return [lab == k for k in order[:max_blobs] if stats[k, cv2.CC_STAT_AREA] >= MIN_LIPS_PX]
+    return [lab == k for k in order[:max_blobs] if stats[k, cv2.CC_STAT_AREA] >= min_px]
 
 
 def lips_mask(frame: Frame) -> np.ndarray:
@@ -93,17 +107,17 @@ def fit_sphere(pts: np.ndarray, rng: np.random.Generator, tol: float = 0.003,
     return c, r, best
 
 
-def detect_mouth(frame: Frame, seed: int = 0) -> MouthEstimate | str:
+def detect_mouth(frame: Frame, params: MouthParams = DEFAULTS) -> MouthEstimate | str:
     """The lips' centre, the face direction and the head sphere, or a reason string.
 
     Each red blob is tried (largest first); the lips are the one on the best-supported head
     sphere (a red thing on a wooden table can sit on a poor "head" of table points)."""
-    blobs = lips_blobs(frame)
+    blobs = lips_blobs(frame, min_px=params.min_lips_px)
     if not blobs:
-        return f"no lips in view (no red blob of {MIN_LIPS_PX} pixels)"
+        return f"no lips in view (no red blob of {params.min_lips_px} pixels)"
     why, best = "", None
     for lips in blobs:
-        out = _mouth_from_lips(frame, lips, np.random.default_rng(seed))
+        out = _mouth_from_lips(frame, lips, np.random.default_rng(params.seed), params)
         if isinstance(out, MouthEstimate):
             if best is None or out.n_points > best.n_points:
                 best = out
@@ -114,22 +128,22 @@ def detect_mouth(frame: Frame, seed: int = 0) -> MouthEstimate | str:
     return why if len(blobs) == 1 else f"{why} (and {len(blobs) - 1} other red blobs)"
 
 
-def _mouth_from_lips(frame: Frame, lips: np.ndarray,
-                     rng: np.random.Generator) -> MouthEstimate | str:
+def _mouth_from_lips(frame: Frame, lips: np.ndarray, rng: np.random.Generator,
+                     params: MouthParams = DEFAULTS) -> MouthEstimate | str:
     n_lips = int(lips.sum())
     lp = pixel_points(frame, np.flatnonzero(lips.reshape(-1)))
     lips_c = np.median(lp, axis=0)
     skin = skin_mask(frame).reshape(-1)
     sp = pixel_points(frame, np.flatnonzero(skin))
-    sp = sp[np.linalg.norm(sp - lips_c, axis=1) < SEARCH_RADIUS]
+    sp = sp[np.linalg.norm(sp - lips_c, axis=1) < params.search_radius_m]
     if len(sp) > 6000:
         sp = sp[rng.choice(len(sp), 6000, replace=False)]
-    if len(sp) < MIN_HEAD_POINTS:
+    if len(sp) < params.min_head_points:
         return f"too few head points ({len(sp)} skin-coloured points near the lips)"
-    c, r, inl = fit_sphere(sp, rng)
+    c, r, inl = fit_sphere(sp, rng, radius=params.head_radius_m)
     n_in = int(inl.sum())
-    if n_in < MIN_HEAD_POINTS or r <= 0:
-        return f"too few head points ({n_in} on a sphere of {HEAD_RADIUS} m radius)"
+    if n_in < params.min_head_points or r <= 0:
+        return f"too few head points ({n_in} on a sphere of {params.head_radius_m} m radius)"
     d = lips_c - c
     if not (0.5 * r < np.linalg.norm(d) < 1.5 * r):
         return f"the lips are not on the head ({np.linalg.norm(d):.3f} m from its centre)"
@@ -160,11 +174,12 @@ class DetectMouth(Skill):
     params = (
         Param("mouth", "MouthEstimate", "out", "the lips' centre and the face direction"),
     )
+    tuning: ClassVar[type] = MouthParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         frame = self.ctx.camera.capture()
         t0 = time.perf_counter()
-        out = detect_mouth(frame)
+        out = detect_mouth(frame, params_for(MouthParams, self.ctx, self.name))
         dt = time.perf_counter() - t0
         if isinstance(out, str):
             return SkillResult.failure(out, detect_s=round(dt, 4))
