@@ -22,13 +22,15 @@ Pipeline (geometry, with colour only to tell the spoon from the bowl it lies in)
 from __future__ import annotations
 
 import time
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import cv2
 import numpy as np
 import open3d as o3d
 
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
 from skills.perception.cloud import (
     pixel_points,
     plane_heights,
@@ -40,22 +42,34 @@ from skills.perception.cloud import (
 from skills.perception.frame import Frame
 from skills.perception.types import BowlEstimate, SpoonEstimate
 
-CELL = 0.0025  # m, top-down height image resolution
-MAX_RIM = 0.15  # m, the tallest bowl rim (the height image's range)
-FULL_COVERAGE = 0.6  # a rim in full view: at least this fraction of its circumference seen
-PARTIAL_COVERAGE = 0.3  # a partly visible rim: at least this fraction of its circumference
-SPLIT_COLOUR = 0.06  # colour-feature distance that tells two objects apart (as bowl vs. rest)
-RIM_TOP = 0.004  # m, the rim's top: points this close below its height
-RIM_MAX_SHIFT = 0.03  # m, the refined rim circle is this close to the Hough one
-RIM_RMS = 0.003  # m, the refined rim circle's RMS residual
-BIN = 0.008  # m, the bins along a rod candidate's axis of its width profile
-TUBE = 0.03  # m, the width profile looks this far from the axis
-NARROW = 1.5  # a handle bin is at most NARROW x the rod's diameter (+ 2 mm) wide
-TRIM = 0.004  # m, the handle run's ends left out of the axis refit
-ROD_COLOUR = 0.1  # chromaticity distance of the rod's own points from its median colour
-END_GAP = 0.006  # m, a gap along the axis this long ends the rod (full-resolution points)
-HANDLE_RUN = 0.75  # a rod's narrow run (its handle) is at least this x the shortest rod
-OVER_RIM = 1.05  # the handle run reaches this x the rim radius from the bowl's centre
+
+@dataclass(frozen=True)
+class SpoonParams:
+    """detect_spoon_in_bowl's tuning (``skill_params: {detect_spoon_in_bowl: {...}}``)."""
+
+    cell_m: float = 0.0025   # m, top-down height image resolution
+    max_rim_m: float = 0.15   # m, the tallest bowl rim (the height image's range)
+    full_coverage: float = 0.6   # a rim in full view: at least this fraction of it seen
+    partial_coverage: float = 0.3   # a partly visible rim: at least this fraction of it
+    split_colour: float = 0.06   # colour-feature distance that tells two objects apart
+    rim_top_m: float = 0.004   # m, the rim's top: points this close below its height
+    rim_max_shift_m: float = 0.03   # m, the refined rim circle is this close to the Hough one
+    rim_rms_m: float = 0.003   # m, the refined rim circle's RMS residual
+    bin_m: float = 0.008   # m, bins along a rod candidate's axis of its width profile
+    tube_m: float = 0.03   # m, the width profile looks this far from the axis
+    narrow: float = 1.5   # a handle bin is at most this x the rod's diameter (+ 2 mm) wide
+    trim_m: float = 0.004   # m, the handle run's ends left out of the axis refit
+    rod_colour: float = 0.1   # chromaticity distance of the rod's points from its median
+    end_gap_m: float = 0.006   # m, a gap along the axis this long ends the rod
+    handle_run: float = 0.75   # a rod's narrow run is at least this x the shortest rod
+    over_rim: float = 1.05   # the handle run reaches this x the rim radius from the centre
+    rod_length_m: tuple[float, float] = (0.06, 0.30)   # the spoon's plausible lengths
+    max_radius_m: float = 0.015                        # its thickest rod radius
+    seed: int = 0                                      # RANSAC's draws
+
+
+DEFAULTS = SpoonParams()
+
 
 
 def _table(pts: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray] | None:
@@ -71,10 +85,11 @@ def _table(pts: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray] | None:
     return refine_plane(pts, c, n, (0.012, 0.006))
 
 
-def _height_image(ab: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Max height per CELL in the table's (a, b) coordinates: (uint8 image, origin)."""
+def _height_image(ab: np.ndarray, h: np.ndarray,
+                  p: SpoonParams = DEFAULTS) -> tuple[np.ndarray, np.ndarray]:
+    """Max height per p.cell_m in the table's (a, b) coordinates: (uint8 image, origin)."""
     lo = ab.min(axis=0) - 0.02
-    ij = np.floor((ab - lo) / CELL).astype(int)
+    ij = np.floor((ab - lo) / p.cell_m).astype(int)
     shape = ij.max(axis=0) + 3
     img = np.zeros((shape[1], shape[0]), np.float32)
     np.maximum.at(img, (ij[:, 1], ij[:, 0]), h.astype(np.float32))
@@ -83,34 +98,34 @@ def _height_image(ab: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def _find_bowl(ab: np.ndarray, h: np.ndarray, partial: bool = False,
-               ) -> tuple[np.ndarray, float, float] | None:
+               p: SpoonParams = DEFAULTS) -> tuple[np.ndarray, float, float] | None:
     """Hough circles on the height image; the bowl = the circle with the most rim support.
 
     ``partial``: the fallback for a bowl only partly in view (e.g. half of it in a projector
     shadow cast by the arm): the classic, more tolerant Hough transform on the points below
-    MAX_RIM (taller things, like a hovering gripper, are no bowl), and a rim seen over at least
-    PARTIAL_COVERAGE of its circumference.
+    p.max_rim_m (taller things, like a hovering gripper, are no bowl), and a rim seen over at least
+    p.partial_coverage of its circumference.
     """
     if partial:
-        low = h < MAX_RIM
+        low = h < p.max_rim_m
         ab, h = ab[low], h[low]
-    img, lo = _height_image(ab, h)
+    img, lo = _height_image(ab, h, p=p)
     img = cv2.medianBlur(img, 5)
     if partial:
-        circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT, dp=1.0, minDist=0.05 / CELL,
-                                   param1=60, param2=10, minRadius=int(0.03 / CELL),
-                                   maxRadius=int(0.15 / CELL))
+        circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT, dp=1.0, minDist=0.05 / p.cell_m,
+                                   param1=60, param2=10, minRadius=int(0.03 / p.cell_m),
+                                   maxRadius=int(0.15 / p.cell_m))
     else:
-        circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT_ALT, dp=1.5, minDist=0.05 / CELL,
-                                   param1=60, param2=0.7, minRadius=int(0.03 / CELL),
-                                   maxRadius=int(0.15 / CELL))
-    min_cov = PARTIAL_COVERAGE if partial else FULL_COVERAGE
+        circles = cv2.HoughCircles(img, cv2.HOUGH_GRADIENT_ALT, dp=1.5, minDist=0.05 / p.cell_m,
+                                   param1=60, param2=0.7, minRadius=int(0.03 / p.cell_m),
+                                   maxRadius=int(0.15 / p.cell_m))
+    min_cov = p.partial_coverage if partial else p.full_coverage
     if circles is None:
         return None
     best, best_score = None, 0.0
     for cx, cy, r in circles[0]:
-        c = lo + (np.array([cx, cy]) + 0.5) * CELL
-        rad = float(r) * CELL
+        c = lo + (np.array([cx, cy]) + 0.5) * p.cell_m
+        rad = float(r) * p.cell_m
         dr = np.linalg.norm(ab - c, axis=1)
         ring = np.abs(dr - rad) < 0.01
         if ring.sum() < 50:
@@ -120,7 +135,7 @@ def _find_bowl(ab: np.ndarray, h: np.ndarray, partial: bool = False,
         # a bowl: a raised rim all round (angular coverage) enclosing lower points
         ang = np.arctan2(*(ab[ring] - c).T[::-1])
         coverage = len(np.unique(np.floor((ang + np.pi) / (np.pi / 18)))) / 36.0
-        if rim_h < 0.02 or rim_h > MAX_RIM or coverage < min_cov or inside.sum() < 50:
+        if rim_h < 0.02 or rim_h > p.max_rim_m or coverage < min_cov or inside.sum() < 50:
             continue
         score = coverage * ring.sum()
         if score > best_score:
@@ -136,20 +151,21 @@ def _circle_lsq(P: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _refine_rim(ab: np.ndarray, h: np.ndarray, bowl_coloured: np.ndarray, c: np.ndarray,
-                rad: float, rim_h: float, min_cov: float) -> tuple[np.ndarray, float, float]:
-    """The rim circle refined from the Hough one (a few mm coarse on its CELL grid, and at
+                rad: float, rim_h: float, min_cov: float,
+                p: SpoonParams = DEFAULTS) -> tuple[np.ndarray, float, float]:
+    """The rim circle refined from the Hough one (a few mm coarse on its p.cell_m grid, and at
     times on the food heap's edge inside the rim): a least-squares circle through the
-    bowl-coloured points on the rim's top (within RIM_TOP of its height), in shrinking bands
+    bowl-coloured points on the rim's top (within p.rim_top_m of its height), in shrinking bands
     round the circle.  Its radius is that of the rim top's centre line.  The Hough circle stays
     unless the refit is supported all round (``min_cov`` of the circumference), fits within
-    RIM_RMS, and moved at most RIM_MAX_SHIFT."""
+    p.rim_rms_m, and moved at most p.rim_max_shift_m."""
     c1, r1, top = c, rad, rim_h
     for tol in (0.015, 0.010, 0.006, 0.004):
         band = (np.abs(np.linalg.norm(ab - c1, axis=1) - r1) < tol) & bowl_coloured
         if band.sum() < 50:
             return c, rad, rim_h
         top = float(np.percentile(h[band], 95))
-        sel = band & (h > top - RIM_TOP)
+        sel = band & (h > top - p.rim_top_m)
         if sel.sum() < 30:
             return c, rad, rim_h
         c1, r1 = _circle_lsq(ab[sel])
@@ -157,8 +173,8 @@ def _refine_rim(ab: np.ndarray, h: np.ndarray, bowl_coloured: np.ndarray, c: np.
     rms = float(np.sqrt(np.mean((np.linalg.norm(q, axis=1) - r1) ** 2)))
     ang = np.arctan2(q[:, 1], q[:, 0])
     coverage = len(np.unique(np.floor((ang + np.pi) / (np.pi / 18)))) / 36.0
-    if (coverage < min_cov or rms > RIM_RMS or np.linalg.norm(c1 - c) > RIM_MAX_SHIFT
-            or abs(r1 - rad) > RIM_MAX_SHIFT):
+    if (coverage < min_cov or rms > p.rim_rms_m or np.linalg.norm(c1 - c) > p.rim_max_shift_m
+            or abs(r1 - rad) > p.rim_max_shift_m):
         return c, rad, rim_h
     return c1, r1, top
 
@@ -210,7 +226,7 @@ def _rod_fit(pts: np.ndarray, view: np.ndarray) -> dict | None:
 
 
 def _handle_run(pts: np.ndarray, fit: dict, cam: np.ndarray,
-                min_len: float) -> tuple[np.ndarray, np.ndarray] | None:
+                min_len: float, p: SpoonParams = DEFAULTS) -> tuple[np.ndarray, np.ndarray] | None:
     """The handle of a rod candidate: the longest run along its axis where the cluster's
     cross-section (its width across the axis, as the camera sees it) is no wider than the rod
     itself.  A spoon's scoop (~4 cm wide) ends the run; a line fitted across a heap of food
@@ -221,16 +237,16 @@ def _handle_run(pts: np.ndarray, fit: dict, cam: np.ndarray,
     s = X @ d
     perp = X - np.outer(s, d)
     w = perp @ unit(np.cross(d, unit(c - cam)))
-    tube = np.linalg.norm(perp, axis=1) < TUBE
+    tube = np.linalg.norm(perp, axis=1) < p.tube_m
     lo = fit["s_lo"]
-    nb = max(1, int(np.ceil((fit["s_hi"] - lo) / BIN)))
-    k = np.floor((s - lo) / BIN).astype(int)
+    nb = max(1, int(np.ceil((fit["s_hi"] - lo) / p.bin_m)))
+    k = np.floor((s - lo) / p.bin_m).astype(int)
     ok = tube & (k >= 0) & (k < nb)
     wmin, wmax = np.full(nb, np.inf), np.full(nb, -np.inf)
     np.minimum.at(wmin, k[ok], w[ok])
     np.maximum.at(wmax, k[ok], w[ok])
     seen = np.isfinite(wmin)
-    narrow = seen & (wmax - wmin < NARROW * 2 * fit["radius"] + 0.002)
+    narrow = seen & (wmax - wmin < p.narrow * 2 * fit["radius"] + 0.002)
     best, run = (0, -1), None  # empty bins (an occluded bit) neither end nor extend a run
     for i in range(nb):
         if narrow[i]:
@@ -239,14 +255,14 @@ def _handle_run(pts: np.ndarray, fit: dict, cam: np.ndarray,
                 best = run
         elif seen[i]:
             run = None
-    if (best[1] - best[0] + 1) * BIN < min_len:
+    if (best[1] - best[0] + 1) * p.bin_m < min_len:
         return None
-    return c + (lo + best[0] * BIN) * d, c + (lo + (best[1] + 1) * BIN) * d
+    return c + (lo + best[0] * p.bin_m) * d, c + (lo + (best[1] + 1) * p.bin_m) * d
 
 
 def _refit_handle(pts: np.ndarray, fit: dict, run: tuple[np.ndarray, np.ndarray],
-                  cam: np.ndarray) -> tuple[dict, np.ndarray]:
-    """The rod's axis refitted on its handle alone (the run, trimmed by TRIM at each end, so
+                  cam: np.ndarray, p: SpoonParams = DEFAULTS) -> tuple[dict, np.ndarray]:
+    """The rod's axis refitted on its handle alone (the run, trimmed by p.trim_m at each end, so
     the scoop's back rim and floor do not tilt it): PCA of the points near the axis, twice."""
     rp = pts
     for _ in range(2):
@@ -255,7 +271,7 @@ def _refit_handle(pts: np.ndarray, fit: dict, run: tuple[np.ndarray, np.ndarray]
         X = pts - c
         s = X @ d
         dist = np.linalg.norm(X - np.outer(s, d), axis=1)
-        sel = (s > sa + TRIM) & (s < sb - TRIM) & (dist < 2 * fit["radius"] + 0.001)
+        sel = (s > sa + p.trim_m) & (s < sb - p.trim_m) & (dist < 2 * fit["radius"] + 0.001)
         if sel.sum() < 12:
             break
         rp = pts[sel]
@@ -264,7 +280,8 @@ def _refit_handle(pts: np.ndarray, fit: dict, run: tuple[np.ndarray, np.ndarray]
 
 
 def _rod_candidate(pts: np.ndarray, rng: np.random.Generator, cam: np.ndarray,
-                   min_len: float) -> tuple[dict | None, np.ndarray, tuple | None]:
+                   min_len: float, p: SpoonParams = DEFAULTS
+                   ) -> tuple[dict | None, np.ndarray, tuple | None]:
     """The line-RANSAC rod fit of one cluster: (fit or None, its inlier points, its handle
     run or None).  With a handle run, the fit is the handle's alone."""
     inl = _line_ransac(pts, rng, tol=0.006)
@@ -272,10 +289,10 @@ def _rod_candidate(pts: np.ndarray, rng: np.random.Generator, cam: np.ndarray,
         return None, pts[inl], None
     rp = pts[inl]
     fit = _rod_fit(rp, unit(rp.mean(axis=0) - cam))
-    run = _handle_run(pts, fit, cam, min_len)
+    run = _handle_run(pts, fit, cam, min_len, p=p)
     if run is None:
         return fit, rp, None
-    hfit, _ = _refit_handle(pts, fit, run, cam)
+    hfit, _ = _refit_handle(pts, fit, run, cam, p=p)
     # the rod's extent stays the RANSAC inliers' (scoop side included); the axis the handle's
     X = rp - hfit["centre"]
     s = X @ hfit["dir"]
@@ -283,9 +300,10 @@ def _rod_candidate(pts: np.ndarray, rng: np.random.Generator, cam: np.ndarray,
     return hfit, rp, run
 
 
-def _colour_split(pts: np.ndarray, feat: np.ndarray, seed: int) -> list[np.ndarray] | None:
+def _colour_split(pts: np.ndarray, feat: np.ndarray, seed: int,
+                  p: SpoonParams = DEFAULTS) -> list[np.ndarray] | None:
     """Split a cluster into its colour groups (2-means on the chromaticity -- shading divided
-    out, brightness ignored -- when the two means are SPLIT_COLOUR apart), each re-clustered
+    out, brightness ignored -- when the two means are p.split_colour apart), each re-clustered
     in space; None when it is one colour."""
     if len(pts) < 30:
         return None
@@ -294,7 +312,7 @@ def _colour_split(pts: np.ndarray, feat: np.ndarray, seed: int) -> list[np.ndarr
     _, lab, centres = cv2.kmeans(feat[:, :3].astype(np.float32), 2, None, crit, 3,
                                  cv2.KMEANS_PP_CENTERS)
     lab = lab.ravel()
-    if np.linalg.norm(centres[0] - centres[1]) < SPLIT_COLOUR or min(np.bincount(lab,
+    if np.linalg.norm(centres[0] - centres[1]) < p.split_colour or min(np.bincount(lab,
                                                                              minlength=2)) < 8:
         return None
     parts = []
@@ -307,9 +325,10 @@ def _colour_split(pts: np.ndarray, feat: np.ndarray, seed: int) -> list[np.ndarr
 
 
 def detect_spoon_in_bowl(
-    frame: Frame, *, rod_length=(0.06, 0.30), max_radius: float = 0.015, seed: int = 0,
+    frame: Frame, params: SpoonParams = DEFAULTS,
 ) -> tuple[SpoonEstimate, BowlEstimate] | str:
     """Find the bowl and the spoon it encloses.  Returns (spoon, bowl) or a reason string."""
+    p, rod_length, max_radius, seed = params, params.rod_length_m, params.max_radius_m, params.seed
     rng = np.random.default_rng(seed)
     sub = strided_pixels(frame, 4)
     if len(sub) < 1000:
@@ -327,9 +346,9 @@ def detect_spoon_in_bowl(
     e1 = unit(np.cross(n, [0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.cross(n, [1.0, 0, 0]))
     e2 = np.cross(n, e1)
     ab = np.column_stack([(opts - p0) @ e1, (opts - p0) @ e2])
-    bowl, min_cov = _find_bowl(ab, oh), FULL_COVERAGE
+    bowl, min_cov = _find_bowl(ab, oh, p=p), p.full_coverage
     if bowl is None:
-        bowl, min_cov = _find_bowl(ab, oh, partial=True), PARTIAL_COVERAGE
+        bowl, min_cov = _find_bowl(ab, oh, partial=True, p=p), p.partial_coverage
     if bowl is None:
         return "no bowl (no rim circle) on the table"
     c_ab, rad, rim_h = bowl
@@ -340,7 +359,7 @@ def detect_spoon_in_bowl(
     ring = (np.abs(dr - rad) < 0.006) & (oh > 0.6 * rim_h)
     bowl_col = np.median(feat[ring], axis=0)
     cdist = np.linalg.norm(feat - bowl_col, axis=1)
-    c_ab, rad, rim_h = _refine_rim(ab, oh, cdist < SPLIT_COLOUR, c_ab, rad, rim_h, min_cov)
+    c_ab, rad, rim_h = _refine_rim(ab, oh, cdist < p.split_colour, c_ab, rad, rim_h, min_cov, p=p)
     bowl_centre = p0 + c_ab[0] * e1 + c_ab[1] * e2 + rim_h * n
     cand = cdist > 0.06
     if cand.sum() < 30:
@@ -361,13 +380,13 @@ def detect_spoon_in_bowl(
         m = clusters.pop(0)
         if len(m) < 15:
             continue
-        fit, rp, run = _rod_candidate(dpts[m], rng, cam, HANDLE_RUN * rod_length[0])
+        fit, rp, run = _rod_candidate(dpts[m], rng, cam, p.handle_run * rod_length[0], p=p)
         rod_like = fit is not None and (rod_length[0] <= fit["s_hi"] - fit["s_lo"]
                                         <= rod_length[1]) and fit["radius"] <= max_radius
         if not rod_like or len(rp) < 0.6 * len(m):
             # not (only) a rod: a rod touching things of another colour (a spoon on food)
             # -- split by colour, and try each part on its own
-            parts = _colour_split(dpts[m], dfeat[m], seed)
+            parts = _colour_split(dpts[m], dfeat[m], seed, p=p)
             if parts is not None:
                 clusters.extend(m[q] for q in parts)
                 continue
@@ -383,7 +402,7 @@ def detect_spoon_in_bowl(
         # (a row of food pieces can look like a short one)
         run_r = max(float(np.linalg.norm(np.array([(q - p0) @ e1, (q - p0) @ e2]) - c_ab))
                     for q in run)
-        if run_r < OVER_RIM * rad:
+        if run_r < p.over_rim * rad:
             in_bowl += 1
             continue
         rods.append((inside.mean() * len(rp), fit, rp, np.median(dfeat[m, :3], axis=0)))
@@ -398,15 +417,15 @@ def detect_spoon_in_bowl(
         d, ends = -d, ends[::-1]
     end = ends[1]
     # the free end: refine on full-resolution candidate points of the rod's colour near its
-    # axis, as far as they continue (no gap over END_GAP): another thing further along the
+    # axis, as far as they continue (no gap over p.end_gap_m): another thing further along the
     # line is not the rod
     r = cpts - fit["centre"]
     near = ((np.linalg.norm(r - np.outer(r @ d, d), axis=1) < 2.5 * fit["radius"] + 0.003)
-            & (np.linalg.norm(feat[cand, :3] - rod_col, axis=1) < ROD_COLOUR))
+            & (np.linalg.norm(feat[cand, :3] - rod_col, axis=1) < p.rod_colour))
     if near.sum() > 20:
         s_full = np.sort(r[near] @ d)
         seg = s_full[s_full >= float((end - fit["centre"]) @ d) - 0.02]
-        gap = np.flatnonzero(np.diff(seg) > END_GAP)
+        gap = np.flatnonzero(np.diff(seg) > p.end_gap_m)
         if len(seg):
             s_full = s_full[s_full <= (seg[gap[0]] if len(gap) else seg[-1])]
         end = fit["centre"] + float(np.percentile(s_full, 99.7)) * d
@@ -434,11 +453,12 @@ class DetectSpoonInBowl(Skill):
         Param("spoon", "SpoonEstimate", "out", "the spoon's axis, grasp point and approach"),
         Param("bowl", "BowlEstimate", "out", "the bowl's rim circle"),
     )
+    tuning: ClassVar[type] = SpoonParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         frame = self.ctx.camera.capture()
         t0 = time.perf_counter()
-        out = detect_spoon_in_bowl(frame)
+        out = detect_spoon_in_bowl(frame, params_for(SpoonParams, self.ctx, self.name))
         dt = time.perf_counter() - t0
         if isinstance(out, str):
             return SkillResult.failure(out, detect_s=round(dt, 4))
