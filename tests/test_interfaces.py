@@ -263,3 +263,34 @@ def test_the_walk_would_find_the_truth_if_it_were_there(door_run):
     assert "skills.sim.backend.PybulletBackend" in truth_in(reachable(leak), backend)
     door = types.SimpleNamespace(cb=lambda: backend.entities)   # through a closure, too
     assert truth_in(reachable(door), backend)
+
+
+# ------------------------------------------------------- sensors used in verify are pure
+def test_a_sensor_that_writes_the_world_model_is_refused_at_validation(tmp_path):
+    from adl_exec.errors import SpecErrors
+    from adl_exec.registry import SkillRegistry
+    from adl_exec.schema import load_domain
+    from adl_exec.skill import Param, Skill, SkillResult
+    from adl_exec.worldmodel import Entry
+
+    class Looks(Skill):
+        name = "looksHeld"
+        params = (Param("obj", "Symbol", "in"),)
+
+        def start(self, inputs):
+            return SkillResult.success()
+
+    class LooksAndFixes(Looks):
+        name = "looksAndFixesHeld"
+        writes = (Entry("held", "Pose", "the held object's pose, corrected"),)
+
+    registry = SkillRegistry([Looks, LooksAndFixes], discover=False)
+    domain = tmp_path / "domain.yaml"
+    domain.write_text("domain: d\npredicates:\n  In: {params: [obj], sensor: looksHeld}\n"
+                      "actions: {}\n")
+    assert load_domain(domain, registry).predicates["In"].sensor == "looksHeld"
+    domain.write_text("domain: d\npredicates:\n  In: {params: [obj], sensor: looksAndFixesHeld}"
+                      "\nactions: {}\n")
+    with pytest.raises(SpecErrors) as err:
+        load_domain(domain, registry)
+    assert ":3:" in str(err.value) and "writes world-model entries held" in str(err.value)

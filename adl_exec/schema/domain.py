@@ -126,6 +126,12 @@ def check_domain(doc: Doc, registry: SkillRegistry, errors: SpecErrors) -> Domai
             elif len(cls.inputs()) != len(params):
                 ck.err(spath, f"sensor {sensor} with {len(cls.inputs())} input(s)",
                        f"{len(params)} inputs to match {pname}({', '.join(params)})")
+            elif cls.writes or cls.long_running:   # verify must not change what it senses
+                what = (f"writes world-model entries {', '.join(e.name for e in cls.writes)}"
+                        if cls.writes else "is long-running (it acts)")
+                ck.err(spath, f"sensor {sensor}, which {what}",
+                       "a sensor skill with no side effects (move state updates into their "
+                       "own skill called before the verify)")
         dom.predicates[str(pname)] = Predicate(str(pname), tuple(params), sensor)
     actions = ck.mapping(("actions",), top.get("actions", {}), "actions", strict=False)
     for aname, aval in (actions or {}).items():
