@@ -48,7 +48,6 @@ class MotionService:
     # contact marks in the scene: obstacle name -> sim time (s) it is forgotten at
     contact_marks: dict[str, float] = field(default_factory=dict)
     contact_mark_count: int = 0
-    notes: dict = field(default_factory=dict)   # transitional: the feeding skills' old notes
     _optimiser: TrajectoryOptimiser | None = None
 
     def close(self) -> None:
