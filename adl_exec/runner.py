@@ -33,15 +33,21 @@ from adl_exec.faults import FaultInjector
 from adl_exec.faultspec import Fault
 from adl_exec.outcome import classify
 from adl_exec.registry import SkillRegistry, load_backend_factory
+from adl_exec.rundevices import (
+    come_to_rest,
+    evaluator_of,
+    settle,
+    skill_clock_reader,
+    skill_context,
+)
+from adl_exec.runwatch import StatusWatcher
 from adl_exec.schema import load_task
 from adl_exec.skill import SkillContext
 from adl_exec.skillcall import Runtime
 from adl_exec.state import WorldState, describe, ground, jsonable
-from adl_exec.treegraph import node_id, tree_nodes
+from adl_exec.treegraph import tree_nodes
 from adl_exec.watchdog import DeadlineRunner, SkillHung, StallMonitor, StopRequested
 
-STANDSTILL_SPEED = 0.01    # rad/s: every joint slower than this counts as standing still
-SETTLE_LIMIT_S = 5.0       # s of sim time to reach a standstill after a brake
 CLEANUP_LIMIT_S = 10.0     # s of sim time for a pending cleanup after a halt
 SIMULATED_USER = "the user (simulated)"
 
@@ -59,105 +65,12 @@ def unique_dir(base: Path, stem: str) -> Path:
     raise RuntimeError(f"cannot create a fresh run directory under {base}")
 
 
-def _walk(node: py_trees.behaviour.Behaviour, depth: int = 0):
-    yield node, depth
-    for c in node.children:
-        yield from _walk(c, depth + 1)
-
-
-class StatusWatcher(py_trees.visitors.VisitorBase):
-    """Reports every node status change (not every tick) to the log and the console.
-
-    As a tree visitor it sees nodes in tick order, so lines come out chronologically; a node
-    that starts RUNNING is printed just before its first child's line.
-    """
-
-    def __init__(self, root: py_trees.behaviour.Behaviour, events: Any, console: ConsoleReporter,
-                 clock: Callable[[], tuple[float, float]]) -> None:
-        super().__init__(full=True)
-        self.root = root
-        self.events = events
-        self.console = console
-        self.clock = clock
-        self.last: dict[int, PT] = {}
-        self.depth = {id(n): d for n, d in _walk(root)}
-        self.parent = {id(c): n for n, _ in _walk(root) for c in n.children}
-        self.order: list[py_trees.behaviour.Behaviour] = []
-
-    def initialise(self) -> None:
-        self.order = []
-
-    def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
-        self.order.append(behaviour)
-
-    def _ancestors(self, node: py_trees.behaviour.Behaviour) -> set[int]:
-        out, p = set(), self.parent.get(id(node))
-        while p is not None:
-            out.add(id(p))
-            p = self.parent.get(id(p))
-        return out
-
-    def after_tick(self) -> None:
-        t_sim, t_wall = self.clock()
-        seen: set[int] = set()
-        candidates = []
-        for node in [*self.order, *(n for n, _ in _walk(self.root))]:
-            if id(node) not in seen:
-                seen.add(id(node))
-                candidates.append(node)
-        self.order = []
-        out: list[py_trees.behaviour.Behaviour] = []
-        for node in candidates:
-            old = self.last.get(id(node), PT.INVALID)
-            if node.status == old:
-                continue
-            self.last[id(node)] = node.status
-            if node.status == PT.INVALID and old != PT.RUNNING:
-                continue
-            pos = len(out)
-            if node.status == PT.RUNNING:  # before the first line of a descendant
-                pos = next((i for i, o in enumerate(out) if id(node) in self._ancestors(o)), pos)
-            out.insert(pos, node)
-        for node in out:
-            label = "HALTED" if node.status == PT.INVALID else node.status.name
-            reason = ""
-            if node.status == PT.FAILURE:
-                reason = failure_reason(node) if node is self.root else node.feedback_message
-            depth = self.depth.get(id(node), 0)
-            self.events.event("tick_status", node=node.name, status=label, message=reason,
-                              depth=depth, id=node_id(node))
-            self.console.status(t_sim, t_wall, depth, node.name, label, reason)
-
-
 def _safe(fn: Callable[[], Any], events: EventLog, where: str, default: Any = None) -> Any:
     try:
         return fn()
     except Exception as exc:
         events.event("error", where=where, error=repr(exc), traceback=traceback.format_exc())
         return default
-
-
-def settle(backend: Any, limit: float = SETTLE_LIMIT_S) -> float | None:
-    """Step the sim until the arm stands still; the time it took (sim s), None if it did not."""
-    speed = getattr(backend, "arm_speed", None)
-    if not callable(speed):
-        return None
-    t0 = float(backend.time)
-    step = float(getattr(backend, "dt", 0.02))
-    while float(backend.time) - t0 <= limit:
-        if speed() < STANDSTILL_SPEED:
-            return round(float(backend.time) - t0, 4)
-        backend.advance(step)
-    return None
-
-
-def come_to_rest(backend: Any, rt: Runtime) -> None:
-    """However the tree ended (a failed motion may still be braking), the run ends with the
-    arm at a standstill: brake if it still moves, then wait for the standstill."""
-    speed = getattr(backend, "arm_speed", None)
-    if callable(speed) and speed() >= STANDSTILL_SPEED:
-        rt.brake()
-        settle(backend)
 
 
 def simulated_user_commands(backend: Any, events: EventLog) -> list[str]:
@@ -167,32 +80,6 @@ def simulated_user_commands(backend: Any, events: EventLog) -> list[str]:
     if not callable(said):
         return []
     return [str(c) for c in _safe(said, events, "user_commands", []) or []]
-
-
-def skill_context(backend: Any, world: dict[str, Any], seed: int,
-                  events: Any) -> SkillContext:
-    """The skills' context: the devices the backend offers (``backend.devices()``), the run's
-    seed and generator, per-skill parameters from the world's ``skill_params:``; never the
-    backend itself, so no skill reaches the simulator's truth."""
-    devices = backend.devices() if callable(getattr(backend, "devices", None)) else None
-    return SkillContext(clock=getattr(devices, "clock", None), arm=getattr(devices, "arm", None),
-                        gripper=getattr(devices, "gripper", None),
-                        camera=getattr(devices, "camera", None),
-                        model=getattr(devices, "model", None),
-                        params={str(k): dict(v) for k, v in
-                                (world.get("skill_params") or {}).items()},
-                        rng=np.random.default_rng(seed), seed=seed, events=events)
-
-
-def skill_clock_reader(clock: Any) -> Callable[[], float]:
-    """A reader of ``clock.time`` (s) for the event log."""
-    return lambda: float(clock.time)
-
-
-def evaluator_of(backend: Any) -> Any:
-    """The backend's evaluator (ground truth, safety monitor, simulated user): its
-    ``evaluator`` attribute, or the backend itself when it plays that part."""
-    return getattr(backend, "evaluator", None) or backend
 
 
 def _tip(root: py_trees.behaviour.Behaviour) -> str:

@@ -7,7 +7,7 @@ from typing import Any
 
 import yaml
 
-from adl_exec.runner import skill_context
+from adl_exec.rundevices import skill_context
 from adl_exec.skill import NullEvents, Skill, SkillContext, SkillResult, Status
 from skills.sim.backend import PybulletBackend
 
