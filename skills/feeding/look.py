@@ -29,7 +29,10 @@ class LookAtScoop(Skill):
         check = params_for(FoodCheckParams, self.ctx, "isFoodOnSpoon")
         T_scoop = scoop_frame(self.ctx, inputs["held"])
         here = camera.current_view()
-        views = [("current", here)] + [(n, v) for n, v in camera.views().items() if v != here]
+        views = [("current", here)]
+        for n, v in camera.views().items():     # each place once (two names may share one)
+            if all(v != seen for _, seen in views):
+                views.append((n, v))
         why: list[str] = []
         for name, view in views:
             if name != "current":
