@@ -139,11 +139,29 @@ def infeasible_queries(motion: MotionService) -> list[Query]:
 
 
 # --- measuring ------------------------------------------------------------------------------
-def time_optimal_ratio(motion: MotionService, traj) -> float:
-    """Our duration over the time-optimal (full-limit toppra) duration of the same path."""
-    fast = parameterise(traj.q[:: max(1, len(traj.q) // 60)], motion.kin.vel_limits,
-                        motion.kin.acc_limits, dt=motion.dt)
+def time_optimal_ratio(motion: MotionService, traj, out: Outcome | None = None) -> float:
+    """Our duration over the time-optimal (full-limit toppra) duration of the same path; NaN
+    (and the reason in ``out.extra["measure_errors"]``) when toppra finds no parameterisation
+    of the subsampled path."""
+    try:
+        fast = parameterise(traj.q[:: max(1, len(traj.q) // 60)], motion.kin.vel_limits,
+                            motion.kin.acc_limits, dt=motion.dt)
+    except Exception as err:  # noqa: BLE001 - a failed measurement is recorded, not raised
+        if out is not None:
+            out.extra.setdefault("measure_errors", []).append(
+                f"time-optimal ratio: {type(err).__name__}: {err}")
+        return float("nan")
     return traj.duration / max(fast.duration, 1e-6)
+
+
+def guarded(run, motion: MotionService, q: Query, sim: PybulletBackend) -> Outcome:
+    """``run(motion, q, sim)``, with any exception recorded as this query's failure."""
+    t0 = time.perf_counter()
+    try:
+        return run(motion, q, sim)
+    except Exception as err:  # noqa: BLE001 - every query is scored, none crashes the run
+        return Outcome(False, f"benchmark error: {type(err).__name__}: {err}",
+                       total_ms=(time.perf_counter() - t0) * 1e3)
 
 
 def min_clearance(scene: PlanningScene, q: np.ndarray) -> float:
@@ -190,8 +208,8 @@ def run_ours(motion: MotionService, q: Query, sim: PybulletBackend) -> Outcome:
     out = Outcome(True, "", st.get("seed_ms", 0.0), st.get("optimise_ms", 0.0),
                   st.get("parameterise_ms", 0.0), total,
                   float(np.sum(np.linalg.norm(np.diff(traj.q, axis=0), axis=1))),
-                  time_optimal_ratio(motion, traj), min_clearance_m=min_clearance(motion.scene,
-                                                                                  traj.q))
+                  min_clearance_m=min_clearance(motion.scene, traj.q))
+    out.duration_ratio = time_optimal_ratio(motion, traj, out)
     if q.level:
         out.max_tilt_deg = executed_tilt(sim, traj)
         out.extra["planned_max_deviation_deg"] = st.get("max_deviation_deg")
@@ -216,8 +234,8 @@ def run_baseline(motion: MotionService, q: Query, sim: PybulletBackend) -> Outco
     out = Outcome(True, "", res.plan_ms + res.simplify_ms, 0.0, par,
                   (time.perf_counter() - t0) * 1e3,
                   float(np.sum(np.linalg.norm(np.diff(traj.q, axis=0), axis=1))),
-                  time_optimal_ratio(motion, traj), min_clearance_m=min_clearance(motion.scene,
-                                                                                  traj.q))
+                  min_clearance_m=min_clearance(motion.scene, traj.q))
+    out.duration_ratio = time_optimal_ratio(motion, traj, out)
     if q.level:
         out.max_tilt_deg = executed_tilt(sim, traj)
     return out
@@ -288,8 +306,11 @@ def summarise(results: list[tuple[Query, Outcome]]) -> dict:
         "infeasible_reported": sum(1 for _, o in infeasible if not o.success),
         "infeasible_queries": len(infeasible),
         "infeasible_ms_max": round(max((o.total_ms for _, o in infeasible), default=0.0), 1),
-        "failures": [{"scene": q.scene, "level": q.level, "reason": o.reason[:160]}
-                     for q, o in feas if not o.success],
+        "failures": [{"scene": q.scene, "level": q.level, "ok": False,
+                      "reason": o.reason[:160]} for q, o in feas if not o.success],
+        "measure_failures": [{"scene": q.scene, "level": q.level, "ok": False,
+                              "reason": "; ".join(o.extra["measure_errors"])[:200]}
+                             for q, o in results if o.extra.get("measure_errors")],
     }
 
 
@@ -318,8 +339,9 @@ def main() -> int:
         if kind == "feeding":
             queries += infeasible_queries(motion)[: 2 if args.quick else 4]
         for i, q in enumerate(queries, start=1):
-            o = run_ours(motion, q, sim)
-            b = run_baseline(motion, q, sim) if q.feasible else Outcome(False, "skipped")
+            o = guarded(run_ours, motion, q, sim)
+            b = guarded(run_baseline, motion, q, sim) if q.feasible else Outcome(False,
+                                                                                  "skipped")
             ours.append((q, o))
             base.append((q, b))
             tag = "level" if q.level else ("infeasible" if not q.feasible else "free")
@@ -329,7 +351,10 @@ def main() -> int:
                   f"{'ok ' if b.success else '-- '} {b.total_ms:7.1f} ms tilt {b.max_tilt_deg:5.2f}"
                   f"  {o.reason[:70]}", flush=True)
         scene.close()
-    brake = brake_figures(sim)
+    try:
+        brake = brake_figures(sim)
+    except Exception as err:  # noqa: BLE001 - a failed measurement is recorded, not raised
+        brake = {"error": {"ok": False, "reason": f"{type(err).__name__}: {err}"}}
     sim.close()
     report = summarise(ours)
     report["brake"] = brake
@@ -359,6 +384,9 @@ def main() -> int:
           f"(slowest {report['infeasible_ms_max']} ms)")
     print(f"ratios ours/baseline: {report['ratios_ours_over_baseline']}")
     for label, b in report["brake"].items():
+        if "reason" in b:
+            print(f"brake figures not measured: {b['reason']}")
+            continue
         print(f"brake from {label}: stop latency {b['stop_latency_s']} s sim (profile "
               f"{b['brake_profile_s']} s), peak jerk {b['peak_jerk_over_limit']} of the limit")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
