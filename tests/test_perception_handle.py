@@ -217,7 +217,7 @@ def test_lever_within_1cm_5deg(seed):
 
 
 def test_hough_finds_the_bar_as_a_parallel_line_pair():
-    from skills.perception.handle import _parallel_pairs
+    from skills.perception.handle_shapes import _parallel_pairs
 
     # two 60 px segments 12 px apart, one long door edge, one crossing segment
     segs = np.array([[100, 100, 160, 101], [100, 112, 158, 113], [50, 20, 50, 400],
