@@ -46,7 +46,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from skills.perception.handle import detect_handle  # noqa: E402
-from skills.perception.known_object import build_model, detect_objects  # noqa: E402
+from skills.perception.known_object import detect_objects  # noqa: E402
+from skills.perception.object_model import build_model  # noqa: E402
 from skills.perception.spoon import detect_spoon_in_bowl  # noqa: E402
 from skills.sim import objects as ob  # noqa: E402
 from skills.sim.camera import RGBDCamera, enable_egl  # noqa: E402

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from adl_exec.skill import SkillContext, Status
-from skills.perception.known_object import DetectObject, detect_objects, mean_shift
+from skills.perception.known_object import DetectObject, detect_objects
+from skills.perception.object_model import mean_shift
 from skills.perception.types import ObjectPose
 from skills.sim import objects as ob
 

@@ -21,212 +21,24 @@ reject wrong hypotheses; the pose itself comes from the image.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import cv2
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
-from skills.perception.frame import Frame, depth_to_points
+from skills.perception.frame import Frame
+from skills.perception.object_model import ObjectModel, _grey, _match, _sift, mean_shift
+from skills.perception.object_pose import (
+    _depth_check,
+    _Hyp,
+    _inliers,
+    _pnp,
+    _ransac3d,
+    _refit,
+    _same_pose,
+)
 from skills.perception.types import ObjectPose
-
-
-@dataclass
-class ObjectModel:
-    """A sparse keypoint model: descriptors and their 3-D points in the object frame."""
-
-    name: str
-    descriptors: np.ndarray  # (N, 128) float32
-    points: np.ndarray  # (N, 3) object frame, metres
-    size: np.ndarray  # bounding-box extents (for masks and checks)
-    matcher: Any = None
-
-    def flann(self) -> cv2.FlannBasedMatcher:
-        if self.matcher is None:
-            m = cv2.FlannBasedMatcher({"algorithm": 1, "trees": 4}, {"checks": 32})
-            m.add([self.descriptors])
-            m.train()
-            self.matcher = m
-        return self.matcher
-
-
-def _sift() -> cv2.SIFT:
-    return cv2.SIFT_create(nfeatures=1500, contrastThreshold=0.03)
-
-
-def _grey(frame: Frame) -> np.ndarray:
-    return cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2GRAY)
-
-
-def build_model(name: str, frames: list[Frame], T_world_obj: np.ndarray,
-                size: np.ndarray) -> ObjectModel:
-    """Model an object from views of it alone (its pose during modelling is known)."""
-    sift = _sift()
-    T_obj_world = np.linalg.inv(T_world_obj)
-    half = np.asarray(size, float) / 2 + 0.004
-    descs, pts = [], []
-    for f in frames:
-        P = depth_to_points(f)
-        Po = P @ T_obj_world[:3, :3].T + T_obj_world[:3, 3]
-        mask = np.all(np.abs(Po) <= half, axis=2) & np.isfinite(f.depth)
-        mask = cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8))
-        kps, d = sift.detectAndCompute(_grey(f), mask * 255)
-        if d is None:
-            continue
-        uv = np.array([k.pt for k in kps])
-        iu = np.clip(np.round(uv[:, 0]).astype(int), 0, f.width - 1)
-        iv = np.clip(np.round(uv[:, 1]).astype(int), 0, f.height - 1)
-        xyz = Po[iv, iu]
-        ok = np.all(np.isfinite(xyz), axis=1) & np.all(np.abs(xyz) <= half, axis=1)
-        descs.append(d[ok])
-        pts.append(xyz[ok])
-    return ObjectModel(name, np.vstack(descs).astype(np.float32), np.vstack(pts),
-                       np.asarray(size, float))
-
-
-def _match(model: ObjectModel, desc: np.ndarray, ratio: float) -> np.ndarray:
-    """(scene index, model index) pairs passing the distinct-point ratio test: the best match
-    against the nearest descriptor of a *different* model point (> 1 cm away)."""
-    k = 4
-    knn = model.flann().knnMatch(desc, k=k)
-    tr = np.full((len(knn), k), -1, int)
-    dist = np.full((len(knn), k), np.inf)
-    for i, ms in enumerate(knn):
-        for j, m in enumerate(ms):
-            tr[i, j], dist[i, j] = m.trainIdx, m.distance
-    has = tr[:, 0] >= 0
-    tr, dist = tr[has], dist[has]
-    q = np.flatnonzero(has)
-    p_best = model.points[tr[:, 0]]
-    other = np.linalg.norm(model.points[np.maximum(tr[:, 1:], 0)] - p_best[:, None], axis=2)
-    other = (other > 0.01) & (tr[:, 1:] >= 0)
-    first = np.argmax(other, axis=1)  # the nearest neighbour of a different point
-    any_other = other.any(axis=1)
-    d2 = dist[np.arange(len(tr)), 1 + first]
-    keep = ~any_other | (dist[:, 0] < ratio * d2)
-    return np.column_stack([q[keep], tr[keep, 0]]).reshape(-1, 2)
-
-
-def mean_shift(xy: np.ndarray, bandwidth: float, iters: int = 12) -> np.ndarray:
-    """Mean-shift cluster labels of 2-D points (flat kernel)."""
-    modes = xy.astype(float).copy()
-    for _ in range(iters):
-        d2 = ((modes[:, None, :] - xy[None, :, :]) ** 2).sum(axis=2)
-        w = d2 < bandwidth**2
-        new = (w @ xy) / w.sum(axis=1, keepdims=True)
-        if np.abs(new - modes).max() < 0.5:
-            modes = new
-            break
-        modes = new
-    labels = -np.ones(len(xy), int)
-    centres: list[np.ndarray] = []
-    for i, m in enumerate(modes):
-        for c, cm in enumerate(centres):
-            if np.linalg.norm(m - cm) < bandwidth / 2:
-                labels[i] = c
-                break
-        else:
-            centres.append(m)
-            labels[i] = len(centres) - 1
-    return labels
-
-
-@dataclass
-class _Hyp:
-    rvec: np.ndarray
-    tvec: np.ndarray
-    idx: np.ndarray  # indices into the match arrays (inliers)
-
-    def R(self) -> np.ndarray:
-        return cv2.Rodrigues(self.rvec)[0]
-
-
-def _pnp(obj: np.ndarray, img: np.ndarray, K: np.ndarray, idx: np.ndarray, iters: int,
-         err_px: float, min_inliers: int) -> _Hyp | None:
-    if len(idx) < max(6, min_inliers):
-        return None
-    ok, rvec, tvec, inl = cv2.solvePnPRansac(obj[idx], img[idx], K, None, iterationsCount=iters,
-                                             reprojectionError=err_px, confidence=0.999,
-                                             flags=cv2.SOLVEPNP_AP3P)
-    if not ok or inl is None or len(inl) < min_inliers:
-        return None
-    inl = idx[inl.ravel()]
-    rvec, tvec = cv2.solvePnPRefineLM(obj[inl], img[inl], K, None, rvec, tvec)
-    # re-collect inliers over all given matches with the refined pose
-    proj = cv2.projectPoints(obj[idx], rvec, tvec, K, None)[0].reshape(-1, 2)
-    inl = idx[np.linalg.norm(proj - img[idx], axis=1) < err_px]
-    if len(inl) < min_inliers:
-        return None
-    rvec, tvec = cv2.solvePnPRefineLM(obj[inl], img[inl], K, None, rvec, tvec)
-    return _Hyp(rvec, tvec, inl)
-
-
-def _same_pose(a: _Hyp, b: _Hyp, trans: float = 0.03, rot_deg: float = 20.0) -> bool:
-    dR = a.R().T @ b.R()
-    ang = np.degrees(np.arccos(np.clip((np.trace(dR) - 1) / 2, -1, 1)))
-    return np.linalg.norm(a.tvec - b.tvec) < trans and ang < rot_deg
-
-
-def _refine_rgbd(h: _Hyp, obj: np.ndarray, img: np.ndarray, depth: np.ndarray,
-                 K: np.ndarray, iters: int = 8) -> _Hyp:
-    """Joint refinement on reprojection (px) and measured depth at the inlier keypoints.
-
-    The image pins the pose across the view; depth pins its distance, which a small object's
-    reprojection alone leaves loosest.  Gauss-Newton on the pose (analytic Jacobian, small-angle
-    updates) with soft-L1 (IRLS) weights, so stray depth at edges cannot pull.
-    """
-    o, uv = obj[h.idx], img[h.idx]
-    iu = np.clip(np.round(uv[:, 0]).astype(int), 0, depth.shape[1] - 1)
-    iv = np.clip(np.round(uv[:, 1]).astype(int), 0, depth.shape[0] - 1)
-    meas = depth[iv, iu].astype(float)
-    ok = np.isfinite(meas)
-    if ok.sum() < 6:
-        return h
-    sig = 0.0015 * meas[ok] ** 2 + 0.002
-    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-    R, t = h.R(), h.tvec.ravel().astype(float)
-    f_scale = 2.0
-    for _ in range(iters):
-        pc = o @ R.T + t
-        x, y, z = pc[:, 0], pc[:, 1], pc[:, 2]
-        if np.any(z <= 1e-3):
-            return h
-        r_img = (np.column_stack([fx * x / z + cx, fy * y / z + cy]) - uv) / 0.7
-        r_dep = (z[ok] - meas[ok]) / sig
-        # d pc / d(w, v) for pc' = pc + w x pc + v:  [-[pc]x | I]
-        Jp = np.zeros((len(pc), 3, 6))
-        Jp[:, 0, 1], Jp[:, 0, 2], Jp[:, 1, 0] = z, -y, -z
-        Jp[:, 1, 2], Jp[:, 2, 0], Jp[:, 2, 1] = x, y, -x
-        Jp[:, :, 3:] = np.eye(3)
-        ju = (fx / z)[:, None] * (Jp[:, 0] - (x / z)[:, None] * Jp[:, 2]) / 0.7
-        jv = (fy / z)[:, None] * (Jp[:, 1] - (y / z)[:, None] * Jp[:, 2]) / 0.7
-        jd = Jp[ok, 2] / sig[:, None]
-        J = np.vstack([ju, jv, jd])
-        r = np.concatenate([r_img[:, 0], r_img[:, 1], r_dep])
-        w = 1.0 / np.sqrt(1.0 + (r / f_scale) ** 2)  # soft-L1 IRLS weights
-        Jw = J * w[:, None]
-        try:
-            step = np.linalg.solve(Jw.T @ J + 1e-9 * np.eye(6), -(Jw.T @ r))
-        except np.linalg.LinAlgError:
-            return h
-        dR = cv2.Rodrigues(step[:3].reshape(3, 1))[0]
-        R, t = dR @ R, dR @ t + step[3:]
-        if np.linalg.norm(step) < 1e-7:
-            break
-    return _Hyp(cv2.Rodrigues(R)[0], t.reshape(3, 1), h.idx)
-
-
-def _depth_check(h: _Hyp, obj: np.ndarray, img: np.ndarray, depth: np.ndarray) -> float:
-    """Fraction of inliers whose predicted depth matches the measured depth (within 1.5 cm)."""
-    pc = obj[h.idx] @ h.R().T + h.tvec.ravel()
-    iu = np.clip(np.round(img[h.idx, 0]).astype(int), 0, depth.shape[1] - 1)
-    iv = np.clip(np.round(img[h.idx, 1]).astype(int), 0, depth.shape[0] - 1)
-    meas = depth[iv, iu]
-    ok = np.isfinite(meas)
-    if not ok.any():
-        return 0.0
-    return float(np.mean(np.abs(meas[ok] - pc[ok, 2]) < 0.015))
 
 
 def _workspace_roi(frame: Frame, max_range: float, margin_px: int = 12,
@@ -270,79 +82,12 @@ def _workspace_roi(frame: Frame, max_range: float, margin_px: int = 12,
     return crops
 
 
-def _kabsch(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """R, t minimising |R A + t - B| (rows are points)."""
-    ca, cb = A.mean(axis=0), B.mean(axis=0)
-    U, _, Vt = np.linalg.svd((A - ca).T @ (B - cb))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    return R, cb - R @ ca
 
 
-def _inliers(R, t, obj, img, xyz, K, idx, err_px, err_m) -> np.ndarray:
-    """Matches in ``idx`` consistent with the pose in the image (reprojection) and, where depth
-    exists, in 3-D (model point on the measured surface point)."""
-    pc = obj[idx] @ R.T + t
-    with np.errstate(invalid="ignore", divide="ignore"):
-        pr = pc[:, :2] / pc[:, 2:3] * [K[0, 0], K[1, 1]] + [K[0, 2], K[1, 2]]
-        ok = (pc[:, 2] > 0) & (np.linalg.norm(pr - img[idx], axis=1) < err_px)
-        d3 = np.linalg.norm(pc - xyz[idx], axis=1)
-    ok &= ~(d3 >= err_m)  # NaN depth: no 3-D evidence either way
-    return idx[ok]
 
 
-def _ransac3d(obj, img, xyz, K, idx, rng, iters, err_px, err_m, min_inliers) -> _Hyp | None:
-    """RANSAC over 3-point model-to-scene correspondences (depth at the keypoints), scored by
-    image + depth consistency; the RGB-D counterpart of RANSAC PnP, immune to the depth/scale
-    ambiguity PnP has on one small flat face."""
-    have = idx[np.all(np.isfinite(xyz[idx]), axis=1)]
-    if len(have) < max(3, min_inliers):
-        return None
-    A_all, B_all = obj[have], xyz[have]
-    picks = rng.integers(0, len(have), (iters, 3))
-    picks = picks[(picks[:, 0] != picks[:, 1]) & (picks[:, 1] != picks[:, 2])
-                  & (picks[:, 0] != picks[:, 2])]
-    A, B = A_all[picks], B_all[picks]  # (iters, 3, 3)
-    # the triangle must be the same size in both (a rigid motion) and not degenerate
-    da = np.linalg.norm(A - A[:, [1, 2, 0]], axis=2)
-    db = np.linalg.norm(B - B[:, [1, 2, 0]], axis=2)
-    good = (da.min(axis=1) >= 0.015) & (np.abs(da - db).max(axis=1) <= 2 * err_m)
-    if not good.any():
-        return None
-    A, B = A[good], B[good]
-    ca, cb = A.mean(axis=1, keepdims=True), B.mean(axis=1, keepdims=True)
-    U, _, Vt = np.linalg.svd(np.swapaxes(A - ca, 1, 2) @ (B - cb))
-    V = np.swapaxes(Vt, 1, 2)
-    sign = np.sign(np.linalg.det(V @ np.swapaxes(U, 1, 2)))
-    V[:, :, 2] *= sign[:, None]
-    Rs = V @ np.swapaxes(U, 1, 2)  # (m, 3, 3)
-    ts = cb[:, 0] - np.einsum("mij,mj->mi", Rs, ca[:, 0])
-    pred = np.einsum("mij,nj->mni", Rs, A_all) + ts[:, None, :]
-    counts = (np.linalg.norm(pred - B_all[None], axis=2) < err_m).sum(axis=1)
-    k = int(np.argmax(counts))
-    if counts[k] < min_inliers:
-        return None
-    best = (Rs[k], ts[k])
-    R, t = best
-    for _ in range(2):  # re-fit on the inliers, then re-collect with the image check too
-        d = np.linalg.norm(A_all @ R.T + t - B_all, axis=1)
-        inl = d < err_m
-        if inl.sum() < 3:
-            return None
-        R, t = _kabsch(A_all[inl], B_all[inl])
-    inl = _inliers(R, t, obj, img, xyz, K, idx, err_px, err_m)
-    if len(inl) < min_inliers:
-        return None
-    return _Hyp(cv2.Rodrigues(R)[0], t.reshape(3, 1), inl)
 
 
-def _refit(h: _Hyp, obj, img, xyz, depth, K, idx, err_px, err_m, min_inliers) -> _Hyp | None:
-    """Joint RGB-D refinement, then the inliers re-collected over ``idx`` and refined again."""
-    h = _refine_rgbd(h, obj, img, depth, K)
-    inl = _inliers(h.R(), h.tvec.ravel(), obj, img, xyz, K, idx, err_px, err_m)
-    if len(inl) < min_inliers:
-        return None
-    return _refine_rgbd(_Hyp(h.rvec, h.tvec, inl), obj, img, depth, K)
 
 
 def detect_objects(frame: Frame, model: ObjectModel, *, ratio: float = 0.8,
