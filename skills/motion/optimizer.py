@@ -19,167 +19,53 @@ when the constraints are still violated.  The result states its constraint viola
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import clarabel
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial.transform import Rotation
 
 from adl_exec.geometry import unit
 from skills.motion.kinematics import PandaKinematics
+from skills.motion.opt_problem import OptResult, PathConstraint, PoseTarget, Problem, Settings
+from skills.motion.opt_terms import (
+    _basis_perpendicular,
+    _cross,
+    _error_but_about,
+    _left_jacobian_inverse,
+    _rotation_log,
+    _Rows,
+    resample,
+)
 from skills.motion.scene import PlanningScene
+
+__all__ = ["OptResult", "PathConstraint", "PoseTarget", "Problem", "Settings",
+           "TrajectoryOptimiser", "resample"]
 
 _CLARABEL = clarabel.DefaultSettings()
 _CLARABEL.verbose = False
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """3-vector cross product (np.cross costs ~20 us of axis bookkeeping per call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
 
 
-@dataclass(frozen=True)
-class PathConstraint:
-    """An orientation constraint on every waypoint of the path.
-
-    ``level``: the tool axis ``tool_axis`` (in the TCP frame) stays within ``tolerance`` rad of
-    the world axis ``world_axis`` (e.g. the spoon's normal stays vertical).
-    ``axis``: the tool rotates, relative to ``reference`` (3x3), only about ``world_axis``.
-    """
-
-    kind: str
-    world_axis: np.ndarray
-    tolerance: float
-    tool_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
-    reference: np.ndarray | None = None
 
 
-@dataclass
-class PoseTarget:
-    """A TCP pose to reach at waypoint ``index`` (-1: the last); ``free_axis`` is unconstrained."""
-
-    T: np.ndarray
-    index: int = -1
-    free_axis: np.ndarray | None = None
-    pos_tol: float = 2e-3
-    rot_tol: float = np.radians(1.0)
 
 
-@dataclass
-class Problem:
-    q_start: np.ndarray
-    n_waypoints: int = 20
-    q_goal: np.ndarray | None = None                 # a joint goal (hard)
-    poses: list[PoseTarget] = field(default_factory=list)
-    path: list[PathConstraint] = field(default_factory=list)
-    allowed: frozenset[str] = frozenset()
-    q_nom: np.ndarray | None = None
-    safety: float = 0.02                             # m: the hinge starts this far out
 
 
-@dataclass
-class Settings:
-    q1: float = 1.0            # weight of squared joint steps
-    q2: float = 1e-3           # weight of the distance to the nominal posture
-    max_step: float = 0.3      # rad per segment (velocity limit of the discretised path)
-    penalty: float = 20.0      # initial L1 penalty weight
-    penalty_growth: float = 10.0
-    max_penalty_rounds: int = 3
-    max_iterations: int = 25
-    trust: float = 0.3         # rad, initial box trust region
-    min_trust: float = 1e-4
-    improve_ratio: float = 0.1
-    tol: float = 2e-3          # stop when the merit improves by less than this fraction
-    time_budget: float = 5.0   # s: the iteration cap ends it long before, unless CPU-starved
 
 
-@dataclass
-class OptResult:
-    q: np.ndarray
-    success: bool
-    reason: str
-    iterations: int
-    qp_solves: int
-    ms: float
-    violations: dict[str, float]
-
-    def stats(self) -> dict:
-        return {"opt_iterations": self.iterations, "opt_qps": self.qp_solves,
-                "opt_ms": round(self.ms, 1),
-                **{f"viol_{k}": round(v, 5) for k, v in self.violations.items()}}
 
 
 # --- the linearised pieces ---------------------------------------------------------------------
-@dataclass
-class _Rows:
-    """Linearised residuals r + J dx, J sparse over the stacked waypoint variables."""
-
-    r: list[float] = field(default_factory=list)
-    rows: list[int] = field(default_factory=list)
-    cols: list[int] = field(default_factory=list)
-    vals: list[float] = field(default_factory=list)
-
-    def add(self, value: float, blocks: list[tuple[int, np.ndarray]]) -> None:
-        k = len(self.r)
-        self.r.append(float(value))
-        for var0, grad in blocks:
-            self.rows.append(np.full(len(grad), k))
-            self.cols.append(var0 + np.arange(len(grad)))
-            self.vals.append(np.asarray(grad, float))
-
-    def matrix(self, n: int) -> sp.csc_matrix:
-        if not self.rows:
-            return sp.csc_matrix((len(self.r), n))
-        return sp.csc_matrix((np.concatenate(self.vals), (np.concatenate(self.rows),
-                                                          np.concatenate(self.cols))),
-                             shape=(len(self.r), n))
 
 
-def _basis_perpendicular(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    w = unit(w)
-    a = np.array([1.0, 0.0, 0.0]) if abs(w[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u1 = unit(np.cross(w, a))
-    return u1, np.cross(w, u1)
 
 
-def _rotation_log(R: np.ndarray) -> np.ndarray:
-    """Rotation vector of R (world frame)."""
-    return Rotation.from_matrix(R).as_rotvec()
 
 
-def _left_jacobian_inverse(r: np.ndarray) -> np.ndarray:
-    """Jl^-1(r): d log(exp(w) exp(r)) / dw at w = 0 -- the exact rotation-error Jacobian."""
-    theta = float(np.linalg.norm(r))
-    K = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-    if theta < 1e-6:
-        return np.eye(3) - 0.5 * K + K @ K / 12.0
-    c = 1.0 / theta**2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
-    return np.eye(3) - 0.5 * K + c * (K @ K)
 
 
-def _error_but_about(R: np.ndarray, R_ref: np.ndarray,
-                     axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World rotation error from R_ref to R ignoring rotation about the world ``axis``, and the
-    3x3 map M such that the error's Jacobian is M @ J_w.
-
-    The rotation about the free axis is removed first (it may be large: a yaw-free goal, a
-    handle turned 45 deg), leaving a small residual r = log(Rot(axis, -psi) R R_ref') with
-    psi chosen so that r is perpendicular to the axis; M accounts for psi moving with q.
-    """
-    E = R @ R_ref.T
-    Q = np.eye(3)
-    for _ in range(2):
-        psi = float(_rotation_log(E) @ axis)
-        step = Rotation.from_rotvec(-psi * axis).as_matrix()
-        E, Q = step @ E, step @ Q
-    r = _rotation_log(E)
-    P = np.eye(3) - np.outer(axis, axis)
-    # psi follows q so that r stays perpendicular to the axis:  a' Jl^-1 (Q w - a dpsi) = 0
-    Jl = _left_jacobian_inverse(r)
-    Ja = Jl @ axis
-    return P @ r, P @ (Jl - np.outer(Ja, axis @ Jl) / (axis @ Ja)) @ Q
 
 
 class TrajectoryOptimiser:
@@ -463,13 +349,3 @@ class TrajectoryOptimiser:
         return x[:n]
 
 
-def resample(path: np.ndarray, n: int) -> np.ndarray:
-    """``n`` waypoints evenly spaced by joint-space arc length along a piecewise-linear path."""
-    if len(path) == 1:
-        return np.repeat(path, n, axis=0)
-    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    if s[-1] < 1e-9:
-        return np.repeat(path[:1], n, axis=0)
-    targets = np.linspace(0.0, s[-1], n)
-    return np.array([np.interp(targets, s, path[:, j]) for j in range(path.shape[1])]).T
