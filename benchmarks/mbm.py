@@ -20,7 +20,7 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -156,9 +156,11 @@ def make_planners(names: list[str], scene: PlanningScene, kin: PandaKinematics,
 
 
 def run(problems: list[MbmProblem], planners: list[Planner], scene: PlanningScene,
-        kin: PandaKinematics, quiet: bool = False) -> list[dict]:
-    """Every problem through every planner: one record per problem (mbm_stats' shape)."""
-    records = []
+        kin: PandaKinematics, quiet: bool = False,
+        checkpoint: Callable[[list[dict]], None] | None = None) -> list[dict]:
+    """Every problem through every planner: one record per problem (mbm_stats' shape);
+    ``checkpoint(records)`` is called after every 10th problem (partial reports)."""
+    records: list[dict] = []
     for pr in progress(problems, quiet):
         fill_scene(scene, pr.primitives)
         reason = invalid_reason(scene, kin, pr)
@@ -171,6 +173,8 @@ def run(problems: list[MbmProblem], planners: list[Planner], scene: PlanningScen
             if mp is not None and not rec["planners"]["mplib"].get("ok"):
                 rec["mplib_view"] = _mplib_view(mp, pr)
         records.append(rec)
+        if checkpoint is not None and len(records) % 10 == 0 and len(records) < len(problems):
+            checkpoint(records)
     return records
 
 
@@ -217,22 +221,41 @@ def main(argv: list[str] | None = None, extra_planners: list[Planner] | None = N
     except SpecErrors as err:
         print(err, file=sys.stderr)
         return 2
+    # round robin over the scenarios: a partial report (checkpoint) covers each of them alike
+    problems.sort(key=lambda pr: (pr.index, pr.scenario))
     seed_ompl(args.seed)
     kin = our_kinematics()
     scene = PlanningScene(ORIGIN)
     t0 = time.time()
+    planners: list[Planner] = []
     try:
         by_fingers = validity_by_fingers(scene, kin, problems, FINGER_SETTINGS)
         scene.set_fingers(2 * args.finger_joint)
         planners = make_planners(names, scene, kin, problems, args) + list(extra_planners or [])
-        records = run(problems, planners, scene, kin, args.quiet)
+        all_names = [pl.name for pl in planners]
+
+        def partial(records: list[dict]) -> None:
+            write_report(args, argv, records, all_names, by_fingers, t0, partial=True)
+
+        records = run(problems, planners, scene, kin, args.quiet, partial)
     finally:
-        for pl in locals().get("planners", []):
+        for pl in planners:
             if isinstance(pl, MplibPlanner):
                 pl.close()
         scene.close()
-    all_names = [pl.name for pl in planners]
-    report = summarise(records, all_names)
+    report = write_report(args, argv, records, all_names, by_fingers, t0)
+    print(table(report, all_names))
+    print("valid by finger joint (m): " + ", ".join(
+        f"{k}: {v['valid']}/{len(problems)}" for k, v in by_fingers.items()))
+    return 0
+
+
+def write_report(args: argparse.Namespace, argv: list[str] | None, records: list[dict],
+                 names: list[str], by_fingers: dict, t0: float, partial: bool = False) -> dict:
+    """Summarise ``records`` and write the JSON report to ``--out`` (atomically)."""
+    report = summarise(records, names)
+    if partial:
+        report["partial"] = True
     report["settings"] = {
         "problems_dir": str(args.problems), "limit_per_scenario": args.limit,
         "finger_joint_m": args.finger_joint, "budget_s": args.budget, "seed": args.seed,
@@ -243,13 +266,12 @@ def main(argv: list[str] | None = None, extra_planners: list[Planner] | None = N
                                                            else argv)}
     report["validity_by_finger_joint_m"] = by_fingers
     report["per_problem"] = records
-    print(table(report, all_names))
-    print("valid by finger joint (m): " + ", ".join(
-        f"{k}: {v['valid']}/{len(problems)}" for k, v in by_fingers.items()))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
-    return 0
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(report, indent=1))
+    os.replace(tmp, out)
+    return report
 
 
 def _commit() -> str:
