@@ -9,6 +9,7 @@ animation frame that paints it), median and 90th percentile over all changes.
 
     python benchmarks/monitor.py [--seeds 1-3] [--feeding-screenshot docs/monitor_feeding.png]
 
+Also the CPU time (user + system) of the run's process and its monitor child.
 Writes benchmarks/results/monitor.json.  Never crashes: a failed trial is recorded with its
 error and the summary is computed from the others.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -41,7 +43,22 @@ def _cmd(task: str, seed: int, out: Path, monitor: bool, extra: list[str]) -> li
             str(out), "--quiet", *(["--monitor"] if monitor else []), *extra]
 
 
-def _watch(url: str, proc: subprocess.Popen, shot: Path | None,
+class _Child:
+    """A run's process, reaped once with its resource usage (CPU of it and its children)."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.proc, self.usage, self.code = proc, None, None
+
+    def done(self, block: bool = False) -> bool:
+        if self.usage is None:
+            pid, status, usage = os.wait4(self.proc.pid, 0 if block else os.WNOHANG)
+            if pid:
+                self.usage, self.code = usage, os.waitstatus_to_exitcode(status)
+                self.proc.returncode = self.code
+        return self.usage is not None
+
+
+def _watch(url: str, run: _Child, shot: Path | None,
            shot_when: str) -> tuple[list[tuple[int, float, float]], float]:
     """Open the page until the run ends: the wall times (s) each seq was drawn and received,
     and when the live stream opened."""
@@ -51,7 +68,7 @@ def _watch(url: str, proc: subprocess.Popen, shot: Path | None,
         page = browser.new_page(viewport={"width": 1500, "height": 1150})
         page.goto(url)
         taken = shot is None
-        while proc.poll() is None:
+        while not run.done():
             if not taken and page.evaluate(shot_when):
                 page.click("#tree .node.tip")          # its last skill call in the panel
                 time.sleep(0.5)
@@ -83,13 +100,16 @@ def trial(task: str, seed: int, mode: str, extra: list[str], shot: Path | None =
                                     text=True)
             seen: list[tuple[int, float, float]] = []
             opened = 0.0
+            run = _Child(proc)
             if mode != "plain":
                 assert proc.stdout is not None
                 url = proc.stdout.readline().strip()
                 if mode == "monitor+page":
-                    seen, opened = _watch(url, proc, shot, shot_when)
-            proc.wait(timeout=1800)
+                    seen, opened = _watch(url, run, shot, shot_when)
+            run.done(block=True)            # CPU of the run and its monitor child
+            assert run.usage is not None
             rec["process_s"] = round(time.perf_counter() - t0, 3)
+            rec["cpu_s"] = round(run.usage.ru_utime + run.usage.ru_stime, 3)
             summary = json.loads((out / "summary.json").read_text())
             rec.update(outcome=summary["outcome"], wall_s=summary["wall_s"],
                        sim_s=summary["sim_s"])
@@ -117,8 +137,10 @@ def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
     ok = [t for t in trials if "error" not in t]
     for mode in MODES:
         walls = [t["wall_s"] for t in ok if t["mode"] == mode]
+        cpus = [t["cpu_s"] for t in ok if t["mode"] == mode and "cpu_s" in t]
         out[mode] = {"n": len(walls), "wall_s_median": round(statistics.median(walls), 3)
-                     if walls else None}
+                     if walls else None,
+                     "cpu_s_median": round(statistics.median(cpus), 3) if cpus else None}
     base: dict[int, list[float]] = {}
     for t in ok:
         if t["mode"] == "plain":
@@ -172,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
             shot.pop("stream_s", None)
             print(json.dumps({k: v for k, v in shot.items() if k != "traceback"}), flush=True)
         report = {"task": args.task, "seeds": _seeds(args.seeds), "repeats": args.repeats,
-                  "load_avg_1min_at_end": round(__import__("os").getloadavg()[0], 2),
+                  "load_avg_1min_at_end": round(os.getloadavg()[0], 2),
                   "summary": summarise(trials), "trials": trials, "feeding_screenshot": shot,
                   "when": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
