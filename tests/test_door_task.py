@@ -40,7 +40,7 @@ def check_opened(summary):
     m = summary["measures"]
     assert m["door_angle_deg"] >= 20.0
     assert m["handle_max_angle_deg"] >= 25.0      # past the latch threshold
-    assert m["unlatched"] is True
+    assert m["door_unlatched"] is True
     assert m["arm_speed_at_end_rad_s"] < 0.05     # the arm is at rest at the end
 
 
