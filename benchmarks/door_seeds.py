@@ -28,17 +28,28 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_one(seed: int, out_root: Path) -> dict:
+    """One seed's summary; a run that times out, crashes or prints no summary is a recorded
+    failure (outcome "crash", with the reason), never an exception."""
     out = out_root / f"seed{seed}"
-    proc = subprocess.run([sys.executable, "-m", "adl_exec.cli", "run", "open the door",
-                           "--seed", str(seed), "--out", str(out), "--json"],
-                          capture_output=True, text=True, cwd=ROOT, timeout=900)
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-    if not lines:
+    try:
+        proc = subprocess.run([sys.executable, "-m", "adl_exec.cli", "run", "open the door",
+                               "--seed", str(seed), "--out", str(out), "--json"],
+                              capture_output=True, text=True, cwd=ROOT, timeout=900)
+        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+        if not lines:
+            return {"seed": seed, "success": False, "outcome": "crash",
+                    "reason": (proc.stderr or proc.stdout)[-300:], "exit": proc.returncode}
+        summary = json.loads(lines[-1])
+    except (subprocess.SubprocessError, OSError, ValueError) as err:
         return {"seed": seed, "success": False, "outcome": "crash",
-                "reason": (proc.stderr or proc.stdout)[-300:], "exit": proc.returncode}
-    summary = json.loads(lines[-1])
+                "reason": f"benchmark error: {type(err).__name__}: {err}"[-300:], "exit": None}
     summary["exit"] = proc.returncode
+    summary.setdefault("seed", seed)
     return summary
+
+
+def _median(values: list[float], digits: int) -> float | None:
+    return round(statistics.median(values), digits) if values else None
 
 
 def main() -> int:
@@ -59,14 +70,16 @@ def main() -> int:
                   f"sim {res.get('sim_s', 0):5.1f} s  wall {res.get('wall_s', 0):5.1f} s  "
                   f"{res.get('reason', '')[:110]}", flush=True)
             results.append(res)
-    ok = [r for r in results if r.get("success") and r["measures"].get("door_angle_deg", 0) >= 20]
+    ok = [r for r in results if r.get("success")
+          and (r.get("measures") or {}).get("door_angle_deg", 0) >= 20]
     report = {
         "seeds": len(results), "successes": len(ok),
         "success_rate": round(len(ok) / max(1, len(results)), 3),
-        "sim_s_median": round(statistics.median(r["sim_s"] for r in results if "sim_s" in r), 2),
-        "wall_s_median": round(statistics.median(r["wall_s"] for r in results if "wall_s" in r), 2),
-        "door_angle_deg_median": round(statistics.median(
-            r["measures"]["door_angle_deg"] for r in results if "measures" in r), 1),
+        "sim_s_median": _median([r["sim_s"] for r in results if "sim_s" in r], 2),
+        "wall_s_median": _median([r["wall_s"] for r in results if "wall_s" in r], 2),
+        "door_angle_deg_median": _median([
+            r["measures"]["door_angle_deg"] for r in results
+            if "door_angle_deg" in (r.get("measures") or {})], 1),
         "failures": [{"seed": r["seed"], "reason": r.get("reason", "")} for r in results
                      if r not in ok],
         "runs": [{"seed": r["seed"], "outcome": r.get("outcome"), "sim_s": r.get("sim_s"),

@@ -205,7 +205,11 @@ def main(argv=None) -> int:
             r = {"seed": seed, "found": False, "ok": False, "world_error": True,
                  "reason": f"world did not build: {type(e).__name__}: {e}", "cpu_ms": 0.0}
         else:
-            r = score(seed, d)
+            try:
+                r = score(seed, d)
+            except Exception as e:  # noqa: BLE001 - the detector raised: a scored failure
+                r = {"seed": seed, "found": False, "ok": False, "cpu_ms": 0.0,
+                     "reason": f"benchmark error: {type(e).__name__}: {e}"}
         rows.append(r)
         print(" ".join(f"{r.get(c, '-')!s:>10}" for c in cols),
               "" if r["found"] else r["reason"], flush=True)

@@ -548,9 +548,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"feeding: {len(seeds)} seed(s), {args.workers} worker(s), runs in {out_root}",
           flush=True)
     with ThreadPoolExecutor(max(1, args.workers)) as pool:
-        futures = [pool.submit(one, s) for s in seeds]
+        futures = {pool.submit(one, s): s for s in seeds}
         for i, fut in enumerate(as_completed(futures), start=1):
-            r = score_run(fut.result(), bites)
+            try:
+                r = score_run(fut.result(), bites)
+            except Exception as exc:  # noqa: BLE001 - every seed is scored, none ends the run
+                r = score_run({"seed": futures[fut], "summary": None, "events": [],
+                               "error": f"benchmark error: {type(exc).__name__}: {exc}"}, bites)
             scored.append(r)
             print(progress_line(i, len(seeds), r), flush=True)
             scored.sort(key=lambda x: x["seed"])

@@ -337,8 +337,13 @@ CPU_MS: list[float] = []  # process CPU time of each timed call (robust to a loa
 
 
 def timed(fn, *args, **kw):
+    """``fn(*args, **kw)`` and its wall ms; an exception is the scene's recorded failure (its
+    reason as the detector's "not found" string), never the end of the run."""
     t0, c0 = time.perf_counter(), time.process_time()
-    out = fn(*args, **kw)
+    try:
+        out = fn(*args, **kw)
+    except Exception as err:  # noqa: BLE001 - every scene is scored
+        out = f"benchmark error: {getattr(fn, '__name__', fn)} raised {type(err).__name__}: {err}"
     CPU_MS.append(1000 * (time.process_time() - c0))
     return out, 1000 * (time.perf_counter() - t0)
 

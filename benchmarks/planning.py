@@ -51,13 +51,19 @@ def main() -> None:
     dm = model_domain(load_domain(ROOT / "domains" / "adl.yaml", registry), registry)
     rows = []
     for label, (atoms, goal, bound) in GOALS.items():
-        task = PlanTask(set(atoms), [parse_call(g) for g in goal],
-                        {"home": "JointConfig", **bound}, ["gripper"])
         times, solves, result = [], [], None
-        for _ in range(args.repeats):
-            result = solve(dm, task)
-            times.append(result.plan_s)
-            solves.append(result.solve_s)
+        try:
+            task = PlanTask(set(atoms), [parse_call(g) for g in goal],
+                            {"home": "JointConfig", **bound}, ["gripper"])
+            for _ in range(max(1, args.repeats)):
+                result = solve(dm, task)
+                times.append(result.plan_s)
+                solves.append(result.solve_s)
+        except Exception as err:  # noqa: BLE001 - every goal is scored, none ends the run
+            rows.append({"goal": label, "ok": False, "found": False,
+                         "reason": f"{type(err).__name__}: {err}", "calls": len(times)})
+            print(f"{label}: FAILED ({rows[-1]['reason'][:120]})")
+            continue
         assert result is not None
         row = {"goal": label, "found": result.found, "status": result.status,
                "length": len(result.steps or []), "plan": [str(s) for s in result.steps or []],

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -40,30 +41,46 @@ def trial_info(run: dict) -> dict:
             "plans": kinds["plan"], "plan_s": plan_s, "reason": run.get("reason", "")[:160]}
 
 
+def scored_trial(run: dict) -> dict:
+    """``trial_info``, or the trial recorded as unscored with the reason (never raised)."""
+    try:
+        return trial_info(run)
+    except Exception as err:  # noqa: BLE001 - every trial is scored
+        return {"seed": run.get("seed"), "outcome": "unscored", "faults": [],
+                "door_angle_deg": None, "replans": 0, "plans": 0, "plan_s": [],
+                "reason": f"benchmark error: {type(err).__name__}: {err}"[:160]}
+
+
 def summarise(folder: Path) -> dict:
     camp = json.loads((folder / "campaign.json").read_text())
-    trials = [trial_info(r) for r in sorted(camp["runs"], key=lambda r: r["seed"])]
-    n = len(trials)
+    trials = [scored_trial(r) for r in sorted(camp["runs"], key=lambda r: r.get("seed", -1))]
+    n = max(1, len(trials))
     outcomes = Counter(t["outcome"] for t in trials)
     plan_s = [s for t in trials for s in t["plan_s"]]
     return {"task": camp["task"], "trials": n, "outcomes": dict(outcomes),
             "success_or_recovered": outcomes["success"] + outcomes["recovered"],
             "replans_per_trial_mean": round(sum(t["replans"] for t in trials) / n, 3),
-            "replans_per_trial_max": max(t["replans"] for t in trials),
+            "replans_per_trial_max": max((t["replans"] for t in trials), default=0),
             "plan_s_median": round(statistics.median(plan_s), 4) if plan_s else None,
             "plan_s_max": round(max(plan_s), 4) if plan_s else None,
             "per_trial": trials}
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("hand", help="campaign folder of the hand-written tree")
     ap.add_argument("plan", help="campaign folder of the plan: tree")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" /
                                          "planning_campaign.json"))
     args = ap.parse_args()
-    hand, plan = summarise(Path(args.hand)), summarise(Path(args.plan))
-    for h, p in zip(hand["per_trial"], plan["per_trial"], strict=True):
+    try:
+        hand, plan = summarise(Path(args.hand)), summarise(Path(args.plan))
+    except (OSError, ValueError, KeyError) as err:
+        print(f"cannot read a campaign folder: {type(err).__name__}: {err}", file=sys.stderr)
+        return 2
+    by_seed = {p["seed"]: p for p in plan["per_trial"]}
+    for h in hand["per_trial"]:
+        p = by_seed.get(h["seed"], {"outcome": "not run", "replans": 0})
         print(f"seed {h['seed']}: {h['faults']}: hand {h['outcome']}, plan {p['outcome']} "
               f"({p['replans']} replans)")
     for s in (hand, plan):
@@ -71,7 +88,8 @@ def main() -> None:
               f"{s['trials']}, replans/trial {s['replans_per_trial_mean']}")
     Path(args.out).write_text(json.dumps({"hand": hand, "plan": plan}, indent=2) + "\n")
     print(f"wrote {args.out}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
