@@ -95,10 +95,13 @@ def _stub_factory(models: dict[str, ET.Element], trace: list[str], fail: set[str
 
 
 def _as_subtrees(text: str) -> str:
-    """Every custom node becomes ``<SubTree ID=its ID ...ports...>`` over its stub."""
+    """Every custom node becomes ``<SubTree ID=its ID ...ports...>`` over its stub (and every
+    ``Sleep`` 0 ms)."""
     root = ET.fromstring(text)
     models = _models(root)
     for el in list(root.iter()):
+        if el.tag == "Sleep":            # BT.CPP sleeps in wall time; the order is what counts
+            el.set("msec", "0")
         if el.tag in models:
             el.set("ID", el.tag)
             el.tag = "SubTree"
