@@ -42,7 +42,8 @@ def _child(token: str, port: int, conn: Connection) -> None:
             conn.send(msg)
 
     def control(word: str) -> dict[str, Any]:
-        rid, done, slot = next(ids), threading.Event(), {}
+        rid, done = next(ids), threading.Event()
+        slot: dict[str, Any] = {}
         with slots_lock:
             slots[rid] = (done, slot)
         send(("control", rid, word))
