@@ -1,7 +1,7 @@
 """The monitor's web app (FastAPI): the page, its script, the event stream and the buttons.
 
-Every route but none needs the token (``?token=`` or the ``X-Token`` header), compared in
-constant time; without it the answer is 403.  Routes:
+Every route needs the token (``?token=`` or the ``X-Token`` header), compared in constant
+time; without it the answer is 403.  Routes:
 
 * ``GET /`` the page; ``GET /static/{file}`` its script and style (served from the package:
   the page works offline);

@@ -1,9 +1,9 @@
-"""Start the monitor: uvicorn on 127.0.0.1 only, on a thread, with a fresh random token.
+"""The monitor's web server: uvicorn on 127.0.0.1 only, on a thread, with a random token.
 
-``Monitor`` ties the pieces together for ``run --monitor`` and ``serve --monitor``: the hub
-follows each run's events.jsonl (``probe`` is the run's ``monitor=`` hook), the app serves the
-page, and the buttons call ``control`` (``Controls.send`` for a run, ``Executive.command``
-for serve: exactly what the typed commands do).  ``replay`` serves a finished run's log.
+``Monitor`` runs hub, app and server in this process: ``replay`` uses it (no run competes for
+the interpreter) and so do the tests; a live run uses ``proc.LiveMonitor``, which runs the
+same pieces in a child process.  ``controls_sender`` is what the buttons of ``run --monitor``
+call: the run's ``Controls``, as serve's commands use them.
 """
 
 from __future__ import annotations
