@@ -56,7 +56,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="100-149")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default="runs/door_seeds")
+    ap.add_argument("--out", default="runs/door_seeds", help="run folders (one per seed)")
+    ap.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "door_seeds.json"),
+                    help="the summary JSON to write")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     out_root = ROOT / args.out
@@ -87,8 +89,9 @@ def main() -> int:
     }
     print(f"\nsuccess {len(ok)}/{len(results)} ({100 * report['success_rate']:.0f}%), median sim "
           f"{report['sim_s_median']} s, median wall {report['wall_s_median']} s")
-    (ROOT / "benchmarks" / "results").mkdir(parents=True, exist_ok=True)
-    (ROOT / "benchmarks" / "results" / "door_seeds.json").write_text(json.dumps(report, indent=1))
+    results_file = Path(args.results)
+    results_file.parent.mkdir(parents=True, exist_ok=True)
+    results_file.write_text(json.dumps(report, indent=1))
     return 0
 
 
