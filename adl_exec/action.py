@@ -122,8 +122,10 @@ class ActionBehaviour(_SkillDriver):
                                              message=f"verify {call}: no sensor, skipped")
                     self.index += 1
                     continue
-                status, reason = self._drive(lambda c=call, s=pred.sensor: SkillCall.positional(
-                    self.rt, s, c.args, inputs_only=True, label=f"{s} for {c}"))
+                # default args bind the loop's call: mypy cannot infer such a lambda
+                status, reason = self._drive(
+                    lambda c=call, s=pred.sensor: SkillCall.positional(  # type: ignore[misc]
+                        self.rt, s, c.args, inputs_only=True, label=f"{s} for {c}"))
                 if status == Status.RUNNING:
                     self.feedback_message = f"verify: {call} (sensing)"
                     return PT.RUNNING
@@ -131,8 +133,9 @@ class ActionBehaviour(_SkillDriver):
                     why = reason or ("it holds" if call.negated else "it does not hold")
                     return self._fail(f"verify: {call} failed: {pred.sensor}: {why}")
             else:
-                status, reason = self._drive(lambda c=call: SkillCall.positional(
-                    self.rt, c.name, c.args, label=str(c)))
+                status, reason = self._drive(  # the lambda as above
+                    lambda c=call: SkillCall.positional(  # type: ignore[misc]
+                        self.rt, c.name, c.args, label=str(c)))
                 if status == Status.RUNNING:
                     self.feedback_message = f"{part}: {call} running"
                     return PT.RUNNING
@@ -187,8 +190,9 @@ class ConditionLeaf(_SkillDriver):
             ok = self.rt.state.holds(self.call)
             reason = "" if ok else "it is false in the symbolic state"
         else:
+            sensor: str = pred.sensor      # checked above (a lambda would lose the narrowing)
             status, reason = self._drive(lambda: SkillCall.positional(
-                self.rt, pred.sensor, self.call.args, inputs_only=True, label=str(self.call)))
+                self.rt, sensor, self.call.args, inputs_only=True, label=str(self.call)))
             if status == Status.RUNNING:
                 return PT.RUNNING
             ok = (status == Status.SUCCESS) != self.call.negated

@@ -68,7 +68,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
 
 def _perception_calls(out_dir: str) -> list[dict[str, Any]]:
     """detect_handle calls of one trial (perception is a sub-task of the thesis' tables)."""
-    calls = []
+    calls: list[dict[str, Any]] = []
     path = Path(out_dir) / "events.jsonl"
     if not path.is_file():
         return calls

@@ -221,7 +221,7 @@ def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
         from adl_exec.planning.commands import task_for_world
         entry = task_for_world(tasks, args.world)
     elif not args.text:
-        raise NoTaskMatch("run needs a command, a task name or a tree file")
+        raise NoTaskMatch("run needs a command, a task name or a tree file", [])
     else:
         entry = match_task(args.text, tasks)
     allow = [*args.allow, *([args.trees] if args.trees else [])]

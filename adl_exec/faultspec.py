@@ -293,6 +293,7 @@ def check_faults(doc: Doc, errors: SpecErrors) -> FaultPlan:
             key: bool = False) -> None:
         errors.add(doc.error(path, found, expected, hint, key))
 
+    base: tuple[str, ...]
     data, base, pick = doc.data, (), "all"
     if isinstance(data, dict):
         for k in data:

@@ -201,7 +201,7 @@ def close_listener(server: socketserver.BaseServer) -> None:
     server.shutdown()
     server.server_close()
     if isinstance(server, UnixServer):
-        Path(server.server_address).unlink(missing_ok=True)
+        Path(server.server_address).unlink(missing_ok=True)  # type: ignore[arg-type]  # a path
     tokens = getattr(server, "tokens", None)
     if tokens is not None:
         tokens.cleanup()

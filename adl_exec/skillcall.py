@@ -125,17 +125,18 @@ class SkillCall:
         faults = self.rt.faults
         on_call = getattr(faults, "on_call", None)
         self.fault = on_call(self.cls.name, self.inputs, self.rt.sim_time()) if on_call else None
-        effect = self.fault.type.effect if self.fault else ""
+        fault: Any = self.fault        # not None below: every effect but "" comes from a fault
+        effect = fault.type.effect if fault else ""
         if effect == "fail":
             return self._finish(SkillResult.failure(
-                f"{self.fault.param('message')} (injected {self.fault.name})"))
+                f"{fault.param('message')} (injected {fault.name})"))
         if effect == "delay_fail":
-            self.delay_until = self.rt.sim_time() + float(self.fault.param("seconds"))
+            self.delay_until = self.rt.sim_time() + float(fault.param("seconds"))
             self._set_running(True)
             return Status.RUNNING, ""
         try:
             if effect == "raise":
-                raise InjectedFault(f"{self.fault.param('message')} ({self.fault.name})")
+                raise InjectedFault(f"{fault.param('message')} ({fault.name})")
             if effect == "hang":
                 self._call(faults.hang, "start")
             self.skill = self.cls(self.rt.ctx)
@@ -196,7 +197,7 @@ class SkillCall:
         except Exception as exc:
             self.control_error = exc
             with contextlib.suppress(Exception):
-                self.skill.halt()
+                self.skill.halt()  # type: ignore[union-attr]  # running: the skill was built
 
     def _crash(self, exc: Exception) -> tuple[Status, str]:
         self._set_running(False)

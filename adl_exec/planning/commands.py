@@ -83,7 +83,7 @@ def task_for_world(tasks: list, world: str | None):
             if isinstance(rel, str) and _same_file(Path(entry.path).parent / rel, world):
                 return entry
     raise NoTaskMatch(f"{GOAL_ARG} needs a task (a command, task name or tree file) or a "
-                      "--world that a task tree uses, to take its domain and init from")
+                      "--world that a task tree uses, to take its domain and init from", [])
 
 
 def goal_tree(tree_path: str | Path, goals: list[str], replans: int,

@@ -130,7 +130,7 @@ def build_problem(dm: DomainModel, task: PlanTask, name: str = "task") -> BuiltP
         if pred not in fluents:
             raise PlanningError(f"goal {c}: {pred} is not a predicate of domain "
                                 f"{dm.domain.name!r}")
-        atom = fluents[pred](*[objects[a] for a in args])
+        atom = fluents[pred](*[objects[a] for a in args])  # type: ignore[index]  # goals name objects
         pb.add_goal(Not(atom) if c.negated else atom)
     unreachable = [str(c) for c, (pred, args) in zip(task.goal, goal_atoms, strict=True)
                    if not c.negated and (pred, args) not in task.atoms

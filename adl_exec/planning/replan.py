@@ -88,8 +88,10 @@ class Resense(_SkillDriver):
             if sensor is None:
                 self.index += 1
                 continue
-            status, reason = self._drive(lambda c=call, s=sensor: SkillCall.positional(
-                self.rt, s, c.args, inputs_only=True, label=f"re-sense {c}"))
+            # default args bind the loop's call: mypy cannot infer such a lambda
+            status, reason = self._drive(
+                lambda c=call, s=sensor: SkillCall.positional(  # type: ignore[misc]
+                    self.rt, s, c.args, inputs_only=True, label=f"re-sense {c}"))
             if status == Status.RUNNING:
                 return PT.RUNNING
             atom = ground(call)

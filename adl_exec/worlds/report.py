@@ -136,7 +136,7 @@ class Translator:
                 if loc not in suggested:          # else reported once, as the misspelt key
                     missing.setdefault(loc[:-1], []).append(str(loc[-1]))
             elif e["type"] != "extra_forbidden":
-                out.extend(self.one(loc, raw, e))
+                out.extend(self.one(loc, raw, dict(e)))   # pydantic's ErrorDetails TypedDict
         out.extend(self.missing(parent, keys) for parent, keys in missing.items())
         return out
 
