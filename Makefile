@@ -1,6 +1,7 @@
 # Two commands do everything on a fresh machine:
 #   make demo   set up, then open the door in simulation (headless) and report
-#   make test   set up, then run the test suite (slow tests excluded; `make test-all` runs them)
+#   make test   set up, type-check adl_exec/ (mypy, [tool.mypy] in pyproject.toml), then run the
+#               test suite (slow tests excluded; `make test-all` runs them)
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
@@ -17,6 +18,7 @@ demo: $(STAMP)
 	$(BIN)/adl-exec run "open the door" --seed $(SEED)
 
 test: $(STAMP)
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -m "not slow" -q
 
 test-all: $(STAMP)
@@ -24,6 +26,7 @@ test-all: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check adl_exec skills tests benchmarks
+	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/door_seeds.py --seeds 100-149
