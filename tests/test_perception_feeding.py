@@ -61,7 +61,10 @@ def test_mouth_not_in_view_fails_with_reason():
     try:
         ctx.camera.point_at(ctx.camera.views()["table"])  # the user is out of view
         res = run_skill(DetectMouth, ctx)
-        assert res.status is Status.FAILURE and "no lips in view" in res.reason, res.reason
+        # the table view holds red things (the marker's cap) next to the wooden table's
+        # skin-like colour: no lips, or no head (flat points) behind a red blob
+        assert res.status is Status.FAILURE, res.reason
+        assert "no lips in view" in res.reason or "no head" in res.reason, res.reason
     finally:
         backend.close()
 
@@ -285,3 +288,15 @@ def test_spoon_in_feeding_bowl(seed):
         assert abs(bowl.radius - fd.bowl["radius"]) < 0.01, bowl.to_log()
     finally:
         backend.close()
+
+
+def test_head_relief_tells_a_face_from_a_flat_skin_coloured_surface():
+    from skills.perception.mouth import MouthParams, _relief
+
+    rng = np.random.default_rng(4)
+    flat = np.column_stack([rng.uniform(-0.1, 0.1, (500, 2)), rng.normal(0, 0.001, 500)])
+    d = rng.normal(size=(500, 3))
+    d[:, 0] = -np.abs(d[:, 0])            # the half of a 9 cm head that faces the camera
+    head = 0.09 * d / np.linalg.norm(d, axis=1, keepdims=True)
+    limit = MouthParams().min_head_relief_m
+    assert _relief(flat) < limit / 4 and _relief(head) > 2 * limit

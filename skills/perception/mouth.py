@@ -36,6 +36,8 @@ class MouthParams:
     min_head_points: int = 150                  # skin points on the head sphere to trust it
     head_radius_m: tuple[float, float] = (0.05, 0.15)   # plausible head sizes
     search_radius_m: float = 0.25    # skin points this close to the lips are head candidates
+    min_head_relief_m: float = 0.008  # a head's points stand out of their best plane by this
+                                      # (RMS); a flat skin-coloured patch (a table) does not
     seed: int = 0                    # the sphere fit's draws
 
 
@@ -128,6 +130,16 @@ def detect_mouth(frame: Frame, params: MouthParams = DEFAULTS) -> MouthEstimate 
     return why if len(blobs) == 1 else f"{why} (and {len(blobs) - 1} other red blobs)"
 
 
+def _relief(pts: np.ndarray) -> float:
+    """RMS distance (m) of points from their least-squares plane: ~0 for a flat patch, a few
+    cm for the visible half of a head."""
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts) < 3:
+        return 0.0
+    X = pts - pts.mean(axis=0)
+    return float(np.sqrt(max(np.linalg.eigvalsh(X.T @ X / len(X))[0], 0.0)))
+
+
 def _mouth_from_lips(frame: Frame, lips: np.ndarray, rng: np.random.Generator,
                      params: MouthParams = DEFAULTS) -> MouthEstimate | str:
     n_lips = int(lips.sum())
@@ -144,6 +156,10 @@ def _mouth_from_lips(frame: Frame, lips: np.ndarray, rng: np.random.Generator,
     n_in = int(inl.sum())
     if n_in < params.min_head_points or r <= 0:
         return f"too few head points ({n_in} on a sphere of {params.head_radius_m} m radius)"
+    relief = _relief(sp[inl])
+    if relief < params.min_head_relief_m:
+        return (f"no head: the skin-coloured points near the red blob are flat ({relief * 1000:.1f}"
+                f" mm from a plane, RMS), a surface rather than a face")
     d = lips_c - c
     if not (0.5 * r < np.linalg.norm(d) < 1.5 * r):
         return f"the lips are not on the head ({np.linalg.norm(d):.3f} m from its centre)"
