@@ -88,7 +88,7 @@ def capture(seed: int) -> dict:
     finally:
         feeding_sim.p.loadURDF = real
     try:
-        backend.camera.set_pose(**world["camera"]["views"]["table"])
+        backend.camera.set_pose(**backend.camera_config["views"]["table"])
         fr = backend.camera.capture(backend.time)
         fd = backend.feeding
         T = fd.spoon_frame()
