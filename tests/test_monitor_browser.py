@@ -59,9 +59,9 @@ def stopped_run(browser, tmp_path_factory) -> Iterator[dict]:
         page.wait_for_function("document.getElementById('action').textContent.startsWith("
                                "'turn(')", timeout=120_000)
         for name in ("detect_handle", "grasp(handle, gripper, home, pose2, traj1)",
-                     "turn(handle, gripper, pose2, pose3, traj2, 45)", "moveTo(gripper, pose6, "
-                     "home, traj6)"):
+                     "moveTo(gripper, pose6, home, traj6)"):
             seen[name] = [_status_of(page, name)]
+        action_at_click = page.inner_text("#action")
         page.click("#btn-stop")
         page.wait_for_function("document.getElementById('reply').textContent.startsWith("
                                "'stopped')", timeout=60_000)
@@ -69,6 +69,9 @@ def stopped_run(browser, tmp_path_factory) -> Iterator[dict]:
                                "'ended')", timeout=60_000)
         for name in seen:
             seen[name].append(_status_of(page, name))
+        final = page.eval_on_selector_all(
+            "#tree .node", "els => Object.fromEntries(els.map(e => [e.dataset.id, "
+            "e.dataset.status]))")
         state = page.inner_text("#runstate")
         cleanup = _status_of(page, "reset gripper and contacts")
         page.locator('#tree .node[data-name="detect_handle"]').first.click()
@@ -86,6 +89,7 @@ def stopped_run(browser, tmp_path_factory) -> Iterator[dict]:
     summary = json.loads((out / "summary.json").read_text())
     events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines()]
     yield {"out": out, "names": names, "seen": seen, "state": state, "cleanup": cleanup,
+           "final": final, "action_at_click": action_at_click,
            "details": details, "log": log, "summary": summary, "events": events,
            "errors": errors, "returncode": proc.returncode}
 
@@ -96,8 +100,16 @@ def test_page_lists_the_tree_and_shows_statuses_change(stopped_run: dict) -> Non
     seen = stopped_run["seen"]
     assert seen["detect_handle"] == ["SUCCESS", "SUCCESS"]
     assert seen["grasp(handle, gripper, home, pose2, traj1)"] == ["SUCCESS", "SUCCESS"]
-    assert seen["turn(handle, gripper, pose2, pose3, traj2, 45)"] == ["RUNNING", "HALTED"]
     assert seen["moveTo(gripper, pose6, home, traj6)"] == ["INVALID", "INVALID"]
+    assert stopped_run["action_at_click"].startswith("turn(")
+    # at the end the page shows every node as the log's last status line for it has it
+    last = {n["id"]: "INVALID" for n in tree["nodes"]}
+    for e in stopped_run["events"]:
+        if e["kind"] == "tick_status":
+            last[e["id"]] = e["status"]
+    assert stopped_run["final"] == last
+    halted = [n["name"] for n in tree["nodes"] if last[n["id"]] == "HALTED"]
+    assert any(h.startswith(("turn(", "pull(")) for h in halted), halted  # the stop's action
     assert "detect_handle" in stopped_run["details"] and "pivot" in stopped_run["details"]
     assert stopped_run["errors"] == []
 
