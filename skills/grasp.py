@@ -94,6 +94,15 @@ class IsGraspPossible(Skill):
               Param("obj", "HandleEstimate|SpoonEstimate", "in", "the handle or spoon to grasp"))
     reads_optional = ("door", "bowl", "mouth", "table_z")   # what the strategies look at
 
+    @classmethod
+    def tuning_tables(cls) -> dict[str, type]:
+        """The grasp strategies' tuning sets by their skill_params keys (a strategy function
+        may carry them as its ``tuning`` attribute)."""
+        out: dict[str, type] = {}
+        for fn in strategies().values():
+            out.update(getattr(fn, "tuning", {}) or {})
+        return out
+
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         obj = inputs["obj"]
         strategy = strategy_for(obj)
@@ -102,13 +111,6 @@ class IsGraspPossible(Skill):
                 f"no grasp strategy for a {type(obj).__name__} (strategies: "
                 f"{', '.join(sorted(strategies())) or 'none'})")
         return strategy(self.ctx, self.world, obj)
-
-
-def spoon_grasp_strategy(ctx: SkillContext, world: WorldView, spoon: Any) -> SkillResult:
-    """The feeding plug-in's spoon grasp (skills/feeding), registered for SpoonEstimate."""
-    from skills.feeding import spoon_grasp
-
-    return spoon_grasp(ctx, spoon, world)
 
 
 def lever_handle_grasp(ctx: SkillContext, world: WorldView, handle: Any) -> SkillResult:

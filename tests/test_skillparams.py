@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -105,3 +106,37 @@ def test_a_whole_table_is_checked_from_the_skills_declared_tuning():
         check_params_table({"isScoopPosible": {"pitch_deg": 20}}, classes)
     with pytest.raises(UnknownSkillParam, match="skill_params.isFeedPossible.standof_m"):
         check_params_table({"isFeedPossible": {"standof_m": 0.04}}, classes)
+
+
+def test_a_worlds_skill_params_are_checked_at_load_and_reach_the_skill(tmp_path):
+    """Validation names the line of a misspelt skill or parameter; good overrides reach the
+    skill through its context (adl_exec/schema/tuning.py, adl_exec/rundevices.py)."""
+    from core_fakes import FakeBackend
+
+    from adl_exec.errors import SpecErrors
+    from adl_exec.registry import SkillRegistry
+    from adl_exec.rundevices import skill_context
+    from adl_exec.schema import load_task
+    from adl_exec.skill import NullEvents
+    from adl_exec.skillparams import params_for
+    from skills.perception.handle import HandleDetectParams
+
+    root = Path(__file__).resolve().parents[1]
+    door = (root / "worlds" / "door.yaml").read_text().rstrip()
+    registry = SkillRegistry()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(door + "\nskill_params:\n  detect_handle: {voxel: 0.02, roi_ahaed: [0.3, 1]}"
+                   "\n  isGraspPossible.spoon: {}\n  detect_handel: {}\n")
+    n = door.count("\n") + 1
+    with pytest.raises(SpecErrors) as err:
+        load_task(root / "trees" / "open_door.yaml", registry, bad)
+    text = str(err.value)
+    assert f"bad.yaml:{n + 2}:" in text and "did you mean 'roi_ahead'" in text
+    assert f"bad.yaml:{n + 4}:" in text and "did you mean 'detect_handle'" in text
+    assert f"bad.yaml:{n + 3}:" not in text           # a strategy's set is a known key
+    good = tmp_path / "good.yaml"
+    good.write_text(door + "\nskill_params:\n  detect_handle: {voxel: 0.02}\n")
+    spec = load_task(root / "trees" / "open_door.yaml", registry, good)
+    ctx = skill_context(FakeBackend(), spec.world.data, 0, NullEvents())
+    assert params_for(HandleDetectParams, ctx, "detect_handle").voxel == 0.02
+    assert params_for(HandleDetectParams, ctx, "detect_handle").min_height == 0.3

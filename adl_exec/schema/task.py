@@ -14,6 +14,7 @@ from adl_exec.schema.domain import check_atom, check_domain
 from adl_exec.schema.entries import check_entries
 from adl_exec.schema.includes import load_ref, ref_path
 from adl_exec.schema.tree import TreeLoader
+from adl_exec.schema.tuning import check_tuning
 from adl_exec.schema.typeflow import TypeFlow
 from adl_exec.schema.world import check_world
 from adl_exec.spec import Node, TaskSpec
@@ -90,7 +91,9 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
     if world_path is not None:
         wpath = Path(world_path)
         try:
-            world = check_world(load_yaml(wpath, roots), errors)
+            wd = load_yaml(wpath, roots)
+            world = check_world(wd, errors)
+            check_tuning(wd, registry, errors)
         except SpecErrors as exc:
             errors.extend(exc.errors)
     else:
@@ -98,6 +101,7 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
         if wdoc is not None:
             wpath = Path(wdoc.file)
             world = check_world(wdoc, errors)
+            check_tuning(wdoc, registry, errors)
     init = []
     for ipath, c in ck.calls(("init",), top.get("init"), "atom"):
         if c.negated:

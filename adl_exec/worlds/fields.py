@@ -184,3 +184,6 @@ def unit_direction(eye: list[float], target: list[float]) -> list[float] | None:
 
 Name = Annotated[str, Field(min_length=1, max_length=200)]
 Ident = Annotated[str, Field(pattern=IDENT_PATTERN, max_length=100)]
+# a skill_params key: a skill's name, or a skill's name and a part of it (isGraspPossible.spoon)
+DOTTED_IDENT_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)?$"
+DottedIdent = Annotated[str, Field(pattern=DOTTED_IDENT_PATTERN, max_length=100)]

@@ -13,7 +13,7 @@ from typing import Any
 from pydantic import Field, ValidationError
 
 from adl_exec.errors import SpecError, did_you_mean
-from adl_exec.worlds.fields import Ident, Name, Section, short
+from adl_exec.worlds.fields import DottedIdent, Ident, Name, Section, short
 from adl_exec.worlds.kinds import kind_problems, world_kinds
 from adl_exec.worlds.report import Translator
 from adl_exec.worlds.sections import Physics
@@ -40,7 +40,7 @@ class World(Section):
     entities: list[dict[str, Any]] = Field(min_length=1, max_length=MAX_ENTITIES)
     # per-skill tuning overrides, checked against each skill's parameter dataclass when the
     # skill builds them (adl_exec/skillparams.py)
-    skill_params: dict[Ident, dict[Ident, Any]] = {}
+    skill_params: dict[DottedIdent, dict[Ident, Any]] = {}
 
 
 def _entity_errors(doc: Doc, i: int, data: Any, seen: dict[str, str],

@@ -101,3 +101,11 @@ def spoon_grasp(ctx: Any, spoon: Any, world: Any = None) -> SkillResult:
 
 
 TUNING: dict[str, type] = {SPOON_GRASP_KEY: SpoonGraspParams}   # for check_params_table
+
+
+def spoon_grasp_strategy(ctx: Any, world: Any, spoon: Any) -> SkillResult:
+    """The grasp strategy for a SpoonEstimate (entry-point group adl_exec.grasp_strategies)."""
+    return spoon_grasp(ctx, spoon, world)
+
+
+spoon_grasp_strategy.tuning = TUNING   # type: ignore[attr-defined]  # its skill_params set
