@@ -68,7 +68,8 @@ def test_bad_dimension_points_at_its_line(tmp_path: Path) -> None:
     (tmp_path / "request0001.yaml").write_text("start_state: {}\n")
     with pytest.raises(SpecErrors) as err:
         load_problems(tmp_path)
-    assert f"{tmp_path / 'scene0001.yaml'}:6:23: error: found dimensions [0.1, -0.2, 0.3]" in str(err.value)
+    where = f"{tmp_path / 'scene0001.yaml'}:6:23"
+    assert f"{where}: error: found dimensions [0.1, -0.2, 0.3]" in str(err.value)
     assert mbm.main(["--problems", str(tmp_path), "--quiet"]) == 2
 
 
