@@ -19,7 +19,10 @@ from benchmarks import mbm  # noqa: E402
 from benchmarks.mbm_problems import load_problem, load_problems  # noqa: E402
 from benchmarks.mbm_stats import summarise  # noqa: E402
 
+# the full set beside the checkout when there is one, else the suite's copy of problems 1-2
 MBM = ROOT.parent / "shared" / "benchmarks" / "mbm_panda"
+if not MBM.is_dir():
+    MBM = ROOT / "tests" / "fixtures" / "mbm_panda"
 needs_data = pytest.mark.skipif(not MBM.is_dir(), reason=f"no MotionBenchMaker data at {MBM}")
 START = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 # problem 1 of each scenario: primitives in the scene, goal joint values (rad, 4 decimals)
