@@ -12,15 +12,12 @@ from skills.perception.cloud import (
     ransac_planes,
     refine_plane,
     strided_pixels,
+    unit,
 )
 from skills.perception.frame import Frame
 from skills.perception.handle_shapes import _largest_run
 
 UP = np.array([0.0, 0.0, 1.0])
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
 
 
 @dataclass
@@ -56,7 +53,7 @@ def _find_door(frame: Frame, base: np.ndarray, roi_ahead, roi_half_width, min_he
                                  min_inliers=200, seed=seed, iterations=400):
         if np.dot(n, cam - c) < 0:
             n = -n
-        to_robot = _unit((base - c) * np.array([1.0, 1.0, 0.0]))
+        to_robot = unit((base - c) * np.array([1.0, 1.0, 0.0]))
         if abs(n[2]) < 0.25 and np.dot(n, to_robot) > 0.5 and k > 200:
             plane = (c, n)
             break
@@ -64,7 +61,7 @@ def _find_door(frame: Frame, base: np.ndarray, roi_ahead, roi_half_width, min_he
         return "no vertical plane facing the robot (no door in view)"
     p0, n = refine_plane(pts, *plane, (plane_threshold * 1.5, plane_threshold))
     inl = np.abs((pts - p0) @ n) < plane_threshold
-    v = _unit(UP - np.dot(UP, n) * n)  # in-plane up
+    v = unit(UP - np.dot(UP, n) * n)  # in-plane up
     u = np.cross(v, n)  # in-plane horizontal
     a = (pts[inl] - p0) @ u
     b = (pts[inl] - p0) @ v

@@ -44,12 +44,6 @@ from skills.perception.handle_shapes import (
 )
 from skills.perception.types import DoorEstimate, HandleEstimate
 
-UP = np.array([0.0, 0.0, 1.0])
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
-
 
 @dataclass(frozen=True)
 class HandleDetectParams:

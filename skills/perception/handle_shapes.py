@@ -12,14 +12,9 @@ from skills.perception.cloud import (
     curvature_edges,
     depth_edges,
     organized_normals,
+    unit,
 )
 from skills.perception.frame import Frame, camera_rays
-
-UP = np.array([0.0, 0.0, 1.0])
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
 
 
 def _fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float] | None:
@@ -102,7 +97,7 @@ def _lever_pose(hp, m, e1, bpix, dist_img, p0, n, u, v, a_lo, a_hi, protrusion):
     the stem (closer to the door); a circle fit of the bar's cross-section gives its standoff
     and radius; the stem's far side gives the pivot along the bar.
     """
-    d1 = _unit(e1[0] * u + e1[1] * v)
+    d1 = unit(e1[0] * u + e1[1] * v)
     e2 = np.cross(n, d1)
     s = (hp - p0) @ d1
     q = (hp - p0) @ e2
@@ -131,7 +126,7 @@ def _lever_pose(hp, m, e1, bpix, dist_img, p0, n, u, v, a_lo, a_hi, protrusion):
     if bar.sum() >= 20:
         k = np.polyfit(s[bar], q[bar], 1)[0]
         if abs(k) < 0.3:
-            d1 = _unit(d1 + k * e2)
+            d1 = unit(d1 + k * e2)
             e2 = np.cross(n, d1)
             s = (hp - p0) @ d1
             q = (hp - p0) @ e2
