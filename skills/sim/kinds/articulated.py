@@ -22,6 +22,7 @@ from adl_exec.worlds.fields import (
     drawn,
     drawn_vector,
     high,
+    low,
     problems,
     vector,
 )
@@ -62,13 +63,28 @@ class HandleJoint(Section):
     spring: Spring | None = None
 
 
+HandleType = Literal["lever", "bar", "knob"]
+
+
+class HandleTypes(Section):
+    """A handle type drawn per seed: one of the listed, with equal chances."""
+
+    one_of: list[HandleType] = Field(min_length=1, max_length=3)
+
+
+class Either(Section):
+    """A yes/no drawn per seed: one of the listed, with equal chances (``[false, true]``)."""
+
+    one_of: list[bool] = Field(min_length=1, max_length=2)
+
+
 class Handle(Section):
     """A named handle on a part: a ``lever`` (a bar from a pivot, free end toward
     ``direction`` along the part's y), a ``bar`` (a grab bar on two posts, along ``along``)
-    or a ``knob`` (a ball on a stem)."""
+    or a ``knob`` (a ball on a stem); ``type`` may be drawn (``{one_of: [bar, knob]}``)."""
 
     name: Ident
-    type: Literal["lever", "bar", "knob"]
+    type: HandleType | HandleTypes
     at: drawn_vector(3)                                # m, foot on the part's front face
     direction: Literal[-1, 1] = 1                      # lever: free end toward +y or -y
     along: Literal["y", "z"] = "z"                     # bar: horizontal (y) or vertical (z)
@@ -89,6 +105,7 @@ class Part(Section):
     origin: drawn_vector(3) = [0.0, 0.0, 0.0]          # m, joint in the parent's frame
     axis: vector(3, ge=-1.0, le=1.0)                   # joint axis in the parent's frame
     limits: vector(2, ge=-360.0, le=360.0)             # deg (revolute) or m (prismatic)
+    initial: drawn(ge=-360.0, le=360.0) = 0.0          # deg or m: where the part starts
     damping: float = Field(0.0, ge=0.0, le=1e4)        # the joint's viscous damping
     friction: drawn(ge=0.0, le=1e4) = 0.0              # N m or N the joint resists with
     spring: Spring | None = None
@@ -103,6 +120,10 @@ class Part(Section):
         if not self.limits[0] < self.limits[1]:
             found.append(Problem(("limits",), f"limits {self.limits}", "[lower, upper] with "
                                  "lower < upper"))
+        if not self.limits[0] <= low(self.initial) <= high(self.initial) <= self.limits[1]:
+            found.append(Problem(("initial",), f"initial {low(self.initial):g} to "
+                                 f"{high(self.initial):g}", f"every draw within the limits "
+                                 f"{self.limits}"))
         if sum(v * v for v in self.axis) < 1e-6:
             found.append(Problem(("axis",), "a zero axis", "a direction"))
         for i, h in enumerate(self.handles):
@@ -120,6 +141,9 @@ class ArticulatedSection(EntitySection):
     base: Placement
     fixed: bool = True                                 # the body is fixed to the world
     body_mass: float = Field(20.0, gt=0.0, le=1e4)     # kg
+    scale: drawn(gt=0.2, le=5.0) = 1.0                 # every length but the handles' sizes
+    mirror: bool | Either = False                      # mirrored left-right (y -> -y): the
+    #                                                    other hinge side
     body: list[ShapeSpec] = Field(min_length=1, max_length=50)
     parts: list[Part] = Field([], max_length=20)
 

@@ -8,14 +8,22 @@ Simulator side only: ``measures`` (joint travel, latch state) goes to the evalua
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import pybullet as p
 
 from adl_exec.worlds.fields import draw, draw_all
-from skills.sim.kinds.articulated import BODY, ArticulatedSection, Handle, Part, Spring
+from skills.sim.kinds.articulated import (
+    BODY,
+    ArticulatedSection,
+    Either,
+    Handle,
+    HandleTypes,
+    Part,
+    Spring,
+)
 from skills.sim.kinds.base import Entity, draw_placement
 from skills.sim.kinds.shapes import to_shape
 from skills.sim.urdf import Inertial, Joint, Link, Robot, Shape, free_joints, inertial_of, load
@@ -24,6 +32,39 @@ ROSETTE_RADIUS = 0.028     # m, the plate under a lever or a knob
 ROSETTE_THICKNESS = 0.008  # m
 LEVER_MASS = 0.2           # kg, a handle link
 DEG = math.pi / 180.0
+REST_SPEED = {"prismatic": 0.005, "revolute": 0.01}   # m/s, rad/s: slower counts as still
+REST_FOR_S = 0.5                                      # s still before a part is at rest
+
+
+def pick(value: object, rng: np.random.Generator) -> object:
+    """A value as written, or one of a ``one_of`` list drawn with equal chances."""
+    if isinstance(value, HandleTypes | Either):
+        options = list(value.one_of)
+        return options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
+    return value
+
+
+class Placer:
+    """Scales and mirrors (y -> -y) the object's lengths, shapes and joint axes."""
+
+    def __init__(self, scale: float, mirror: bool) -> None:
+        self.scale, self.mirror = scale, mirror
+
+    def point(self, xyz: list[float], scaled: bool = True) -> tuple[float, float, float]:
+        k = self.scale if scaled else 1.0
+        return (xyz[0] * k, -xyz[1] * k if self.mirror else xyz[1] * k, xyz[2] * k)
+
+    def shape(self, s: Shape) -> Shape:
+        k = self.scale
+        r, pitch, yaw = s.rpy
+        return replace(s, dims=tuple(d * k for d in s.dims), xyz=self.point(list(s.xyz)),
+                       rpy=(-r, pitch, -yaw) if self.mirror else s.rpy)
+
+    def axis(self, a: np.ndarray, revolute: bool) -> np.ndarray:
+        """A mirrored prismatic axis is a vector; a revolute one a rotation axis."""
+        if not self.mirror:
+            return a
+        return np.array([-a[0], a[1], -a[2]]) if revolute else np.array([a[0], -a[1], a[2]])
 
 
 @dataclass
@@ -85,7 +126,10 @@ class ArticulatedObject(Entity):
         self.section = section
         rng = ctx.rng
         self.pose = draw_placement(section.base, rng)      # x, y, z, then yaw
-        body_shapes = [to_shape(s, rng) for s in section.body]
+        self.scale = draw(section.scale, rng)
+        self.mirrored = bool(pick(section.mirror, rng))
+        place = self.place = Placer(self.scale, self.mirrored)
+        body_shapes = [place.shape(to_shape(s, rng)) for s in section.body]
         robot = Robot(section.name, [Link(BODY, body_shapes,
                                           inertial_of(body_shapes, section.body_mass))])
         self.parts: dict[str, Part] = {}
@@ -94,13 +138,18 @@ class ArticulatedObject(Entity):
         self.friction: dict[str, float] = {}
         self.release: dict[str, float] = {}
         self.axis_local: dict[str, np.ndarray] = {}
+        self.limits: dict[str, tuple[float, float]] = {}
+        self.initial: dict[str, float] = {}
         for part in section.parts:                     # parts in order, each then its handles
-            origin = draw_all(list(part.origin), rng)
+            origin = place.point(draw_all(list(part.origin), rng))
             self.friction[part.name] = draw(part.friction, rng)
-            shapes = [to_shape(s, rng) for s in part.shapes]
+            shapes = [place.shape(to_shape(s, rng)) for s in part.shapes]
             revolute = part.joint == "revolute"
-            lo, hi = (v * DEG for v in part.limits) if revolute else part.limits
-            axis = np.asarray(part.axis, float) / np.linalg.norm(part.axis)
+            unit = DEG if revolute else self.scale
+            lo, hi = (v * unit for v in part.limits)
+            self.limits[part.name] = (lo, hi)
+            self.initial[part.name] = draw(part.initial, rng, unit)
+            axis = place.axis(np.asarray(part.axis, float) / np.linalg.norm(part.axis), revolute)
             self.axis_local[part.name] = axis
             robot.links.append(Link(part.name, shapes, inertial_of(shapes, part.mass)))
             robot.joints.append(Joint(f"{part.name}_joint", part.joint, part.parent, part.name,
@@ -110,7 +159,7 @@ class ArticulatedObject(Entity):
                 self.release[part.name] = draw(part.latch.release_deg, rng, DEG)
             self.parts[part.name] = part
             for h in part.handles:
-                at = draw_all(list(h.at), rng)
+                at = place.point(draw_all(list(h.at), rng))
                 robot.links.append(self._handle_link(h, rng))
                 g = self.handles[h.name]
                 if h.joint is None:
@@ -128,6 +177,10 @@ class ArticulatedObject(Entity):
         self.index = {p.getJointInfo(self.body, j, physicsClientId=self.client)[12].decode(): j
                       for j in range(p.getNumJoints(self.body, physicsClientId=self.client))}
         free_joints(self.client, self.body)
+        for name, q0 in self.initial.items():
+            p.resetJointState(self.body, self.index[name], q0, 0.0, physicsClientId=self.client)
+        self.still_since: dict[str, float] = {name: 0.0 for name in self.parts}
+        self.t = 0.0
         for part in section.parts:
             for h in part.handles:
                 p.changeDynamics(self.body, self.index[h.name], lateralFriction=h.friction,
@@ -137,8 +190,10 @@ class ArticulatedObject(Entity):
         self.before_step(0.0)
 
     def _handle_link(self, h: Handle, rng: np.random.Generator) -> Link:
-        g = HandleGeom(h.name, h.type, draw(h.length, rng), draw(h.radius, rng),
-                       draw(h.standoff, rng), h.direction, h.along)
+        kind = str(pick(h.type, rng))
+        direction = -h.direction if self.mirrored else h.direction
+        g = HandleGeom(h.name, kind, draw(h.length, rng), draw(h.radius, rng),
+                       draw(h.standoff, rng), direction, h.along)
         self.handles[h.name] = g
         shapes, inertial = handle_shapes(g, tuple(h.colour))
         return Link(h.name, shapes, inertial, friction=h.friction)
@@ -167,8 +222,11 @@ class ArticulatedObject(Entity):
                 self.max_q[h.name] = max(self.max_q.get(h.name, q), q)
                 if h.joint.spring is not None:
                     self._spring(h.name, h.joint.spring, True)
+        self.t = t
         for name, part in self.parts.items():
-            q = self.joint(name)[0]
+            q, qd = self.joint(name)
+            if abs(qd) > REST_SPEED[part.joint]:
+                self.still_since[name] = t
             self.max_q[name] = max(self.max_q.get(name, q), q)
             if part.spring is not None:
                 self._spring(name, part.spring, part.joint == "revolute")
@@ -176,7 +234,7 @@ class ArticulatedObject(Entity):
             if part.latch is not None:
                 self._latch(name, part, q)
             if part.latch is not None and self.latched[name]:
-                lower = part.limits[0] * (DEG if part.joint == "revolute" else 1.0)
+                lower = self.limits[name][0]
                 p.setJointMotorControl2(self.body, self.index[name], p.POSITION_CONTROL,
                                         targetPosition=lower, targetVelocity=0.0,
                                         force=part.latch.hold, physicsClientId=c)
@@ -187,7 +245,7 @@ class ArticulatedObject(Entity):
 
     def _relatch_at(self, part: Part) -> float:
         assert part.latch is not None
-        return part.latch.relatch_below * (DEG if part.joint == "revolute" else 1.0)
+        return part.latch.relatch_below * (DEG if part.joint == "revolute" else self.scale)
 
     def _latch(self, name: str, part: Part, q: float) -> None:
         assert part.latch is not None
@@ -201,8 +259,19 @@ class ArticulatedObject(Entity):
     # ------------------------------------------------------------------ ground truth
     def measures(self) -> dict[str, Any]:
         """Per part and handle on a joint: angle (deg) or travel (m), its maximum, and
-        whether a latched part is open (unlatched, or moved past where it re-latches)."""
+        whether a latched part is open (unlatched, or moved past where it re-latches); per
+        part ``travel_fraction`` (0 at the lower limit, 1 at the upper) and ``at_rest`` (no
+        faster than REST_SPEED for REST_FOR_S), also as ``travel_fraction: {part: f}`` and
+        ``at_rest`` (every part)."""
         out: dict[str, Any] = {}
+        fractions: dict[str, float] = {}
+        for name in self.parts:
+            lo, hi = self.limits[name]
+            fractions[name] = round((self.joint(name)[0] - lo) / (hi - lo), 4)
+            out[f"{name}_travel_fraction"] = fractions[name]
+            out[f"{name}_at_rest"] = self.t - self.still_since[name] >= REST_FOR_S
+        out["travel_fraction"] = fractions
+        out["at_rest"] = all(out[f"{name}_at_rest"] for name in self.parts)
         names = list(self.parts) + [h for h in self.handles if self._handle_moves(h)]
         for name in names:
             part = self.parts.get(name)
