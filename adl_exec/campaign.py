@@ -5,12 +5,15 @@ takes only that trial down), with seed ``base + i`` and the campaign's fault fil
 one`` file draws each trial's fault from that seed, so any trial replays alone with the same
 command).  A trial that outlives ``trial_timeout`` is killed and counted as ``hang``; one that
 leaves no summary is a ``crash``.  Trials run on a local process pool or, with
-``backend="ray"``, as Ray tasks (Ray is an optional extra, imported only then).
+``backend="ray"``, as Ray tasks (adl_exec/campaign_ray.py; Ray is an optional extra, imported
+only then).  Every finished trial is appended at once to ``results.jsonl`` in the campaign's
+folder, so a campaign that dies keeps what it ran and ``resume=True`` runs only the rest.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -23,7 +26,15 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, TextIO
 
+from adl_exec.confine import ENV_ALLOW
 from adl_exec.outcome import OUTCOMES
+
+# Environment a trial's process gets from the campaign's driver, whatever runs it: a Ray worker
+# sets OMP_NUM_THREADS=1 (and others) for its tasks, which a trial replayed from a shell would
+# not have.  A key the driver has is passed on; a key it has not is removed in the trial.
+PASSED_ENV = (ENV_ALLOW, "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+              "PYTHONHASHSEED", "ADL_EXEC_DEBUG")
+RESULTS_FILE = "results.jsonl"
 
 
 @dataclass(frozen=True)
@@ -35,10 +46,27 @@ class Trial:
     faults: str | None
     timeout_s: float
     cwd: str
+    env: tuple[tuple[str, str | None], ...] = ()   # PASSED_ENV as the driver has it (None: unset)
+
+
+def driver_env() -> tuple[tuple[str, str | None], ...]:
+    """The PASSED_ENV keys as this process has them (None: not set)."""
+    return tuple((k, os.environ.get(k)) for k in PASSED_ENV)
+
+
+def _child_env(trial: Trial) -> dict[str, str]:
+    env = dict(os.environ)
+    for key, value in trial.env:
+        if value is None:
+            env.pop(key, None)
+        else:
+            env[key] = value
+    return env
 
 
 def run_trial(trial: Trial) -> dict[str, Any]:
-    """Run one trial in a child process; its summary (or a crash/hang stand-in)."""
+    """Run one trial in a child process; its summary (or a crash/hang stand-in), with its
+    perception calls read where the trial ran (a Ray node need not share the driver's disk)."""
     cmd = [sys.executable, "-m", "adl_exec.cli", "run", trial.tree, "--seed", str(trial.seed),
            "--out", trial.out, "--quiet", "--json"]
     if trial.faults:
@@ -48,7 +76,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             "actions": [], "measures": {}, "faults": {"counts": {}}, "stop": None}
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=trial.timeout_s,
-                              cwd=trial.cwd)
+                              cwd=trial.cwd, env=_child_env(trial))
     except subprocess.TimeoutExpired:
         return {**base, "outcome": "hang", "wall_s": round(time.perf_counter() - t0, 2),
                 "reason": f"trial killed after {trial.timeout_s:g} s (wall)"}
@@ -61,6 +89,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
                 "reason": f"no summary (exit {proc.returncode}): {tail}"}
     summary["trial"] = trial.index
     summary["exit"] = proc.returncode
+    summary["perception"] = _perception_calls(trial.out)
     if proc.returncode < 0 and summary.get("outcome") not in OUTCOMES:
         summary["outcome"] = "crash"
     return summary
@@ -94,7 +123,8 @@ def aggregate(task: str, results: list[dict[str, Any]], faults_file: str | None,
     outcomes.update(r.get("outcome", "crash") for r in results)
     subtasks: dict[str, dict[str, Any]] = {}
     for r in results:
-        for a in [*_perception_calls(r.get("out_dir", "")), *r.get("actions", [])]:
+        seen = r["perception"] if "perception" in r else _perception_calls(r.get("out_dir", ""))
+        for a in [*seen, *r.get("actions", [])]:
             name = str(a.get("name", "?")).split("(")[0]
             s = subtasks.setdefault(name, {"attempts": 0, "successes": 0, "sim_s": [],
                                            "wall_s": []})
@@ -134,29 +164,55 @@ def aggregate(task: str, results: list[dict[str, Any]], faults_file: str | None,
 
 
 class Progress:
-    """A one-line progress bar on a stream (plain text: works in logs and terminals alike)."""
+    """A tqdm progress bar with the outcome counts so far (on a pipe tqdm writes plain lines)."""
 
-    def __init__(self, total: int, stream: TextIO | None) -> None:
-        self.total, self.stream, self.done = total, stream, 0
+    def __init__(self, total: int, stream: TextIO | None, done: int = 0) -> None:
+        from tqdm import tqdm
         self.counts: Counter = Counter()
-        self.tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
+        self.bar = (tqdm(total=total, initial=done, file=stream, unit="trial", smoothing=0.1,
+                         dynamic_ncols=True, mininterval=0.5) if stream is not None else None)
 
     def update(self, result: dict[str, Any]) -> None:
-        self.done += 1
         self.counts[result.get("outcome", "?")] += 1
-        if self.stream is None:
-            return
-        width = 30
-        fill = int(width * self.done / max(1, self.total))
-        counts = " ".join(f"{k} {v}" for k, v in sorted(self.counts.items()))
-        line = f"[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total}  {counts}"
-        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
-        if self.tty and self.done == self.total:
-            self.stream.write("\n")
-        self.stream.flush()
+        if self.bar is not None:
+            self.bar.set_postfix_str(" ".join(f"{k} {v}" for k, v in
+                                              sorted(self.counts.items())), refresh=False)
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
-def _run_local(trials: list[Trial], workers: int, on_done: Callable[[dict], None]) -> list[dict]:
+class ResultLog:
+    """``results.jsonl``: one line per finished trial, written and flushed as it finishes."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def done(self) -> dict[int, dict[str, Any]]:
+        """Trials already recorded (by index); a torn last line (a crash mid-write) is
+        ignored and that trial runs again."""
+        found: dict[int, dict[str, Any]] = {}
+        if self.path.is_file():
+            for line in self.path.read_text(errors="replace").splitlines():
+                try:
+                    r = json.loads(line)
+                except ValueError:
+                    continue
+                if isinstance(r, dict) and isinstance(r.get("trial"), int):
+                    found[r["trial"]] = r
+        return found
+
+    def append(self, result: dict[str, Any]) -> None:
+        with self.path.open("a") as f:
+            f.write(json.dumps(result, default=str) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+
+def _run_local(trials: list[Trial], workers: int, on_done: Callable[[dict], None],
+               address: str | None = None) -> list[dict]:
     results = []
     with ThreadPoolExecutor(max(1, workers)) as pool:   # threads that each wait on a process
         for fut in as_completed([pool.submit(run_trial, t) for t in trials]):
@@ -166,47 +222,55 @@ def _run_local(trials: list[Trial], workers: int, on_done: Callable[[dict], None
     return results
 
 
-def _run_ray(trials: list[Trial], workers: int, on_done: Callable[[dict], None]) -> list[dict]:
-    try:
-        import ray
-    except ImportError as exc:
-        raise LookupError("--backend ray needs Ray: pip install 'adl-exec[ray]' (or pip "
-                          "install ray), then start or join a cluster") from exc
-    if not ray.is_initialized():
-        ray.init(ignore_reinit_error=True, log_to_driver=False)
-    remote = ray.remote(num_cpus=1)(run_trial)
-    pending = [remote.remote(t) for t in trials]
-    results = []
-    while pending:
-        done, pending = ray.wait(pending, num_returns=1)
-        res = ray.get(done[0])
-        results.append(res)
-        on_done(res)
-    return results
-
-
 def run_campaign(tree: str | Path, task: str, trials: int, faults_file: str | None = None,
                  workers: int = 2, seed_base: int = 0, out_dir: str | Path | None = None,
                  backend: str = "local", trial_timeout_s: float = 600.0,
-                 progress: TextIO | None = sys.stderr, cwd: str | Path = ".") -> dict[str, Any]:
-    """Run the campaign and write campaign.json, CSVs and report.md into its folder."""
+                 progress: TextIO | None = sys.stderr, cwd: str | Path = ".",
+                 address: str | None = None, resume: bool = False) -> dict[str, Any]:
+    """Run the campaign and write campaign.json, CSVs and report.md into its folder.
+
+    ``address``: a Ray cluster to join (else ``RAY_ADDRESS``, else a local one of ``workers``
+    CPUs is started); ``resume``: keep the trials ``results.jsonl`` already holds (same
+    seeds) and run only the others."""
     from adl_exec.report import write_reports
     if trials < 1:
         raise ValueError("a campaign needs at least one trial")
     if backend not in ("local", "ray"):
         raise ValueError(f"unknown campaign backend {backend!r} (expected local or ray)")
+    if address and backend != "ray":
+        raise ValueError("--address names a Ray cluster: it needs --backend ray")
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out = Path(out_dir) if out_dir else Path("runs") / f"campaign-{task}-{stamp}"
     out.mkdir(parents=True, exist_ok=True)
+    env = driver_env()
     plan = [Trial(i, seed_base + i, str(Path(tree).resolve()),
                   str((out / f"trial-{i:04d}-seed{seed_base + i}").resolve()),
                   str(Path(faults_file).resolve()) if faults_file else None, trial_timeout_s,
-                  str(Path(cwd).resolve())) for i in range(trials)]
-    bar = Progress(trials, progress)
+                  str(Path(cwd).resolve()), env) for i in range(trials)]
+    log = ResultLog(out / RESULTS_FILE)
+    kept = {i: r for i, r in log.done().items()
+            if i < trials and r.get("seed") == seed_base + i} if resume else {}
+    if not resume and log.path.exists():
+        log.path.unlink()
+    todo = [t for t in plan if t.index not in kept]
+    bar = Progress(trials, progress, done=len(kept))
+
+    def on_done(result: dict[str, Any]) -> None:
+        log.append(result)
+        bar.update(result)
+
     t0 = time.perf_counter()
-    runner = _run_ray if backend == "ray" else _run_local
-    results = runner(plan, workers, bar.update)
+    if backend == "ray":
+        from adl_exec.campaign_ray import run_ray
+        runner: Callable[..., list[dict]] = run_ray
+    else:
+        runner = _run_local
+    try:
+        results = [*kept.values(), *(runner(todo, workers, on_done, address) if todo else [])]
+    finally:
+        bar.close()
     report = aggregate(task, results, faults_file, seed_base, time.perf_counter() - t0)
     report["workers"], report["backend"], report["out_dir"] = workers, backend, str(out)
+    report["resumed_trials"] = len(kept)
     write_reports(report, out)
     return report

@@ -66,6 +66,10 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--out", help="output folder (default runs/campaign-<task>-<time>)")
     camp.add_argument("--json", action="store_true", help="print campaign.json last")
     camp.add_argument("--backend", choices=("local", "ray"), default="local")
+    camp.add_argument("--address", help="Ray cluster to join with --backend ray (default: "
+                      "RAY_ADDRESS, else a local cluster of --workers CPUs is started)")
+    camp.add_argument("--resume", action="store_true", help="keep the trials --out's "
+                      "results.jsonl already holds and run only the others")
     camp.add_argument("--trial-timeout", type=float, default=600.0,
                       help="wall seconds before a trial is killed and counted as a hang")
     camp.add_argument("--trees", help="folder of task trees")
@@ -271,7 +275,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         from adl_exec.schema import load_task
         load_task(entry.path, SkillRegistry(), check_types=False)  # likewise the task's files
     report = run_campaign(entry.path, entry.task, args.trials, args.faults, args.workers,
-                          args.seed, args.out, args.backend, args.trial_timeout)
+                          args.seed, args.out, args.backend, args.trial_timeout,
+                          address=args.address, resume=args.resume)
     o, lat = report["outcomes"], report["stop_latency_s"]
     print(f"campaign {report['task']}: {report['trials']} trials in {report['wall_s']} s -> "
           + ", ".join(f"{k} {v}" for k, v in o.items())
