@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from adl_exec.geometry import angle_between_rotations, unit
-from skills.motion.kinematics import PandaKinematics
+from skills.motion.kinematics import RobotKinematics
 from skills.motion.optimizer import PathConstraint
 
 KINDS = ("level", "axis", "none")
@@ -39,7 +39,7 @@ class Constraints:
         """A level goal may spin about the vertical: yaw is not constrained."""
         return np.array([0.0, 0.0, 1.0]) if self.kind == "level" and self.free_yaw else None
 
-    def path_constraints(self, kin: PandaKinematics, q_start: np.ndarray,
+    def path_constraints(self, kin: RobotKinematics, q_start: np.ndarray,
                          tighten: float = 1.0) -> list[PathConstraint]:
         """The optimiser's constraints, with the tolerance scaled by ``tighten`` (< 1 leaves a
         margin for the splined motion between waypoints)."""
@@ -51,7 +51,7 @@ class Constraints:
                                    reference=kin.fk(q_start)[:3, :3])]
         return []
 
-    def deviation(self, kin: PandaKinematics, q: np.ndarray, q_start: np.ndarray) -> float:
+    def deviation(self, kin: RobotKinematics, q: np.ndarray, q_start: np.ndarray) -> float:
         """How far (rad) configuration ``q`` is from satisfying the constraint."""
         R = kin.fk(q)[:3, :3]
         if self.kind == "level":
@@ -66,7 +66,7 @@ class Constraints:
             return float(np.linalg.norm(r - u * (u @ r)))
         return 0.0
 
-    def worst_violation(self, kin: PandaKinematics, path: np.ndarray, q_start: np.ndarray) -> float:
+    def worst_violation(self, kin: RobotKinematics, path: np.ndarray, q_start: np.ndarray) -> float:
         return max((self.deviation(kin, q, q_start) for q in path), default=0.0)
 
     def to_log(self) -> dict:
@@ -75,7 +75,7 @@ class Constraints:
                 "axis": np.round(self.axis, 3).tolist()}
 
 
-def tilt_deg(kin: PandaKinematics, q: np.ndarray, tool_axis: np.ndarray) -> float:
+def tilt_deg(kin: RobotKinematics, q: np.ndarray, tool_axis: np.ndarray) -> float:
     """Angle (deg) between the tool axis and the vertical."""
     a = kin.fk(q)[:3, :3] @ unit(tool_axis)
     return float(np.degrees(np.arccos(np.clip(abs(a[2]), -1.0, 1.0))))

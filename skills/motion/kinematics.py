@@ -1,29 +1,30 @@
-"""Panda kinematics with pinocchio: forward kinematics, frame Jacobians and damped-least-squares IK.
+"""Arm kinematics with pinocchio: forward kinematics, frame Jacobians and damped-least-squares IK.
 
-The model is built from the same URDF that pybullet simulates (pybullet_data's franka_panda),
-with the two finger joints locked, so the planner and the simulator agree on the geometry.
-The robot's base pose in the world is applied here, so callers speak world coordinates.
+The model is built from the robot description's URDF (skills/robots), the same file pybullet
+simulates, reduced to the arm joints (the finger joints locked), so the planner and the
+simulator agree on the geometry.  Any number of arm joints (6 or 7 here).  The robot's base
+pose in the world is applied here, so callers speak world coordinates.
 """
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-import pybullet_data
 from scipy.optimize import least_squares
 
 from adl_exec.geometry import Pose
 from adl_exec.interfaces import MountBox
+from skills.robots import RobotDescription, load
+from skills.robots.franka import ACC, ARM, JERK, URDF
 
-PANDA_URDF = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
-ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+# The Panda's names, kept for the benchmarks that speak to the Panda by name.
+PANDA_URDF = URDF
+ARM_JOINTS = ARM
 TCP_FRAME = "panda_grasptarget"
-# Limits from the Panda's data sheet (the URDF carries position, velocity and effort limits only).
-ACC_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
-JERK_LIMITS = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
+ACC_LIMITS = np.array(ACC)
+JERK_LIMITS = np.array(JERK)
 
 
 @dataclass
@@ -35,18 +36,24 @@ class IKResult:
     iterations: int
 
 
-class PandaKinematics:
-    """Arm-only kinematic model (7 DOF) of the Panda mounted at ``base`` in the world."""
+class RobotKinematics:
+    """Arm-only kinematic model (``dof`` joints) of the described robot mounted at ``base``."""
 
-    def __init__(self, base: Pose, urdf: str = PANDA_URDF,
+    def __init__(self, description: RobotDescription, base: Pose,
                  mount: tuple[MountBox, ...] = ()) -> None:
-        self.urdf = urdf
+        self.description = description
+        self.urdf = description.urdf
         self._mount = tuple(mount)
-        full = pin.buildModelFromUrdf(urdf)
-        lock = [full.getJointId(n) for n in full.names if n not in ARM_JOINTS and n != "universe"]
+        full = pin.buildModelFromUrdf(self.urdf)
+        arm = description.arm_joints
+        lock = [full.getJointId(n) for n in full.names if n not in arm and n != "universe"]
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
+        if self.model.nq != len(arm) or self.model.nv != len(arm):
+            raise ValueError(f"{description.name}: the reduced model has nq={self.model.nq}, "
+                             f"nv={self.model.nv} for {len(arm)} arm joints (unbounded joints?)")
         self.data = self.model.createData()
-        self.tcp = self.model.getFrameId(TCP_FRAME)
+        self.dof = len(arm)
+        self.tcp = self.model.getFrameId(description.tool_frame)
         self.base = base.matrix()
         self.base_inv = np.linalg.inv(self.base)
         self.lower = self.model.lowerPositionLimit.copy()
@@ -54,8 +61,44 @@ class PandaKinematics:
         self.mid = (self.lower + self.upper) / 2
         self.half_range = (self.upper - self.lower) / 2
         self.vel_limits = self.model.velocityLimit.copy()
-        self.acc_limits = ACC_LIMITS.copy()
-        self.jerk_limits = JERK_LIMITS.copy()
+        self.acc_limits = np.asarray(description.acc_limits, float).copy()
+        self.jerk_limits = np.asarray(description.jerk_limits, float).copy()
+        self._seed_yaw = self._seed_azimuths()
+
+    def _seed_azimuths(self) -> tuple[float, list[float]]:
+        """The yaw joint's sense (+1: positive q turns the tool counter-clockwise about the
+        base's z) and each seed posture's tool azimuth in the base frame (rad)."""
+        j = self.description.yaw_joint
+        azimuths = []
+        for s in self.description.seed_postures:
+            pin.framesForwardKinematics(self.model, self.data, np.asarray(s, float))
+            t = self.data.oMf[self.tcp].translation
+            azimuths.append(round(float(np.arctan2(t[1], t[0])), 6))
+        seeds = self.description.seed_postures
+        q = np.array(seeds[0] if seeds else self.mid, float)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        t0 = self.data.oMf[self.tcp].translation.copy()
+        q[j] += 0.01
+        pin.framesForwardKinematics(self.model, self.data, q)
+        t1 = self.data.oMf[self.tcp].translation
+        turn = float(t0[0] * t1[1] - t0[1] * t1[0])   # z of t0 x t1
+        return (1.0 if turn >= 0 else -1.0), azimuths
+
+    def facing_seeds(self, yaw: float) -> list[np.ndarray]:
+        """The description's seed postures turned (yaw joint) to face azimuth ``yaw`` (rad,
+        base frame)."""
+        sign, azimuths = self._seed_yaw
+        j = self.description.yaw_joint
+        out = []
+        for s, a in zip(self.description.seed_postures, azimuths, strict=True):
+            q = np.array(s, float)
+            q[j] = s[j] + sign * (yaw - a)
+            for turn in (-2 * np.pi, 2 * np.pi):   # a multi-turn joint: the turn inside limits
+                if not self.lower[j] <= q[j] <= self.upper[j] and \
+                        self.lower[j] <= q[j] + turn <= self.upper[j]:
+                    q[j] += turn
+            out.append(q)
+        return out
 
     @property
     def T_world_base(self) -> np.ndarray:
@@ -77,14 +120,14 @@ class PandaKinematics:
         return Pose.from_matrix(self.fk(q))
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """6x7 TCP Jacobian in the world-aligned frame at the TCP (linear rows first)."""
+        """6 x dof TCP Jacobian in the world-aligned frame at the TCP (linear rows first)."""
         q = np.asarray(q, float)
         J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp, pin.LOCAL_WORLD_ALIGNED)
         R = self.base[:3, :3]
         return np.vstack([R @ J[:3], R @ J[3:]])
 
     def point_jacobian(self, q: np.ndarray, frame: int, point: np.ndarray) -> np.ndarray:
-        """3x7 world-frame Jacobian of a world ``point`` rigidly attached to ``frame``."""
+        """3 x dof world-frame Jacobian of a world ``point`` rigidly attached to ``frame``."""
         q = np.asarray(q, float)
         J = pin.computeFrameJacobian(self.model, self.data, q, frame, pin.LOCAL_WORLD_ALIGNED)
         origin = self.data.oMf[frame].translation
@@ -141,7 +184,8 @@ class PandaKinematics:
             # which keeps long Cartesian paths (turn, pull) away from the limits
             # (faded out near the goal, where the damped pseudo-inverse's null space leaks)
             gain = posture_gain * min(1.0, e_pos / 0.01)
-            dq = J_pinv @ err + (np.eye(7) - J_pinv @ J) @ (gain * (self.mid - q) / self.half_range)
+            null = np.eye(self.dof) - J_pinv @ J
+            dq = J_pinv @ err + null @ (gain * (self.mid - q) / self.half_range)
             step = np.max(np.abs(dq))
             if step > 0.3:
                 dq *= 0.3 / step
@@ -176,3 +220,14 @@ class PandaKinematics:
         r = residual(sol.x)
         e_pos, e_rot = float(np.linalg.norm(r[:3])), float(np.linalg.norm(r[3:]) / 0.3)
         return IKResult(sol.x, e_pos < pos_tol and e_rot < rot_tol, e_pos, e_rot, int(sol.nfev))
+
+
+class PandaKinematics(RobotKinematics):
+    """The Panda's model (franka_panda), as before the registry: ``PandaKinematics(base)``."""
+
+    def __init__(self, base: Pose, urdf: str = PANDA_URDF,
+                 mount: tuple[MountBox, ...] = ()) -> None:
+        desc = load("franka_panda")
+        if urdf != desc.urdf:
+            desc = load(urdf)
+        super().__init__(desc, base, mount)

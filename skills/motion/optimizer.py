@@ -25,7 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from adl_exec.geometry import unit
-from skills.motion.kinematics import PandaKinematics
+from skills.motion.kinematics import RobotKinematics
 from skills.motion.opt_problem import OptResult, PathConstraint, PoseTarget, Problem, Settings
 from skills.motion.opt_terms import (
     _basis_perpendicular,
@@ -69,16 +69,16 @@ _CLARABEL.verbose = False
 
 
 class TrajectoryOptimiser:
-    """Sequential convex optimisation of a joint path for the Panda in a planning scene."""
+    """Sequential convex optimisation of a joint path for the arm in a planning scene."""
 
-    def __init__(self, kin: PandaKinematics, scene: PlanningScene,
+    def __init__(self, kin: RobotKinematics, scene: PlanningScene,
                  settings: Settings | None = None) -> None:
         self.kin, self.scene = kin, scene
         self.s = settings or Settings()
-        self._link_frames = {i: kin.model.getFrameId(name) for i, name in enumerate(
-            ["panda_link1", "panda_link2", "panda_link3", "panda_link4", "panda_link5",
-             "panda_link6", "panda_link7", "panda_link8", "panda_hand", "panda_leftfinger",
-             "panda_rightfinger", "panda_grasptarget"])}
+        # the scene's robot link (pybullet index) -> the model's frame of that link
+        self._link_frames = {i: kin.model.getFrameId(name)
+                             for i, name in scene.link_names.items()
+                             if i >= 0 and kin.model.existFrame(name)}
 
     # --- residuals ----------------------------------------------------------------------------
     def _equalities(self, X: np.ndarray, prob: Problem, var: np.ndarray) -> _Rows:
@@ -327,8 +327,8 @@ class TrajectoryOptimiser:
         blocks_G += [sp.hstack([G_step, sp.csc_matrix((G_step.shape[0], ns))])]
         blocks_h += [h_step - G_step @ x0]
         n_x = n + ns
-        lo_q = np.tile(self.kin.lower, n // 7) - x0
-        hi_q = np.tile(self.kin.upper, n // 7) - x0
+        lo_q = np.tile(self.kin.lower, n // self.kin.dof) - x0
+        hi_q = np.tile(self.kin.upper, n // self.kin.dof) - x0
         lb = np.concatenate([np.maximum(-trust, lo_q), np.zeros(ns)])
         ub = np.concatenate([np.minimum(trust, hi_q), np.full(ns, np.inf)])
         finite = np.isfinite(ub)

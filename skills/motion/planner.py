@@ -17,11 +17,12 @@ from ompl import util as ou
 from skills.motion.scene import PlanningScene
 
 ou.setLogLevel(ou.LOG_ERROR)
+CHECK_STEP_RAD = 0.0405   # rad: the most joint-space travel between two validity checks
 
 
 @dataclass
 class PlanResult:
-    path: np.ndarray | None      # (K, 7) waypoints, start and goal included
+    path: np.ndarray | None      # (K, dof) waypoints, start and goal included
     reason: str
     plan_ms: float
     simplify_ms: float
@@ -65,9 +66,12 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(
         lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed, margin, em))
-    # a fraction of the space extent (~10 rad for the Panda): 0.003 checks every ~0.03 rad;
-    # coarser lets simplified paths cut corners (facts-measured.md), finer costs seconds
-    setup.getSpaceInformation().setStateValidityCheckingResolution(0.003)
+    # a fraction of the space extent (13.4 rad for the Panda): 0.003 checks every ~0.04 rad;
+    # coarser lets simplified paths cut corners (facts-measured.md), finer costs seconds.  A
+    # larger space (the JACO2's +-2 pi joints) keeps the same ~0.04 rad between checks.
+    extent = float(np.linalg.norm(np.asarray(upper, float) - np.asarray(lower, float)))
+    setup.getSpaceInformation().setStateValidityCheckingResolution(
+        min(0.003, CHECK_STEP_RAD / max(extent, 1e-9)))
     s0, s1 = space.allocState(), space.allocState()
     for i in range(n):
         s0[i], s1[i] = float(start[i]), float(goal[i])

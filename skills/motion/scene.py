@@ -13,15 +13,45 @@ import numpy as np
 import pybullet as p
 
 from adl_exec.geometry import Pose
-from skills.motion.kinematics import PANDA_URDF
+from skills.robots import RobotDescription, load
+from skills.robots.measure import joint_indices, link_indices
 
+# The Panda's indices in pybullet_data's panda.urdf (kept for callers that know they hold a
+# Panda); a scene reads its own robot's from the description (PlanningScene.arm_joints, ...).
 ARM_JOINT_INDICES = tuple(range(7))
 FINGER_JOINT_INDICES = (9, 10)
 GRIPPER_LINKS = frozenset({8, 9, 10, 11})   # panda_hand, fingers, grasp target
 TCP_LINK = 11                                # panda_grasptarget: the TCP frame
-# Link pairs of the Panda whose meshes touch in every configuration (neighbours through fixed
-# joints); their contacts are not collisions.
-_ALWAYS_TOUCHING = {(6, 8), (7, 8), (6, 7), (8, 9), (8, 10), (9, 10), (7, 9), (7, 10), (5, 7)}
+
+
+@dataclass(frozen=True)
+class RobotIndices:
+    """A description's joints and links as pybullet indices of one loaded body."""
+
+    arm_joints: tuple[int, ...]
+    finger_joints: tuple[int, ...]
+    gripper_links: frozenset[int]
+    pad_links: tuple[tuple[int, ...], tuple[int, ...]]    # each finger's sensing links
+    hand_link: int
+    tcp_link: int
+    ignore_pairs: frozenset[tuple[int, int]]    # (low, high) link indices
+    link_names: dict[int, str]
+
+    @classmethod
+    def of(cls, client: int, body: int, desc: RobotDescription) -> RobotIndices:
+        links, joints = link_indices(client, body), joint_indices(client, body)
+        g = desc.gripper
+        pairs = set()
+        for pair in desc.ignore_pairs:
+            a, b = sorted(links[n] for n in pair)
+            pairs.add((a, b))
+        return cls(tuple(joints[n] for n in desc.arm_joints),
+                   tuple(joints[n] for n in g.joints),
+                   frozenset(links[n] for n in g.links),
+                   (tuple(links[n] for n in g.sensing[0]),
+                    tuple(links[n] for n in g.sensing[1])),
+                   links[g.hand], links[desc.tool_frame], frozenset(pairs),
+                   {i: n for n, i in links.items()})
 
 
 def _is_allowed(name: str, allowed: frozenset[str]) -> bool:
@@ -42,9 +72,11 @@ class Collision:
 
 @dataclass
 class PlanningScene:
-    """Robot + named obstacles in a DIRECT pybullet client used only for collision queries."""
+    """Robot + named obstacles in a DIRECT pybullet client used only for collision queries.
+    The robot is the description's (the Panda when none is given)."""
 
     base: Pose
+    description: RobotDescription | None = None
     client: int = -1
     robot: int = -1
     obstacles: dict[str, int] = field(default_factory=dict)
@@ -55,14 +87,24 @@ class PlanningScene:
     attached: dict[str, tuple[int, np.ndarray]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if self.description is None:
+            self.description = load("franka_panda")
+        desc = self.description
         self.client = p.connect(p.DIRECT)
-        self.robot = p.loadURDF(PANDA_URDF, self.base.position.tolist(), self.base.quat.tolist(),
+        self.robot = p.loadURDF(desc.urdf, self.base.position.tolist(), self.base.quat.tolist(),
                                 useFixedBase=True, flags=p.URDF_USE_SELF_COLLISION
                                 | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT,
                                 physicsClientId=self.client)
-        for a, b in _ALWAYS_TOUCHING:
+        self.idx = RobotIndices.of(self.client, self.robot, desc)
+        # link pairs whose meshes touch in every configuration: their contacts are no collisions
+        for a, b in self.idx.ignore_pairs:
             p.setCollisionFilterPair(self.robot, self.robot, a, b, 0, physicsClientId=self.client)
-        self.set_fingers(0.04)
+        self.set_fingers(desc.gripper.planning_width)
+
+    @property
+    def link_names(self) -> dict[int, str]:
+        """The robot's link names by pybullet link index."""
+        return self.idx.link_names
 
     def close(self) -> None:
         if self.client >= 0:
@@ -126,7 +168,7 @@ class PlanningScene:
     def _place_attached(self) -> None:
         if not self.attached:
             return
-        pos, quat = p.getLinkState(self.robot, TCP_LINK, computeForwardKinematics=True,
+        pos, quat = p.getLinkState(self.robot, self.idx.tcp_link, computeForwardKinematics=True,
                                    physicsClientId=self.client)[4:6]
         T = Pose(np.array(pos), np.array(quat)).matrix()
         for body, T_part in self.attached.values():
@@ -202,11 +244,14 @@ class PlanningScene:
 
     # --- queries ---------------------------------------------------------------------------
     def set_fingers(self, width: float) -> None:
-        for j in FINGER_JOINT_INDICES:
-            p.resetJointState(self.robot, j, float(width) / 2.0, physicsClientId=self.client)
+        """The fingers at an opening of ``width`` m."""
+        assert self.description is not None
+        positions = self.description.gripper.joint_positions(width)
+        for j, v in zip(self.idx.finger_joints, positions, strict=True):
+            p.resetJointState(self.robot, j, float(v), physicsClientId=self.client)
 
     def set_arm(self, q: np.ndarray) -> None:
-        p.resetJointStatesMultiDof(self.robot, list(ARM_JOINT_INDICES),
+        p.resetJointStatesMultiDof(self.robot, list(self.idx.arm_joints),
                                    [[float(v)] for v in q], physicsClientId=self.client)
 
     def collisions(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
@@ -227,12 +272,12 @@ class PlanningScene:
             if dist > margin:
                 continue
             if body_b == self.robot:
-                if (min(link_a, link_b), max(link_a, link_b)) in _ALWAYS_TOUCHING:
+                if (min(link_a, link_b), max(link_a, link_b)) in self.idx.ignore_pairs:
                     continue
                 found.append(Collision(link_a, "robot", link_b, dist))
                 continue
             name = names.get(body_b, f"body{body_b}")
-            if link_a in GRIPPER_LINKS and _is_allowed(name, allowed):
+            if link_a in self.idx.gripper_links and _is_allowed(name, allowed):
                 continue
             found.append(Collision(link_a, name, link_b, dist))
         if exact_margin and margin > 0.0 and not found:
@@ -262,7 +307,7 @@ class PlanningScene:
         for body, gripper_may_touch in queries:
             for c in p.getClosestPoints(self.robot, body, distance, physicsClientId=self.client):
                 link = c[3]
-                if gripper_may_touch and link in GRIPPER_LINKS:
+                if gripper_may_touch and link in self.idx.gripper_links:
                     continue
                 out.append((link, float(c[8]), np.asarray(c[7], float), np.asarray(c[5], float)))
         return out

@@ -19,7 +19,7 @@ from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_l
 from adl_exec.skill import SkillContext
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
-from skills.motion.kinematics import PandaKinematics
+from skills.motion.kinematics import RobotKinematics
 from skills.motion.optimizer import PoseTarget, Problem, TrajectoryOptimiser
 from skills.motion.planner import plan_joint_path, seed_ompl
 from skills.motion.scene import PlanningScene
@@ -41,7 +41,7 @@ class MotionError(Exception):
 
 @dataclass
 class MotionService:
-    kin: PandaKinematics
+    kin: RobotKinematics
     scene: PlanningScene
     dt: float
     budget_s: float = 2.0
@@ -201,10 +201,7 @@ class MotionService:
         """Seeds for IK: the current configuration first, then postures facing the target."""
         rel = self.kin.base_inv @ target
         yaw = float(np.arctan2(rel[1, 3], rel[0, 3]))
-        seeds = [np.asarray(q_now, float)]
-        for q2, q4, q6 in ((0.3, -1.8, 2.1), (0.0, -1.5, 1.5), (-0.3, -2.2, 1.9), (0.6, -1.2, 1.8)):
-            for q7 in (0.785, -0.785, 2.356):
-                seeds.append(np.array([yaw, q2, 0.0, q4, 0.0, q6, q7]))
+        seeds = [np.asarray(q_now, float), *self.kin.facing_seeds(yaw)]
         seeds += [rng.uniform(self.kin.lower, self.kin.upper) for _ in range(n_random)]
         return seeds
 
@@ -365,7 +362,8 @@ def motion_service(ctx: SkillContext) -> MotionService:
             raise MotionError("the skill context has no robot model or clock to plan with")
         seed_ompl(ctx.seed)
         model = ctx.model
-        scene = PlanningScene(Pose.from_matrix(model.T_world_base))
+        scene = PlanningScene(Pose.from_matrix(model.T_world_base),
+                              description=getattr(model, "description", None))
         for box in model.mount:
             scene.add_box(box.name, Pose.from_matrix(box.T_world_box),
                           np.asarray(box.half_extents, float) - np.array([0, 0, 0.004]))

@@ -91,9 +91,9 @@ def config_of(value: object) -> np.ndarray:
     """The joint configuration a pose-like value stands for (JointConfig, ArmPose or Grasp)."""
     q = getattr(value, "q", value)
     arr = np.asarray(q, float)
-    if arr.shape != (7,):
-        raise TypeError(f"expected a 7-joint configuration or an arm pose, "
-                        f"got {type(value).__name__}")
+    if arr.ndim != 1 or not 3 <= arr.shape[0] <= 9:
+        raise TypeError(f"expected a joint configuration of an arm (one value per joint) or "
+                        f"an arm pose, got {type(value).__name__} of shape {arr.shape}")
     return arr
 
 

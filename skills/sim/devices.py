@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 
 from adl_exec.interfaces import CameraView, ContactHit, MountBox, ReflexSettings
-from skills.motion.kinematics import PandaKinematics
+from skills.motion.kinematics import RobotKinematics
 from skills.perception.frame import RGBDFrame
 from skills.sim.camera import RGBDCamera
-from skills.sim.robot import GRIPPER_MAX_WIDTH, ContactGuard, SimRobot, TrackController
+from skills.sim.robot import ContactGuard, SimRobot, TrackController
 
 
 class SimClock:
@@ -96,14 +96,14 @@ class SimArm:
 
 
 class SimGripper:
-    """The simulated parallel gripper: finger encoders and pad (tactile) forces."""
+    """The simulated two-finger gripper: finger encoders and pad (tactile) forces."""
 
     def __init__(self, robot: SimRobot) -> None:
         self._robot = robot
 
     @property
     def max_width(self) -> float:
-        return GRIPPER_MAX_WIDTH
+        return self._robot.max_width
 
     def command(self, width: float, force: float = 40.0) -> None:
         self._robot.command_gripper(width, force)
@@ -154,7 +154,7 @@ class Devices:
     arm: SimArm
     gripper: SimGripper
     camera: SimCamera | None
-    model: PandaKinematics
+    model: RobotKinematics
 
 
 def make_devices(backend: Any) -> Devices:
@@ -166,7 +166,8 @@ def make_devices(backend: Any) -> Devices:
     if not mount and getattr(backend, "pedestal", None) is not None:
         size = backend.world["robot"]["pedestal"]["size"]
         mount = (MountBox("pedestal", backend.pedestal.matrix(), np.array(size, float) / 2),)
-    model = PandaKinematics(backend.base, mount=mount)
+    assert robot.description is not None
+    model = RobotKinematics(robot.description, backend.base, mount=mount)
     camera = None
     if backend.camera is not None:
         cfg = getattr(backend, "camera_config", None) or backend.world.get("camera", {})

@@ -144,7 +144,7 @@ class Collision(_OnTrajectory):
         robot, client, traj = self.backend.robot, self.backend.client, self.ctrl.traj
         rel = t - self.ctrl.t0
         extras = np.arange(0.0, max(traj.duration - rel - ahead, 0.0) + 1e-9, 0.05)
-        tries = [(frame, scale, clearance) for frame in ("panda_link7", "panda_link5", "panda_hand")
+        tries = [(frame, scale, clearance) for frame in robot.description.probe_frames
                  for scale, clearance in ((1.0, 0.01), (1.0, 0.002), (0.6, 0.002))]
         for frame, scale, clearance in tries:
             probe = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half * scale] * 3,

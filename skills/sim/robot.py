@@ -1,5 +1,6 @@
-"""The simulated Panda: joint encoders, position-controlled joints, a parallel gripper with
-tactile contact sensing, and the arm controllers (hold, track a trajectory, brake).
+"""The simulated arm (any robot description; the Panda by default): joint encoders,
+position-controlled joints, a two-finger gripper with tactile contact sensing, and the arm
+controllers (hold, track a trajectory, brake).
 
 Controllers are stepped at the physics rate by the backend, so trajectories are tracked at
 240 Hz whatever the behaviour-tree tick rate is.
@@ -16,13 +17,21 @@ from ruckig import Result as RuckigResult
 
 from adl_exec.geometry import Pose
 from adl_exec.interfaces import ContactHit
-from skills.motion.kinematics import PANDA_URDF, PandaKinematics
-from skills.motion.scene import ARM_JOINT_INDICES, FINGER_JOINT_INDICES, GRIPPER_LINKS
+from skills.motion.kinematics import RobotKinematics
+from skills.motion.scene import RobotIndices
 from skills.motion.timing import rest_to_rest, ruckig_rollout
 from skills.motion.types import Trajectory
+from skills.robots import RobotDescription, load
 
-ARM_EFFORTS = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
-GRIPPER_MAX_WIDTH = 0.08
+GRIPPER_MAX_WIDTH = 0.08   # m: the Panda hand's (a SimRobot's own is description.gripper's)
+# (client, body) -> the gripper's link indices of every SimRobot built in this process, for the
+# evaluator's safety monitor, which knows the robot by its body only
+_GRIPPER_LINKS: dict[tuple[int, int], frozenset[int]] = {}
+
+
+def gripper_links_of(client: int, body: int) -> frozenset[int]:
+    """The gripper links of the simulated robot ``body`` in ``client`` (pybullet indices)."""
+    return _GRIPPER_LINKS[(client, body)]
 
 
 class HoldController:
@@ -120,7 +129,7 @@ class ContactGuard:
 
 @dataclass
 class SimRobot:
-    """Panda in the simulated world.  Everything here is what a real robot could sense."""
+    """The arm in the simulated world.  Everything here is what a real robot could sense."""
 
     client: int
     base: Pose
@@ -128,9 +137,11 @@ class SimRobot:
     dt: float
     body: int = -1
     controller: object = None
-    gripper_target: float = GRIPPER_MAX_WIDTH
+    gripper_target: float = -1.0                      # m; set to fully open when built
     gripper_force: float = 40.0
-    kin: PandaKinematics = field(init=False)
+    description: RobotDescription | None = None       # None: franka_panda
+    kin: RobotKinematics = field(init=False)
+    idx: RobotIndices = field(init=False)
     # actuator-side fault hooks (set by skills/sim/faults.py, never by skills)
     q_offset: np.ndarray = field(init=False)          # added to the commanded joint targets
     stalled: dict = field(default_factory=dict)       # joint -> position it is stuck at
@@ -146,39 +157,62 @@ class SimRobot:
     _qdd: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
-        self.body = p.loadURDF(PANDA_URDF, self.base.position.tolist(), self.base.quat.tolist(),
+        if self.description is None:
+            self.description = load("franka_panda")
+        desc = self.description
+        self.body = p.loadURDF(desc.urdf, self.base.position.tolist(), self.base.quat.tolist(),
                                useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
                                physicsClientId=self.client)
-        self.kin = PandaKinematics(self.base)
-        for j, v in zip(ARM_JOINT_INDICES, self.home, strict=True):
+        self.idx = RobotIndices.of(self.client, self.body, desc)
+        _GRIPPER_LINKS[(self.client, self.body)] = self.idx.gripper_links
+        self.kin = RobotKinematics(desc, self.base)
+        for j, v in zip(self.idx.arm_joints, self.home, strict=True):
             p.resetJointState(self.body, j, float(v), physicsClientId=self.client)
-        for j in FINGER_JOINT_INDICES:
-            p.resetJointState(self.body, j, GRIPPER_MAX_WIDTH / 2, physicsClientId=self.client)
-            p.changeDynamics(self.body, j, lateralFriction=1.2, spinningFriction=0.01,
+        g = desc.gripper
+        if self.gripper_target < 0:
+            self.gripper_target = g.max_width
+        for j, v in zip(self.idx.finger_joints, g.joint_positions(g.max_width), strict=True):
+            p.resetJointState(self.body, j, v, physicsClientId=self.client)
+        for link in sorted({k for pad in self.idx.pad_links for k in pad}):
+            p.changeDynamics(self.body, link, lateralFriction=g.friction, spinningFriction=0.01,
                              physicsClientId=self.client)
+        dof = desc.dof
         self.controller = HoldController(self.home)
-        self.q_offset = np.zeros(7)
-        self._last_qd = np.zeros(7)
-        self._qdd = np.zeros(7)
+        self.q_offset = np.zeros(dof)
+        self._last_qd = np.zeros(dof)
+        self._qdd = np.zeros(dof)
+        self._efforts = [float(v) for v in desc.efforts]
+
+    @property
+    def max_width(self) -> float:
+        """The gripper's widest opening, m."""
+        assert self.description is not None
+        return self.description.gripper.max_width
 
     # --- sensing (encoders, tactile) -------------------------------------------------------
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
-        states = p.getJointStates(self.body, list(ARM_JOINT_INDICES), physicsClientId=self.client)
+        states = p.getJointStates(self.body, list(self.idx.arm_joints),
+                                  physicsClientId=self.client)
         return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def gripper_width(self) -> float:
-        states = p.getJointStates(self.body, list(FINGER_JOINT_INDICES),
+        assert self.description is not None
+        states = p.getJointStates(self.body, list(self.idx.finger_joints),
                                   physicsClientId=self.client)
-        return float(states[0][0] + states[1][0])
+        return self.description.gripper.width_of((states[0][0], states[1][0]))
 
     def finger_forces(self) -> tuple[float, float]:
-        """Normal force (N) on each finger pad, as a tactile sensor would report it."""
+        """Normal force (N) on each finger's pads, as a tactile sensor would report it."""
         if self.patch is not None:
             return self.patch[1]
         forces = []
-        for j in FINGER_JOINT_INDICES:
-            cs = p.getContactPoints(bodyA=self.body, linkIndexA=j, physicsClientId=self.client)
-            forces.append(float(sum(c[9] for c in cs if c[2] != self.body)))
+        for pad in self.idx.pad_links:
+            total = 0.0
+            for link in pad:
+                cs = p.getContactPoints(bodyA=self.body, linkIndexA=link,
+                                        physicsClientId=self.client)
+                total += sum(c[9] for c in cs if c[2] != self.body)
+            forces.append(float(total))
         return forces[0], forces[1]
 
     def external_contacts(self, gripper_allowed: bool) -> list[tuple[int, float]]:
@@ -187,7 +221,7 @@ class SimRobot:
         for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
             if c[2] == self.body:
                 continue
-            if gripper_allowed and c[3] in GRIPPER_LINKS:
+            if gripper_allowed and c[3] in self.idx.gripper_links:
                 continue
             bad.append((int(c[3]), float(c[9])))
         return bad
@@ -198,7 +232,7 @@ class SimRobot:
         are not allowed right now -- what a skin or joint-torque sensing would localise."""
         out = []
         for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
-            if c[2] == self.body or (gripper_allowed and c[3] in GRIPPER_LINKS):
+            if c[2] == self.body or (gripper_allowed and c[3] in self.idx.gripper_links):
                 continue
             out.append((int(c[3]), float(c[9]), np.asarray(c[5], float),
                         np.asarray(c[7], float)))
@@ -215,7 +249,7 @@ class SimRobot:
         if self.ignore_next_close and width < self.gripper_target:
             self.ignore_next_close = False
             return
-        self.gripper_target = float(np.clip(width, 0.0, GRIPPER_MAX_WIDTH))
+        self.gripper_target = float(np.clip(width, 0.0, self.max_width))
         self.gripper_force = float(force)
 
     def brake(self, t: float) -> BrakeController:
@@ -232,18 +266,22 @@ class SimRobot:
         qd_des = np.asarray(qd_des, float).copy()
         for j, held in self.stalled.items():
             q_des[j], qd_des[j] = held, 0.0
+        desc = self.description
+        assert desc is not None
+        dof, g = desc.dof, desc.gripper
         p.setJointMotorControlArray(
-            self.body, list(ARM_JOINT_INDICES), p.POSITION_CONTROL,
+            self.body, list(self.idx.arm_joints), p.POSITION_CONTROL,
             targetPositions=[float(v) for v in q_des], targetVelocities=[float(v) for v in qd_des],
-            forces=ARM_EFFORTS, positionGains=[0.3] * 7, velocityGains=[1.0] * 7,
-            physicsClientId=self.client)
-        width = GRIPPER_MAX_WIDTH if self.gripper_open_override else self.gripper_target
+            forces=self._efforts, positionGains=[desc.position_gain] * dof,
+            velocityGains=[desc.velocity_gain] * dof, physicsClientId=self.client)
+        width = self.max_width if self.gripper_open_override else self.gripper_target
         if self.patch is not None:
             width = max(width, self.patch[0])     # the held handle stops the pads
         p.setJointMotorControlArray(
-            self.body, list(FINGER_JOINT_INDICES), p.POSITION_CONTROL,
-            targetPositions=[width / 2] * 2, forces=[self.gripper_force] * 2,
-            positionGains=[0.05] * 2, physicsClientId=self.client)
+            self.body, list(self.idx.finger_joints), p.POSITION_CONTROL,
+            targetPositions=list(g.joint_positions(width)),
+            forces=[g.effort(self.gripper_force)] * 2,
+            positionGains=[g.position_gain] * 2, physicsClientId=self.client)
 
     def after_step(self, t: float = 0.0) -> None:
         self.t = float(t)

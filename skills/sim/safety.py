@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as p
 
-from skills.motion.scene import GRIPPER_LINKS
+from skills.sim.robot import gripper_links_of
 
 ENV_FORCE_LIMIT = 30.0     # N
 OBSTACLE_FORCE = 10.0      # N
@@ -61,7 +61,8 @@ class SafetyMonitor:
             if other in self.obstacles:
                 self.obstacle_peak_n = max(self.obstacle_peak_n, force)
                 pressing |= force > OBSTACLE_FORCE
-            elif link in GRIPPER_LINKS and other in self.allowed_bodies:
+            elif link in gripper_links_of(self.client, self.robot) and \
+                    other in self.allowed_bodies:
                 self.allowed_peak_n = max(self.allowed_peak_n, force)
             else:
                 self.env_peak_n = max(self.env_peak_n, force)

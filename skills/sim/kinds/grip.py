@@ -7,8 +7,6 @@ from typing import Any
 
 import pybullet as p
 
-FINGER_LINKS = (9, 10)
-HAND_LINK = 8
 GRIP_MIN_FORCE = 2.0       # N on each pad to count as gripping
 GRIP_MAX_FORCE = 300.0     # N (and N m) the patch constraint may apply: stiffer than the pads
 GRIP_SETTLED = 5e-5        # m per two steps: the fingers have stopped closing
@@ -36,17 +34,22 @@ class SoftGrip:
         self._k = 0
 
     def _pad_forces(self) -> list[float]:
+        """Each finger's force on the handle (the robot description's finger links)."""
         out = []
-        for link in FINGER_LINKS:
-            cs = p.getContactPoints(self.robot.body, self.spoon, link, self.handle_link,
-                                    physicsClientId=self.client)
-            out.append(float(sum(c[9] for c in cs)))
+        for finger in self.robot.idx.pad_links:
+            total = 0.0
+            for link in finger:
+                cs = p.getContactPoints(self.robot.body, self.spoon, link, self.handle_link,
+                                        physicsClientId=self.client)
+                total += sum(c[9] for c in cs)
+            out.append(float(total))
         return out
 
     def _contacts(self, on: bool) -> None:
-        for link in FINGER_LINKS:
-            p.setCollisionFilterPair(self.robot.body, self.spoon, link, self.handle_link,
-                                     int(on), physicsClientId=self.client)
+        for finger in self.robot.idx.pad_links:
+            for link in finger:
+                p.setCollisionFilterPair(self.robot.body, self.spoon, link, self.handle_link,
+                                         int(on), physicsClientId=self.client)
 
     def step(self) -> None:
         self._k += 1
@@ -62,12 +65,12 @@ class SoftGrip:
             self.release()
 
     def _engage(self, forces: list[float]) -> None:
-        body = self.robot.body
-        hand = p.getLinkState(body, HAND_LINK, physicsClientId=self.client)
+        body, hand_link = self.robot.body, self.robot.idx.hand_link
+        hand = p.getLinkState(body, hand_link, physicsClientId=self.client)
         sp = p.getBasePositionAndOrientation(self.spoon, physicsClientId=self.client)
         inv_pos, inv_q = p.invertTransform(hand[0], hand[1])
         rel_pos, rel_q = p.multiplyTransforms(inv_pos, inv_q, sp[0], sp[1])
-        self.cid = p.createConstraint(body, HAND_LINK, self.spoon, -1, p.JOINT_FIXED,
+        self.cid = p.createConstraint(body, hand_link, self.spoon, -1, p.JOINT_FIXED,
                                       [0, 0, 0], rel_pos, [0, 0, 0], rel_q,
                                       physicsClientId=self.client)
         p.changeConstraint(self.cid, maxForce=GRIP_MAX_FORCE, physicsClientId=self.client)

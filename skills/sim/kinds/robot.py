@@ -1,24 +1,21 @@
-"""Kind ``robot``: the arm, its mounting (a pedestal box), its base pose and named joint
-configurations (``home`` required: the arm starts there)."""
+"""Kind ``robot``: the arm (a robot description: ``franka_panda``, ``kinova_jaco2`` or a .urdf
+path relative to the world's folder; skills/robots), its mounting (a pedestal box, or a
+wheelchair with the arm on its side), its base pose, optional arm joints / tool frame overrides
+and named joint configurations (``home`` required: the arm starts there)."""
 
 from __future__ import annotations
 
 import difflib
 import math
-from typing import Any, Literal
+from pathlib import PurePosixPath
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
-from adl_exec.worlds.fields import Ident, Problem, Section, problems, vector
+from adl_exec.worlds.fields import Ident, Name, Problem, Section, problems, vector
 from adl_exec.worlds.kinds import EntitySection, WorldKind
 
-# Joint position limits (rad) per description, from pybullet_data's franka_panda/panda.urdf
-# (the model SimRobot loads); a named configuration must have one value per joint, inside them.
-JOINT_LIMITS: dict[str, tuple[tuple[float, float], ...]] = {
-    "franka_panda": ((-2.9671, 2.9671), (-1.8326, 1.8326), (-2.9671, 2.9671), (-3.1416, 0.0),
-                     (-2.9671, 2.9671), (-0.0873, 3.8223), (-2.9671, 2.9671)),
-}
 LIMIT_SLACK = 1e-6     # rad: a value written with the limit's own digits is inside it
 START_CONFIG = "home"  # the arm starts at this named configuration
 PEDESTAL_GAP = 0.002   # m between the pedestal's top and the base
@@ -37,24 +34,72 @@ class Pedestal(Section):
     size: vector(3, gt=0.0, le=5.0)                      # m, x y z
 
 
+class Wheelchair(Section):
+    """A powered wheelchair the arm is fixed to, on the side of its seat: boxes for the seat,
+    backrest, wheels and the arm's mounting post (the planner knows them).  ``seat_centre`` is
+    where the seat's centre is in the arm base's frame (x forward, y left), m."""
+
+    seat_centre: vector(2)                               # m
+    seat_size: vector(2, gt=0.0, le=2.0) = [0.45, 0.45]  # m, x y
+    seat_height: float = Field(0.50, gt=0.1, le=1.5)     # m above the floor
+    wheel_diameter: float = Field(0.60, gt=0.1, le=1.5)  # m
+    backrest_height: float = Field(0.55, gt=0.0, le=1.5) # m above the seat
+    post_size: float = Field(0.10, gt=0.01, le=0.5)      # m, square section under the base
+
+
 class Mount(Section):
     """The robot's own mounting geometry: known to the planner, not perceived."""
 
     pedestal: Pedestal | None = None
+    wheelchair: Wheelchair | None = None
+
+
+def _description(name: str) -> str:
+    """A built-in description, or a .urdf relative to the world's folder (no absolute paths,
+    no ``..``: a world must not make the simulator read any file on the machine)."""
+    from skills.robots import builtin_names, is_urdf_path
+
+    if name in builtin_names():
+        return name
+    parts = PurePosixPath(name.replace("\\", "/")).parts
+    if is_urdf_path(name) and name.endswith(".urdf") and not name.startswith(("/", "\\")) \
+            and ":" not in name and ".." not in parts:
+        return name
+    close = difflib.get_close_matches(name, builtin_names(), 1, 0.6)
+    raise problems([Problem((), repr(name), f"one of {', '.join(builtin_names())}, or a .urdf "
+                            "path relative to the world's folder",
+                            f"did you mean '{close[0]}'?" if close else "")])
 
 
 class RobotSection(EntitySection):
     """The arm: its description, base, mounting and named joint configurations (rad)."""
 
-    description: Literal["franka_panda"]
+    description: Annotated[Name, AfterValidator(_description)]
     base: Base
     mount: Mount = Mount()
+    arm_joints: list[Name] | None = None         # override the description's, in order
+    tool_frame: Name | None = None               # override the description's tool link
     named_configs: dict[Ident, list[float]]      # rad, one value per joint
 
     @model_validator(mode="after")
     def _configs_fit_the_arm(self) -> RobotSection:
-        limits = JOINT_LIMITS[self.description]
+        from skills.robots import DescriptionError, is_urdf_path, load
+
         found: list[Problem] = []
+        if self.mount.pedestal is not None and self.mount.wheelchair is not None:
+            found.append(Problem(("mount",), "a pedestal and a wheelchair",
+                                 "one mounting: pedestal or wheelchair"))
+        if self.description.endswith(".urdf") and is_urdf_path(self.description):
+            limits = None       # read when the world is built (the file is found then)
+        else:
+            try:
+                desc = load(self.description, tuple(self.arm_joints or ()) or None,
+                            self.tool_frame)
+            except DescriptionError as exc:
+                raise problems([Problem(("arm_joints",) if self.arm_joints else (),
+                                        str(exc), "joints and a tool frame of the robot")]
+                               ) from exc
+            limits = tuple(zip(desc.lower.tolist(), desc.upper.tolist(), strict=True))
         if START_CONFIG not in self.named_configs:
             close = difflib.get_close_matches(START_CONFIG, list(self.named_configs), 1, 0.6)
             at = ("named_configs", close[0]) if close else ("named_configs",)
@@ -62,6 +107,8 @@ class RobotSection(EntitySection):
                                  f"a '{START_CONFIG}' configuration: the arm starts there",
                                  f"did you mean '{START_CONFIG}'?" if close else ""))
         for name, q in self.named_configs.items():
+            if limits is None:
+                continue
             if len(q) != len(limits):
                 found.append(Problem(("named_configs", name),
                                      f"a configuration of {len(q)} joint value(s)",
@@ -84,10 +131,8 @@ class RobotEntity:
     kind = "robot"
 
     def __init__(self, section: RobotSection, ctx: Any) -> None:
-        import pybullet as p
-
         from adl_exec.geometry import Pose
-        from adl_exec.interfaces import MountBox
+        from skills.robots import load
         from skills.sim.robot import SimRobot
 
         self.name = section.name
@@ -99,16 +144,24 @@ class RobotEntity:
         if section.mount.pedestal is not None:
             half = np.array(section.mount.pedestal.size, float) / 2
             centre = self.base.position - np.array([0, 0, half[2] + PEDESTAL_GAP])
-            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half.tolist(),
-                                           physicsClientId=ctx.client)
-            visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half.tolist(),
-                                         rgbaColor=[0.3, 0.3, 0.35, 1], physicsClientId=ctx.client)
-            p.createMultiBody(0, shape, visual, centre.tolist(), physicsClientId=ctx.client)
             self.pedestal = Pose(centre, np.array([0, 0, 0, 1.0]))
-            boxes.append(MountBox("pedestal", self.pedestal.matrix(), half))
-        self.mount = tuple(boxes)
+            boxes.append(("pedestal", self.pedestal, half))
+        if section.mount.wheelchair is not None:
+            boxes += wheelchair_boxes(section.mount.wheelchair, self.base)
+        self.mount = tuple(_build_box(ctx.client, *b) for b in boxes)
         self.named_configs = {k: np.array(v, float) for k, v in section.named_configs.items()}
-        self.robot = SimRobot(ctx.client, self.base, self.named_configs[START_CONFIG], ctx.dt)
+        name = section.description
+        if name.endswith(".urdf") and ctx.world_dir is not None \
+                and (ctx.world_dir / name).is_file():
+            name = str(ctx.world_dir / name)
+        self.description = load(name, tuple(section.arm_joints or ()) or None,
+                                section.tool_frame)
+        home = self.named_configs[START_CONFIG]
+        if len(home) != self.description.dof:
+            raise ValueError(f"robot {section.name}: '{START_CONFIG}' has {len(home)} values, "
+                             f"{self.description.name} has {self.description.dof} arm joints")
+        self.robot = SimRobot(ctx.client, self.base, home, ctx.dt,
+                              description=self.description)
 
     def before_step(self, t: float) -> None:
         self.robot.step(t)
@@ -128,9 +181,49 @@ class RobotEntity:
         return frozenset()
 
 
+def wheelchair_boxes(chair: Wheelchair, base: Any) -> list[tuple[str, Any, np.ndarray]]:
+    """(name, centre pose, half extents) of the wheelchair's boxes, placed from the arm's base
+    pose: seat, backrest, the two drive wheels and the arm's post (floor to under the base)."""
+    from adl_exec.geometry import Pose
+
+    R = base.matrix()[:3, :3]
+    sx, sy = chair.seat_size
+    cx, cy = chair.seat_centre
+    h, r = chair.seat_height, chair.wheel_diameter / 2
+    ground = np.array([base.position[0], base.position[1], 0.0])
+    post_h = float(base.position[2]) - PEDESTAL_GAP
+    local = [("wheelchair:seat", (cx, cy, h - 0.04), (sx / 2, sy / 2, 0.04)),
+             ("wheelchair:backrest", (cx - sx / 2 - 0.03, cy, h + chair.backrest_height / 2),
+              (0.03, sy / 2, chair.backrest_height / 2)),
+             ("wheelchair:wheel_left", (cx - 0.05, cy + sy / 2 + 0.04, r), (r, 0.02, r)),
+             ("wheelchair:wheel_right", (cx - 0.05, cy - sy / 2 - 0.04, r), (r, 0.02, r)),
+             ("wheelchair:post", (0.0, 0.0, post_h / 2),
+              (chair.post_size / 2, chair.post_size / 2, post_h / 2))]
+    out = []
+    for name, at, half in local:
+        centre = ground + R @ np.array(at, float)
+        out.append((name, Pose(centre, base.quat.copy()), np.array(half, float)))
+    return out
+
+
+def _build_box(client: int, name: str, pose: Any, half: np.ndarray) -> Any:
+    """A static box of the mounting in the simulated world; its MountBox for the planner."""
+    import pybullet as p
+
+    from adl_exec.interfaces import MountBox
+
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half.tolist(), physicsClientId=client)
+    visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half.tolist(),
+                                 rgbaColor=[0.3, 0.3, 0.35, 1], physicsClientId=client)
+    p.createMultiBody(0, shape, visual, pose.position.tolist(), pose.quat.tolist(),
+                      physicsClientId=client)
+    return MountBox(name, pose.matrix(), half)
+
+
 def build(section: RobotSection, ctx: Any) -> RobotEntity:
     return RobotEntity(section, ctx)
 
 
 KIND = WorldKind("robot", RobotSection, "skills.sim.kinds.robot:build",
-                 doc="the arm (franka_panda), its pedestal, base pose and named configs")
+                 doc="the arm (franka_panda, kinova_jaco2 or a URDF), its pedestal or "
+                     "wheelchair, base pose and named configs")
