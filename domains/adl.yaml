@@ -11,6 +11,8 @@ predicates:
   ArmAt: {params: [pose], sensor: armAt}      # the arm is at a joint configuration (encoders)
   FoodOnSpoon: {params: [held], sensor: isFoodOnSpoon}   # seen by the camera
   Known: {params: [obj]}     # perception (or a skill) bound a value to it; for the planner
+  Opened: {params: [part], sensor: partOpened}   # an articulated part, seen opened
+  Closed: {params: [part], sensor: partClosed}   # seen back at its closed face
 actions:
   grasp:
     params: [obj, gripper, p1, p2, traj]
@@ -109,3 +111,33 @@ actions:
           execute(home_traj)]
     verify: [ArmAt(p2)]
     effects: [Empty(gripper), At(gripper, p2), not At(gripper, p1)]
+  # --- articulated parts: drawers, cabinet and microwave doors (issue 16).  `part` is what
+  # detect_part perceived (face, handle, joint hypothesis); `amount` is the opening to reach,
+  # m for a prismatic part and deg for a revolute one.  The check plans the whole motion along
+  # the hypothesis; the body moves in segments, re-sensing the part with the camera and
+  # re-estimating its joint after each (skills/manipulation/follow.py); the effect is sensed.
+  perceivePart:
+    params: [part, select, joint]
+    run: [detect_part(part, select, joint), updatePartScene(part)]
+    effects: [Known(part)]
+  openArticulated:
+    params: [part, gripper, p1, p2, traj, amount]
+    pre: [In(part, gripper), At(gripper, p1)]
+    checks: [isPartMotionPossible(traj, p2, part, p1, amount)]
+    run: [followPart(part, traj, part, amount)]
+    defaults: {amount: 0.3}
+    verify: [Opened(part)]
+    effects: [Opened(part), not Closed(part), At(gripper, p2), not At(gripper, p1)]
+  closeArticulated:
+    params: [part, gripper, p1, p2, traj]
+    pre: [In(part, gripper), At(gripper, p1)]
+    checks: [isPartMotionPossible(traj, p2, part, p1, 0)]
+    run: [followPart(part, traj, part, 0)]
+    verify: [Closed(part)]
+    effects: [Closed(part), not Opened(part), At(gripper, p2), not At(gripper, p1)]
+  letGoPart:        # open the hand on the part's handle and back straight off it
+    params: [part, gripper, p1, p2, here, traj]
+    pre: [In(part, gripper), At(gripper, p1)]
+    checks: [currentPose(here), isRetreatPossible(traj, p2, here, 0.08)]
+    run: [openGripper(gripper), execute(traj)]
+    effects: [not In(part, gripper), Empty(gripper), At(gripper, p2), not At(gripper, p1)]

@@ -91,7 +91,8 @@ class IsGraspPossible(Skill):
     description = ("Find a reachable, collision-free grasp (and pre-grasp) on a perceived object, "
                    "with the grasp strategy registered for its type.")
     params = (Param("grasp", "Grasp", "out", "the grasp, with joint solutions"),
-              Param("obj", "HandleEstimate|SpoonEstimate", "in", "the handle or spoon to grasp"))
+              Param("obj", "HandleEstimate|SpoonEstimate|PartEstimate", "in",
+                    "the handle, spoon or articulated part to grasp"))
     reads_optional = ("door", "bowl", "mouth", "table_z")   # what the strategies look at
 
     @classmethod

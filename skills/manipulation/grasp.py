@@ -1,0 +1,99 @@
+"""The grasp strategy for a PartEstimate (entry point ``adl_exec.grasp_strategies``): close
+the fingers on the handle of a drawer, cabinet or microwave door -- across a bar, around a
+knob -- approaching along the face's inward normal, and keep the first reachable grasp from
+which the arm can also move the part along its hypothesised joint and back off."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from adl_exec.geometry import rotation_about, unit
+from adl_exec.skill import SkillContext, SkillResult
+from adl_exec.skillparams import params_for
+from adl_exec.worldmodel import WorldView
+from skills.manipulation.paths import HELD, amount_to_q, joint_path
+from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
+from skills.motion.skills import retreat_pose
+from skills.motion.values import ArmPose, Grasp
+from skills.perception.articulated_types import PartEstimate
+
+
+@dataclass(frozen=True)
+class PartGraspParams:
+    """The part grasp's tuning (``skill_params: {isGraspPossible.part: {...}}``)."""
+
+    pre_grasp_m: float = 0.10                 # m back along the approach
+    tilts_deg: tuple[float, ...] = (0.0, 20.0, -20.0, 35.0)   # about the bar (a knob: across)
+    shifts_m: tuple[float, ...] = (0.0, 0.025, -0.025)        # along a bar from its middle
+    lookahead_prismatic_m: float = 0.25       # the pull the grasp must allow (drawer)
+    lookahead_revolute_deg: float = 45.0      # the swing it must allow (door)
+    retreat_m: float = 0.06
+
+
+def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[np.ndarray,
+                                                                             np.ndarray]]:
+    """(grasp pose 4x4, approach) candidates on the part's handle where it stands now."""
+    hc, d, n = part.handle_now()
+    a0 = -unit(n)
+    if part.handle_kind == "bar":
+        closings = [unit(np.cross(n, d))]
+        shifts = [s for s in p.shifts_m if abs(s) < 0.5 * part.handle_length - 0.01] or [0.0]
+        tilt_axis = unit(d)
+    else:
+        _, _, u = part.face_now()
+        closings = [unit(np.cross(n, u)), unit(u)]
+        shifts, tilt_axis = [0.0], unit(u)
+    out = []
+    for tilt in p.tilts_deg:
+        R = rotation_about(tilt_axis, np.radians(tilt))
+        a = R @ a0
+        for shift in shifts:
+            point = hc + unit(d) * shift
+            for y0 in closings:
+                for y in (R @ y0, -(R @ y0)):
+                    T = np.eye(4)
+                    T[:3, :3] = np.column_stack([np.cross(y, a), y, a])
+                    T[:3, 3] = point
+                    out.append((T, a))
+    return out
+
+
+def part_task_feasible(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
+                       p: PartGraspParams) -> bool:
+    """From this grasp, can the arm move the part by the look-ahead and back off?"""
+    look = (p.lookahead_prismatic_m if part.joint == "prismatic"
+            else p.lookahead_revolute_deg)
+    try:
+        q_to = part.q + amount_to_q(part, look)
+        path, _ = joint_path(motion, q_grasp, part, part.q, q_to)
+        T = motion.kin.fk(path[-1])
+        motion.cartesian_path(path[-1], line_poses(T, retreat_pose(T, p.retreat_m)),
+                              kind="retreat", allowed=HELD)
+    except MotionError:
+        return False
+    return True
+
+
+def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -> SkillResult:
+    """A grasp on the part's handle from which the part can be moved along its joint."""
+    p = params_for(PartGraspParams, ctx, "isGraspPossible.part")
+    motion = motion_service(ctx)
+    q_now, _ = ctx.arm.joint_state()
+    candidates = part_grasp_candidates(part, p)
+    options = grasp_postures(motion, candidates, q_now, ctx.rng, p.pre_grasp_m, allowed=HELD)
+    for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options, start=1):
+        if part_task_feasible(motion, q, part, p):
+            grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q), approach,
+                          width=2 * float(part.handle_radius))
+            return SkillResult.success(f"grasp posture {rank} of {len(options)} "
+                                       f"({len(candidates)} grasp poses)", grasp=grasp)
+    return SkillResult.failure(
+        f"no grasp on the {part.handle_kind} at {np.round(part.handle_now()[0], 3).tolist()} "
+        f"lets the arm move the part along its {part.joint} joint: {len(options)} reachable "
+        f"postures of {len(candidates)} grasp poses")
+
+
+part_handle_grasp.tuning = {"isGraspPossible.part": PartGraspParams}  # type: ignore[attr-defined]

@@ -1,0 +1,67 @@
+"""Hand paths along a part's hypothesised joint: a straight line along a drawer's axis or an
+arc about a door's hinge, turned into joint paths by the motion service, with the part's face
+and handle moving along in the collision checks."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from adl_exec.geometry import Pose
+from skills.motion.service import arc_poses, line_poses
+from skills.perception.articulated_types import PartEstimate
+
+HELD = frozenset({"handle"})              # the gripper may touch the handle it holds
+MOVING = ("part:face", "handle:part")     # obstacles that move with the part
+
+
+def amount_to_q(part: PartEstimate, amount: float) -> float:
+    """A task's opening (m for a prismatic part, deg for a revolute one) in joint units."""
+    return float(amount) if part.joint == "prismatic" else float(np.radians(amount))
+
+
+def hand_poses(part: PartEstimate, T0: np.ndarray, dq: float) -> list[np.ndarray]:
+    """TCP poses from ``T0`` moving with the part by ``dq`` (m or rad) along its joint."""
+    axis = np.asarray(part.joint_axis, float)
+    if part.joint == "prismatic":
+        T1 = T0.copy()
+        T1[:3, 3] += axis * dq
+        return line_poses(T0, T1)
+    return arc_poses(T0, np.asarray(part.joint_point, float), axis, dq, step_deg=0.75)
+
+
+def moved_pose(part: PartEstimate, pose: Pose, q_from: float, q_to: float) -> Pose:
+    """An obstacle's pose carried with the part from opening ``q_from`` to ``q_to``."""
+    R1, t1 = part.transform(q_to)
+    R0, t0 = part.transform(q_from)
+    R = R1 @ R0.T
+    return Pose.from_rotation(R @ (pose.position - t0) + t1, R @ pose.rotation)
+
+
+def joint_path(motion: Any, q_start: np.ndarray, part: PartEstimate, q_from: float,
+               q_to: float, *, keep_moved: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Joint path (and the last TCP pose) taking the held part from ``q_from`` to ``q_to``;
+    its face and handle move along in the checks (and stay moved with ``keep_moved``).
+    Raises MotionError."""
+    scene = motion.scene
+    T0 = motion.kin.fk(q_start)
+    poses = hand_poses(part, T0, q_to - q_from)
+    rest = {n: scene.pose_of(n) for n in MOVING if n in scene.obstacles}
+
+    def carry(i: int) -> None:
+        q_i = q_from + (q_to - q_from) * (i + 1) / len(poses)
+        for name, pose in rest.items():
+            scene.move(name, moved_pose(part, pose, q_from, q_i))
+
+    try:
+        path = motion.cartesian_path(q_start, poses, kind="pull", allowed=HELD,
+                                     before_check=carry)
+    except Exception:
+        keep_moved = False
+        raise
+    finally:
+        if not keep_moved:
+            for name, pose in rest.items():
+                scene.move(name, pose)
+    return path, poses[-1]
