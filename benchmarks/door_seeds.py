@@ -1,9 +1,11 @@
 """Run the door task over many seeds (each in its own process) and print a success table.
 
     python benchmarks/door_seeds.py --seeds 100-149 --workers 2
+    python benchmarks/door_seeds.py --seeds 100-149 --world worlds/door_jaco.yaml --results F
 
 Writes benchmarks/results/door_seeds.json with per-seed outcomes, the success rate, the
-median sim and wall time, and the failure reasons.
+median sim and wall time, the failure reasons and the thesis' per-sub-task table (handle
+pose, grasp, turn, pull: how many runs got each done, and how many on the first attempt).
 """
 
 from __future__ import annotations
@@ -27,13 +29,32 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def run_one(seed: int, out_root: Path) -> dict:
+SUB_TASKS = (("grasp", "grasp("), ("turn", "turn("), ("pull", "pull("))
+
+
+def sub_tasks(summary: dict) -> dict[str, dict[str, bool]]:
+    """Per sub-task of one run: ``done`` (some attempt succeeded) and ``first`` (the first
+    attempt did).  The handle pose counts as found once a grasp was attempted (the tree runs
+    the grasp only on a perceived handle)."""
+    actions = summary.get("actions") or []
+    out = {}
+    grasps = [a for a in actions if a["name"].startswith("grasp(")]
+    out["handle pose"] = {"done": bool(grasps), "first": bool(grasps)}
+    for name, prefix in SUB_TASKS:
+        tries = [a for a in actions if a["name"].startswith(prefix)]
+        out[name] = {"done": any(a["status"] == "success" for a in tries),
+                     "first": bool(tries) and tries[0]["status"] == "success"}
+    return out
+
+
+def run_one(seed: int, out_root: Path, world: str | None = None) -> dict:
     """One seed's summary; a run that times out, crashes or prints no summary is a recorded
     failure (outcome "crash", with the reason), never an exception."""
     out = out_root / f"seed{seed}"
     try:
-        proc = subprocess.run([sys.executable, "-m", "adl_exec.cli", "run", "open the door",
-                               "--seed", str(seed), "--out", str(out), "--json"],
+        cmd = [sys.executable, "-m", "adl_exec.cli", "run", "open the door",
+               "--seed", str(seed), "--out", str(out), "--json"]
+        proc = subprocess.run(cmd + (["--world", world] if world else []),
                               capture_output=True, text=True, cwd=ROOT, timeout=900)
         lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
         if not lines:
@@ -59,12 +80,15 @@ def main() -> int:
     ap.add_argument("--out", default="runs/door_seeds", help="run folders (one per seed)")
     ap.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "door_seeds.json"),
                     help="the summary JSON to write")
+    ap.add_argument("--world", default=None,
+                    help="world file (default: the door tree's own, worlds/door.yaml)")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     out_root = ROOT / args.out
     results = []
     with ThreadPoolExecutor(args.workers) as pool:
-        for i, res in enumerate(pool.map(lambda s: run_one(s, out_root), seeds), start=1):
+        runs = pool.map(lambda s: run_one(s, out_root, args.world), seeds)
+        for i, res in enumerate(runs, start=1):
             m = res.get("measures", {})
             print(f"[{i:3d}/{len(seeds)}] seed {res['seed']:4d} {res.get('outcome', '?'):8s} "
                   f"door {m.get('door_angle_deg', float('nan')):6.1f} deg  handle max "
@@ -74,7 +98,13 @@ def main() -> int:
             results.append(res)
     ok = [r for r in results if r.get("success")
           and (r.get("measures") or {}).get("door_angle_deg", 0) >= 20]
+    table = {}
+    for name in ("handle pose", *(n for n, _ in SUB_TASKS)):
+        rows = [sub_tasks(r)[name] for r in results]
+        table[name] = {"done": sum(r["done"] for r in rows),
+                       "first_attempt": sum(r["first"] for r in rows)}
     report = {
+        "world": args.world or "worlds/door.yaml",
         "seeds": len(results), "successes": len(ok),
         "success_rate": round(len(ok) / max(1, len(results)), 3),
         "sim_s_median": _median([r["sim_s"] for r in results if "sim_s" in r], 2),
@@ -82,11 +112,17 @@ def main() -> int:
         "door_angle_deg_median": _median([
             r["measures"]["door_angle_deg"] for r in results
             if "door_angle_deg" in (r.get("measures") or {})], 1),
+        "sub_tasks": table,
         "failures": [{"seed": r["seed"], "reason": r.get("reason", "")} for r in results
                      if r not in ok],
         "runs": [{"seed": r["seed"], "outcome": r.get("outcome"), "sim_s": r.get("sim_s"),
-                  "wall_s": r.get("wall_s"), "measures": r.get("measures", {})} for r in results],
+                  "wall_s": r.get("wall_s"), "measures": r.get("measures", {}),
+                  "sub_tasks": sub_tasks(r)} for r in results],
     }
+    print("\nsub-task      done  first attempt")
+    for name, row in table.items():
+        n = len(results)
+        print(f"{name:12s} {row['done']:4d}/{n} {row['first_attempt']:4d}/{n}")
     print(f"\nsuccess {len(ok)}/{len(results)} ({100 * report['success_rate']:.0f}%), median sim "
           f"{report['sim_s_median']} s, median wall {report['wall_s_median']} s")
     results_file = Path(args.results)

@@ -42,7 +42,8 @@ FINGER_LINKS = (f"{P}link_finger_1", f"{P}link_finger_tip_1", f"{P}link_finger_2
 HAND = f"{P}link_6"
 TOOL = "adl_tool"
 TOOL_RPY = (0.0, math.pi, 0.0)   # tool z = -z of link 6 (out of the palm), y = the closing axis
-TOOL_AT_WIDTH = 0.022            # m: the tool frame sits where the pads meet a 22 mm bar
+TOOL_AT_WIDTH = 0.040            # m: the tool frame sits where the pads meet a 40 mm bar (mid-pad:
+#                                  a thinner bar is wrapped, the tips closing behind it)
 # Not in the URDF (Kinova publishes speeds, not accelerations): stated here, rad/s^2 and
 # rad/s^3, for the big (1-3) and small (4-6) actuators.
 ACC = (2.0, 2.0, 2.0, 2.5, 2.5, 2.5)
