@@ -98,6 +98,8 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("files", nargs="+")
     _allow_option(val)
     sub.add_parser("skills", help="list registered skills")
+    rob = sub.add_parser("robots", help="list the robot descriptions (DoF, reach, gripper)")
+    rob.add_argument("--json", action="store_true", help="one JSON object per description")
     tree = sub.add_parser("tree", help="show the behaviour tree of a task file")
     tree.add_argument("file")
     tree.add_argument("--dot", help="write Graphviz DOT here")
@@ -324,6 +326,9 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
             return cmd_validate(args.files, registry, args.allow)
         if args.cmd == "skills":
             return cmd_skills(registry)
+        if args.cmd == "robots":
+            from skills.robots.listing import cmd_robots
+            return cmd_robots(args.json)
         if args.cmd == "tree":
             return cmd_tree(args, registry)
         if args.cmd == "campaign":
