@@ -48,6 +48,10 @@ TOOL_AT_WIDTH = 0.040            # m: the tool frame sits where the pads meet a 
 # rad/s^3, for the big (1-3) and small (4-6) actuators.
 ACC = (2.0, 2.0, 2.0, 2.5, 2.5, 2.5)
 JERK = (40.0, 40.0, 40.0, 50.0, 50.0, 50.0)
+MAX_OPENING = 0.08               # m: the fingers open this far, not the full 120 mm (fully open,
+#                                  the tips flare 6 cm to each side of the palm)
+PLANNING_OPENING = 0.04          # m: the opening the planning scene models (closed on a handle
+#                                  or a spoon, with margin: as the Panda's 40 mm of 80)
 FINGER_LEVER_M = 0.08            # m: finger joint axis to the pad contact
 FINGER_EFFORT = 2.0              # N m: the finger joints' limit tag
 
@@ -86,7 +90,8 @@ def describe() -> RobotDescription:
     lower, upper = np.array([j.lower for j in arm]), np.array([j.upper for j in arm])
     gripper = GripperDescription(
         kind="revolute", joints=FINGERS, pads=PADS, links=(HAND, TOOL, *FINGER_LINKS),
-        hand=HAND, max_width=float(widths[-1]), planning_width=float(widths[-1]),
+        hand=HAND, max_width=min(float(widths[-1]), MAX_OPENING),
+        planning_width=PLANNING_OPENING,
         table_width=widths, table_angle=angles, lever_m=FINGER_LEVER_M,
         max_effort=FINGER_EFFORT, position_gain=0.2, friction=1.2,
         fingers=((f"{P}link_finger_1", f"{P}link_finger_tip_1"),
