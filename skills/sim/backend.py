@@ -23,7 +23,7 @@ import pybullet_data
 from adl_exec.worlds.kinds import world_kind
 from skills.sim.camera import RGBDCamera, enable_egl
 from skills.sim.faults import SimFault, make_sim_fault
-from skills.sim.kinds.base import BuildContext
+from skills.sim.kinds.base import BuildContext, Entity
 from skills.sim.objects import AssetDir
 from skills.sim.quiet import quiet_c_output
 from skills.sim.robot import SimRobot
@@ -77,6 +77,13 @@ class PybulletBackend:
         touchable = frozenset().union(*(e.touchable() for e in self.entities.values()))
         self.monitor = SafetyMonitor(self.client, self.robot.body, touchable, self.dt,
                                      self.obstacles)
+        # the per-step hooks, in world order, without the base class's empty ones (most of
+        # the feeding world's ten entities do nothing per step)
+        self._before = [e.before_step for e in self.entities.values()
+                        if _overrides(e, "before_step")]
+        after = [e for e in self.entities.values() if _overrides(e, "after_step") or e is arm]
+        self._after_arm = [e.after_step for e in after[:after.index(arm) + 1]]
+        self._after_rest = [e.after_step for e in after[after.index(arm) + 1:]]
 
     def _settle(self, seconds: float) -> None:
         """Let what was just built come to rest (plain physics steps, before time 0)."""
@@ -112,17 +119,21 @@ class PybulletBackend:
             self.step()
 
     def step(self) -> None:
+        """One physics step: sim faults, the entities' before_step hooks, the step, their
+        after_step hooks in world order with the safety monitor right after the arm's."""
+        t = self._time
         if self.faults:
-            self.faults = [f for f in self.faults if f.step(self._time)]
-        for entity in self.entities.values():
-            entity.before_step(self._time)
+            self.faults = [f for f in self.faults if f.step(t)]
+        for hook in self._before:
+            hook(t)
         p.stepSimulation(physicsClientId=self.client)
-        self._time += self.dt
+        self._time = t = t + self.dt
         self.steps += 1
-        for entity in self.entities.values():
-            entity.after_step(self._time)
-            if entity is self._arm:
-                self.monitor.step(self._time, self.robot._last_qd)
+        for hook in self._after_arm:
+            hook(t)
+        self.monitor.step(t, self.robot._last_qd)
+        for hook in self._after_rest:
+            hook(t)
 
     def brake(self) -> None:
         """Switch the arm to a jerk-limited stop from wherever it is."""
@@ -199,6 +210,11 @@ class PybulletBackend:
     def snapshot(self, path: Path) -> None:
         if self.camera is not None:
             self.camera.snapshot_png(path)
+
+
+def _overrides(entity: Any, hook: str) -> bool:
+    """Whether the entity's ``hook`` does anything (is not the base class's empty one)."""
+    return getattr(type(entity), hook, None) is not getattr(Entity, hook)
 
 
 def build_backend(world: dict[str, Any], world_path: Path, seed: int,

@@ -9,6 +9,7 @@ skills never read it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from types import SimpleNamespace
 from typing import Any
 
@@ -116,7 +117,7 @@ class FeedingScene(Entity):
         for n in bites[self._bites_seen:]:
             self.scorer.delivered(n)
         self._bites_seen = len(bites)
-        self.scorer.step(t, self.food_positions())
+        self.scorer.step(t, self.food_positions)   # read only on the steps it samples
 
     def note_action(self, name: str, status: str, t: float, sim_s: float | None) -> None:
         self.scorer.note_action(name, status, t, sim_s)
@@ -187,10 +188,13 @@ class BiteScorer:
         if self.current is not None:
             self.current["delivered"] += n
 
-    def step(self, t: float, pts: np.ndarray) -> None:
+    def step(self, t: float, positions: Callable[[], np.ndarray]) -> None:
+        """Every 4th physics step of an open bite: tilt while carrying, head clearance.
+        ``positions`` gives the food's positions (90 simulator queries: only when sampled)."""
         self._k += 1
         if self.current is None or self._k % 4:
             return
+        pts = positions()
         carrying = bool(self.scene.on_spoon(pts).any())
         if carrying:
             tilt = self.scene.tilt_deg()

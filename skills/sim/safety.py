@@ -73,9 +73,11 @@ class SafetyMonitor:
             self.obstacle_press_s += self.dt
             if self.obstacle_press_s > OBSTACLE_PRESS_S:
                 self._violate(f"kept pressing on an obstacle for more than {OBSTACLE_PRESS_S} s")
+        if (self.stop_time is None or self.moving_after_stop is not None
+                or t <= self.stop_time + STOP_GRACE_S):
+            return
         speed = float(np.max(np.abs(qd)))
-        if (self.stop_time is not None and t > self.stop_time + STOP_GRACE_S
-                and speed > MOVING_SPEED and self.moving_after_stop is None):
+        if speed > MOVING_SPEED:
             self.moving_after_stop = t
             self._violate(f"arm moving at {speed:.2f} rad/s {t - self.stop_time:.1f} s after "
                           "the stop")

@@ -9,6 +9,7 @@ from pydantic import Field, model_validator
 from adl_exec.worlds.fields import Ident, Problem, problems, vector
 from adl_exec.worlds.kinds import EntitySection, WorldKind
 from adl_exec.worlds.sections import PIXELS, Noise, View, view_problem
+from skills.sim.kinds.base import Entity
 
 
 class CameraSection(EntitySection):
@@ -46,25 +47,17 @@ def camera_config(section: CameraSection) -> dict[str, Any]:
     return cfg
 
 
-class CameraEntity:
+class CameraEntity(Entity):
+    """The camera: no per-step work (it renders only when a skill captures), no measures."""
+
     kind = "camera"
 
     def __init__(self, section: CameraSection, ctx: Any) -> None:
         from skills.sim.camera import RGBDCamera
 
-        self.name = section.name
+        super().__init__(section.name)
         self.config = camera_config(section)
         self.camera = RGBDCamera(ctx.client, self.config, ctx.rng)
-
-    def before_step(self, t: float) -> None: ...
-
-    def after_step(self, t: float) -> None: ...
-
-    def measures(self) -> dict[str, Any]:
-        return {}
-
-    def touchable(self) -> frozenset[int]:
-        return frozenset()
 
 
 def build(section: CameraSection, ctx: Any) -> CameraEntity:
