@@ -47,6 +47,7 @@ class Trial:
     timeout_s: float
     cwd: str
     env: tuple[tuple[str, str | None], ...] = ()   # PASSED_ENV as the driver has it (None: unset)
+    launch: str = "fork"     # "fork": from the preloaded fork server; "exec": a new interpreter
 
 
 def driver_env() -> tuple[tuple[str, str | None], ...]:
@@ -64,33 +65,67 @@ def _child_env(trial: Trial) -> dict[str, str]:
     return env
 
 
+def _launch(trial: Trial, args: list[str]) -> tuple[int | None, str, float | None]:
+    """Run ``adl-exec args`` for the trial, its output to ``trial.log`` in its folder:
+    (exit code, or None when killed at the timeout; the output's tail; the trial process's
+    CPU seconds, user + system, when known)."""
+    log = Path(trial.out) / "trial.log"
+    if trial.launch == "fork":
+        from adl_exec.campaign_fork import run_forked
+        code, cpu = run_forked(args, trial.cwd, trial.env, str(log), trial.timeout_s)
+    else:
+        code, cpu = _run_exec(trial, args, log)
+    try:
+        return code, log.read_text(errors="replace")[-300:], cpu
+    except OSError:
+        return code, "", cpu
+
+
+def _run_exec(trial: Trial, args: list[str], log: Path) -> tuple[int | None, float | None]:
+    """A new interpreter for the trial; (exit code or None on timeout, its CPU seconds)."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with log.open("wb") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "adl_exec.cli", *args], stdout=out,
+                                stderr=subprocess.STDOUT, cwd=trial.cwd,
+                                env=_child_env(trial))
+    t_end = time.monotonic() + trial.timeout_s
+    while True:      # os.wait4, not proc.wait: it also gives the child's resource usage
+        pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+        if pid:
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            return proc.returncode, usage.ru_utime + usage.ru_stime
+        if time.monotonic() >= t_end:
+            proc.kill()
+            proc.wait()
+            return None, None
+        time.sleep(0.05)
+
+
 def run_trial(trial: Trial) -> dict[str, Any]:
     """Run one trial in a child process; its summary (or a crash/hang stand-in), with its
     perception calls read where the trial ran (a Ray node need not share the driver's disk)."""
-    cmd = [sys.executable, "-m", "adl_exec.cli", "run", trial.tree, "--seed", str(trial.seed),
-           "--out", trial.out, "--quiet", "--json"]
+    args = ["run", trial.tree, "--seed", str(trial.seed), "--out", trial.out, "--quiet",
+            "--json"]
     if trial.faults:
-        cmd += ["--faults", trial.faults]
+        args += ["--faults", trial.faults]
     t0 = time.perf_counter()
     base = {"trial": trial.index, "seed": trial.seed, "out_dir": trial.out, "success": False,
             "actions": [], "measures": {}, "faults": {"counts": {}}, "stop": None}
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=trial.timeout_s,
-                              cwd=trial.cwd, env=_child_env(trial))
-    except subprocess.TimeoutExpired:
+    code, tail, cpu = _launch(trial, args)
+    if code is None:
         return {**base, "outcome": "hang", "wall_s": round(time.perf_counter() - t0, 2),
                 "reason": f"trial killed after {trial.timeout_s:g} s (wall)"}
     summary_path = Path(trial.out) / "summary.json"
     try:
         summary = json.loads(summary_path.read_text())
     except (OSError, ValueError):
-        tail = (proc.stderr or proc.stdout or "")[-300:]
         return {**base, "outcome": "crash", "wall_s": round(time.perf_counter() - t0, 2),
-                "reason": f"no summary (exit {proc.returncode}): {tail}"}
+                "reason": f"no summary (exit {code}): {tail}"}
     summary["trial"] = trial.index
-    summary["exit"] = proc.returncode
+    summary["exit"] = code
+    summary["cpu_s"] = None if cpu is None else round(cpu, 2)
     summary["perception"] = _perception_calls(trial.out)
-    if proc.returncode < 0 and summary.get("outcome") not in OUTCOMES:
+    if code < 0 and summary.get("outcome") not in OUTCOMES:
         summary["outcome"] = "crash"
     return summary
 
@@ -139,6 +174,7 @@ def aggregate(task: str, results: list[dict[str, Any]], faults_file: str | None,
              for name, s in subtasks.items()}
     latencies = [float(r["stop"]["latency_s"]) for r in results
                  if isinstance(r.get("stop"), dict) and r["stop"].get("latency_s") is not None]
+    cpus = [float(r["cpu_s"]) for r in results if r.get("cpu_s") is not None]
     injected: Counter = Counter()
     for r in results:
         injected.update((r.get("faults") or {}).get("counts") or {})
@@ -152,10 +188,11 @@ def aggregate(task: str, results: list[dict[str, Any]], faults_file: str | None,
                            "n": len(latencies)},
         "faults_injected": dict(sorted(injected.items())),
         "wall_s": round(wall_s, 1),
+        "trial_cpu_s": {"median": _median(cpus), "total": round(sum(cpus), 1), "n": len(cpus)},
         "runs": [{"trial": r.get("trial"), "seed": r.get("seed"), "outcome": r.get("outcome"),
                   "success": r.get("success"), "reason": r.get("reason", ""),
                   "faults": (r.get("faults") or {}).get("counts") or {},
-                  "sim_s": r.get("sim_s"), "wall_s": r.get("wall_s"),
+                  "sim_s": r.get("sim_s"), "wall_s": r.get("wall_s"), "cpu_s": r.get("cpu_s"),
                   "door_angle_deg": (r.get("measures") or {}).get("door_angle_deg"),
                   "stop_latency_s": (r.get("stop") or {}).get("latency_s"),
                   "out_dir": r.get("out_dir")} for r in sorted(results,
@@ -226,17 +263,21 @@ def run_campaign(tree: str | Path, task: str, trials: int, faults_file: str | No
                  workers: int = 2, seed_base: int = 0, out_dir: str | Path | None = None,
                  backend: str = "local", trial_timeout_s: float = 600.0,
                  progress: TextIO | None = sys.stderr, cwd: str | Path = ".",
-                 address: str | None = None, resume: bool = False) -> dict[str, Any]:
+                 address: str | None = None, resume: bool = False,
+                 launch: str = "fork") -> dict[str, Any]:
     """Run the campaign and write campaign.json, CSVs and report.md into its folder.
 
     ``address``: a Ray cluster to join (else ``RAY_ADDRESS``, else a local one of ``workers``
     CPUs is started); ``resume``: keep the trials ``results.jsonl`` already holds (same
-    seeds) and run only the others."""
+    seeds) and run only the others; ``launch``: "fork" (trials forked from a server that
+    imported the project once, adl_exec/campaign_fork.py) or "exec" (a new interpreter each)."""
     from adl_exec.report import write_reports
     if trials < 1:
         raise ValueError("a campaign needs at least one trial")
     if backend not in ("local", "ray"):
         raise ValueError(f"unknown campaign backend {backend!r} (expected local or ray)")
+    if launch not in ("fork", "exec"):
+        raise ValueError(f"unknown trial launch {launch!r} (expected fork or exec)")
     if address and backend != "ray":
         raise ValueError("--address names a Ray cluster: it needs --backend ray")
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -246,7 +287,7 @@ def run_campaign(tree: str | Path, task: str, trials: int, faults_file: str | No
     plan = [Trial(i, seed_base + i, str(Path(tree).resolve()),
                   str((out / f"trial-{i:04d}-seed{seed_base + i}").resolve()),
                   str(Path(faults_file).resolve()) if faults_file else None, trial_timeout_s,
-                  str(Path(cwd).resolve()), env) for i in range(trials)]
+                  str(Path(cwd).resolve()), env, launch) for i in range(trials)]
     log = ResultLog(out / RESULTS_FILE)
     kept = {i: r for i, r in log.done().items()
             if i < trials and r.get("seed") == seed_base + i} if resume else {}
@@ -271,6 +312,7 @@ def run_campaign(tree: str | Path, task: str, trials: int, faults_file: str | No
         bar.close()
     report = aggregate(task, results, faults_file, seed_base, time.perf_counter() - t0)
     report["workers"], report["backend"], report["out_dir"] = workers, backend, str(out)
+    report["launch"] = launch
     report["resumed_trials"] = len(kept)
     write_reports(report, out)
     return report

@@ -70,6 +70,9 @@ def _parser() -> argparse.ArgumentParser:
                       "RAY_ADDRESS, else a local cluster of --workers CPUs is started)")
     camp.add_argument("--resume", action="store_true", help="keep the trials --out's "
                       "results.jsonl already holds and run only the others")
+    camp.add_argument("--launch", choices=("fork", "exec"), default="fork",
+                      help="fork: trials forked from a server that imported the project once "
+                      "(default); exec: a new interpreter per trial")
     camp.add_argument("--trial-timeout", type=float, default=600.0,
                       help="wall seconds before a trial is killed and counted as a hang")
     camp.add_argument("--trees", help="folder of task trees")
@@ -278,7 +281,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         load_task(entry.path, SkillRegistry(), check_types=False)  # likewise the task's files
     report = run_campaign(entry.path, entry.task, args.trials, args.faults, args.workers,
                           args.seed, args.out, args.backend, args.trial_timeout,
-                          address=args.address, resume=args.resume)
+                          address=args.address, resume=args.resume, launch=args.launch)
     o, lat = report["outcomes"], report["stop_latency_s"]
     print(f"campaign {report['task']}: {report['trials']} trials in {report['wall_s']} s -> "
           + ", ".join(f"{k} {v}" for k, v in o.items())

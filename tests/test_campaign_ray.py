@@ -2,8 +2,9 @@
 
 A 2-CPU local Ray cluster started by the campaign itself, and (slow) a running cluster joined
 by ``--address``; each compared trial by trial with a local-backend campaign on the same seeds
-and fault file: outcome, success, faults drawn, sim time, stop latency, the actions' statuses
-and sim times, and the per-sub-task table (attempts, successes, median sim time).
+and fault file (trials started as new interpreters or forked from the preloaded server):
+outcome, success, faults drawn, sim time, stop latency, the actions' statuses and sim times,
+and the per-sub-task table (attempts, successes, median sim time).
 """
 
 from __future__ import annotations
@@ -66,8 +67,10 @@ def _same(a: dict, b: dict) -> None:
 def test_ray_local_cluster_matches_local_backend(tmp_path):
     faults = tmp_path / "mix.yaml"
     faults.write_text(FAULTS)
-    local = _campaign(tmp_path, "local", faults, 5, 2)
+    # the local trials as new interpreters, the Ray ones forked from a preloaded server
+    local = _campaign(tmp_path, "local", faults, 5, 2, "--launch", "exec")
     on_ray = _campaign(tmp_path, "ray", faults, 5, 2, "--backend", "ray")
+    assert (local["launch"], on_ray["launch"]) == ("exec", "fork")
     assert not ray.is_initialized()     # the cluster the command started is gone again
     assert on_ray["backend"] == "ray" and local["backend"] == "local"
     _same(local, on_ray)
