@@ -112,8 +112,9 @@ actions:
     verify: [ArmAt(p2)]
     effects: [Empty(gripper), At(gripper, p2), not At(gripper, p1)]
   # --- articulated parts: drawers, cabinet and microwave doors (issue 16).  `part` is what
-  # detect_part perceived (face, handle, joint hypothesis); `amount` is the opening to reach,
-  # m for a prismatic part and deg for a revolute one.  The check plans the whole motion along
+  # detect_part perceived (face, handle, joint hypothesis); the opening to reach is `slide` m
+  # if the part slides (a drawer) and `swing` deg if it swings (a door), so a tree need not
+  # know which joint the camera will find.  The check plans the whole motion along
   # the hypothesis; the body moves in segments, re-sensing the part with the camera and
   # re-estimating its joint after each (skills/manipulation/follow.py); the effect is sensed.
   perceivePart:
@@ -121,18 +122,18 @@ actions:
     run: [detect_part(part, select, joint), updatePartScene(part)]
     effects: [Known(part)]
   openArticulated:
-    params: [part, gripper, p1, p2, traj, amount]
+    params: [part, gripper, p1, p2, traj, slide, swing]
     pre: [In(part, gripper), At(gripper, p1)]
-    checks: [isPartMotionPossible(traj, p2, part, p1, amount)]
-    run: [followPart(part, traj, part, amount)]
-    defaults: {amount: 0.3}
+    checks: [isPartMotionPossible(traj, p2, part, p1, slide, swing)]
+    run: [followPart(part, traj, part, slide, swing)]
+    defaults: {slide: 0.3, swing: 70}
     verify: [Opened(part)]
     effects: [Opened(part), not Closed(part), At(gripper, p2), not At(gripper, p1)]
   closeArticulated:
     params: [part, gripper, p1, p2, traj]
     pre: [In(part, gripper), At(gripper, p1)]
-    checks: [isPartMotionPossible(traj, p2, part, p1, 0)]
-    run: [followPart(part, traj, part, 0)]
+    checks: [isPartMotionPossible(traj, p2, part, p1, 0, 0)]
+    run: [followPart(part, traj, part, 0, 0)]
     verify: [Closed(part)]
     effects: [Closed(part), not Opened(part), At(gripper, p2), not At(gripper, p1)]
   letGoPart:        # open the hand on the part's handle and back straight off it

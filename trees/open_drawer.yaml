@@ -1,4 +1,5 @@
-# Open the top drawer of a chest (worlds/drawer.yaml) by 30 cm, then let go and go home.
+# Open the top drawer of a chest (worlds/drawer.yaml) by 30 cm (70 deg, had it been hinged),
+# then let go and go home.
 # Everything task-specific is here and in the world file; the skills are generic
 # (detect_part, updatePartScene, grasp / openArticulated / letGoPart of domains/adl.yaml).
 # Recovery as in open_door.yaml: every attempt starts from a safe pose, perception is retried
@@ -40,7 +41,7 @@ tree:
                           - skill: updatePartScene
                             in: {part: part}
                           - action: grasp(part, gripper, home, pose2, traj1)
-                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30)
+                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 70)
                 - sequence:
                     name: abort unopened
                     children:

@@ -1,12 +1,13 @@
 """Open or close a held articulated part along its joint, re-estimating the joint as it goes.
 
-``isPartMotionPossible(traj, end, part, start, amount)`` (the action's check) plans the
+``isPartMotionPossible(traj, end, part, start, slide, swing)`` (the action's check) plans the
 whole motion along the hypothesised joint -- a line along a drawer's axis, an arc about a
 door's hinge -- with the part's face and handle moving along in the collision checks, from
-the part's opening now to ``amount`` (m for a prismatic part, deg for a revolute one;
-0 closes it).
+the part's opening now to ``slide`` m if it slides or ``swing`` deg if it swings (0, 0
+closes it).  When the whole motion is not possible along the hypothesis it plans the first
+segment only: the hypothesis is to be corrected on the way.
 
-``followPart(part_now, traj, part, amount)`` (the body) does not replay that plan: it moves
+``followPart(part_now, traj, part, slide, swing)`` (the body) does not replay that plan: it moves
 in short segments (``step_m`` / ``step_deg``; the first shorter, where every hypothesis
 agrees: at the closed face a drawer's line and any hinge's arc leave along the normal) and
 after each one
@@ -38,14 +39,16 @@ from adl_exec.interfaces import ReflexSettings
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from adl_exec.worldmodel import Entry
-from skills.manipulation.paths import HELD, amount_to_q, joint_path
+from skills.manipulation.paths import HELD, goal_q, joint_path
 from skills.manipulation.scene import PART, place_part
+from skills.manipulation.views import choose_view
 from skills.motion.service import MotionError, motion_service
 from skills.motion.values import ArmPose, start_config
 from skills.perception.articulated_sense import PartSenseParams, sense_part
 from skills.perception.articulated_types import PartEstimate
 
-GOAL = Entry("part_goal", "float", "the opening (m or rad) the last part motion was planned to")
+GOAL_M = Entry("part_goal_m", "float", "the slide (m) the last part motion was planned to")
+GOAL_DEG = Entry("part_goal_deg", "float", "the swing (deg) it was planned to")
 
 
 @dataclass(frozen=True)
@@ -61,35 +64,48 @@ class FollowParams:
     max_segments: int = 16
     settle_s: float = 1.5             # s after a segment's end to come to rest
     reflex_n: float = 5.0             # N: the contact reflex on anything but the handle
+    accept_share: float = 0.85        # of the goal: enough when the arm can go no further
+    max_unseen: int = 2               # segments on proprioception when the face is not seen
 
 
 class IsPartMotionPossible(Skill):
     name = "isPartMotionPossible"
     description = ("Plan moving a held articulated part along its hypothesised joint to an "
-                   "opening (m for a drawer, deg for a door; 0 closes it).")
+                   "opening: slide m if it slides, swing deg if it swings (0, 0 closes it).")
     params = (Param("traj", "Trajectory", "out", "the planned motion (for feasibility)"),
               Param("end", "Pose", "out", "the arm pose at the planned end"),
               Param("part", "PartEstimate", "in", "the perceived part"),
               Param("start", "Any", "in", "the pose the arm holds the handle in"),
-              Param("amount", "float", "in", "the opening to reach: m or deg"))
-    writes = (GOAL,)
+              Param("slide", "float", "in", "the opening to reach if it slides, m"),
+              Param("swing", "float", "in", "the opening to reach if it swings, deg"))
+    writes = (GOAL_M, GOAL_DEG)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion = motion_service(self.ctx)
         part: PartEstimate = inputs["part"]
-        q_goal = amount_to_q(part, inputs["amount"])
+        q_goal = goal_q(part, inputs["slide"], inputs["swing"])
+        p = params_for(FollowParams, self.ctx, "followPart")
+        first = (p.step_m if part.joint == "prismatic" else np.radians(p.step_deg)) \
+            * p.first_share * np.sign(q_goal - part.q)
+        note = ""
         try:
             q0 = start_config(inputs["start"], self.ctx.arm.joint_state()[0])
-            path, T_end = joint_path(motion, q0, part, part.q, q_goal)
+            try:
+                path, T_end = joint_path(motion, q0, part, part.q, q_goal)
+            except MotionError as err:   # along the hypothesis: re-estimated on the way
+                note = f" (first segment only: the whole way {err})"
+                q_to = part.q + float(first) if abs(q_goal - part.q) > abs(first) else q_goal
+                path, T_end = joint_path(motion, q0, part, part.q, q_to)
         except MotionError as err:
             return SkillResult.failure(f"moving the {part.joint} part from "
                                        f"{part.opening_text()} to "
                                        f"{part.opening_text(q_goal)}: {err}")
         traj = motion.timed(path, kind="pull", allowed=HELD, end_pose=T_end)
-        self.world.set("part_goal", q_goal)
+        self.world.set("part_goal_m", float(inputs["slide"]))
+        self.world.set("part_goal_deg", float(inputs["swing"]))
         return SkillResult.success(f"{part.joint} part {part.opening_text()} -> "
-                                   f"{part.opening_text(q_goal)} in {traj.duration:.1f} s",
-                                   traj=traj, end=ArmPose(T_end, traj.q[-1]))
+                                   f"{part.opening_text(q_goal)} in {traj.duration:.1f} s"
+                                   + note, traj=traj, end=ArmPose(T_end, traj.q[-1]))
 
 
 class FollowPart(Skill):
@@ -99,7 +115,8 @@ class FollowPart(Skill):
     params = (Param("part_now", "PartEstimate", "out", "the part as sensed at the end"),
               Param("traj", "Trajectory", "in", "the check's plan (its start is checked)"),
               Param("part", "PartEstimate", "in", "the part as perceived"),
-              Param("amount", "float", "in", "the opening to reach: m or deg (0: closed)"))
+              Param("slide", "float", "in", "the opening to reach if it slides, m (0: closed)"),
+              Param("swing", "float", "in", "the opening to reach if it swings, deg"))
     long_running = True
     writes = (PART,)
     tuning: ClassVar[type] = FollowParams
@@ -108,13 +125,14 @@ class FollowPart(Skill):
         self.p = params_for(FollowParams, self.ctx, self.name)
         self.sense_p = params_for(PartSenseParams, self.ctx, "sensePart")
         self.part: PartEstimate = inputs["part"]
-        self.q_goal = amount_to_q(self.part, inputs["amount"])
+        self.slide, self.swing = float(inputs["slide"]), float(inputs["swing"])
+        self.q_goal = goal_q(self.part, self.slide, self.swing)
         q, _ = self.ctx.arm.joint_state()
         if float(np.max(np.abs(q - inputs["traj"].q[0]))) > 0.05:
             return SkillResult.failure("the arm is not where the part motion was planned from")
         self.tcp_grasp = self.ctx.arm.tcp_pose()[:3, 3].copy()
         self.log: list[dict] = []
-        self.segments, self.stuck, self.tracking = 0, 0, None
+        self.segments, self.stuck, self.unseen, self.tracking = 0, 0, 0, None
         return self._next_segment()
 
     # ------------------------------------------------------------------ segments
@@ -139,6 +157,8 @@ class FollowPart(Skill):
         try:
             path, T_end = joint_path(motion, q0, part, part.q, part.q + dq)
         except MotionError as err:
+            if abs(part.q) >= self.p.accept_share * abs(self.q_goal) > 0:
+                return self._done(f"went as far as the arm can, {part.opening_text()} ({err})")
             return self._fail(f"no way on along the {part.joint} joint at "
                               f"{part.opening_text()}: {err}")
         self.traj = motion.timed(path, kind="pull", allowed=HELD, end_pose=T_end)
@@ -173,14 +193,22 @@ class FollowPart(Skill):
 
     def _after_segment(self, resisted: bool) -> SkillResult:
         t0 = time.perf_counter()
+        view = choose_view(self.ctx.camera, self.part, self.q_planned)
         sensed = sense_part(self.ctx.camera.capture(), self.part, self.q_planned, self.sense_p)
         entry = {"segment": self.segments, "planned": round(self.q_planned, 4),
                  "max_tracking_error": round(self.max_err, 4), "resisted": resisted,
-                 "sense_s": round(time.perf_counter() - t0, 3)}
+                 "view": view, "sense_s": round(time.perf_counter() - t0, 3)}
         if isinstance(sensed, str):
             entry["sensed"] = sensed
             self.log.append(entry)
-            return self._fail(f"lost sight of the part: {sensed}")
+            self.unseen += 1
+            if resisted or self.unseen > self.p.max_unseen:
+                return self._fail(f"lost sight of the part: {sensed}")
+            # the hand, still on the handle and unresisted, went where it was sent: the part
+            # went with it (proprioception, until the camera sees the face again)
+            self.part = self.part.at(self.q_planned)
+            return self._next_segment()
+        self.unseen = 0
         part = sensed.part
         entry.update(sensed.to_log())
         if part.joint == "prismatic":   # the hand's own motion gives the drawer's axis
@@ -191,6 +219,7 @@ class FollowPart(Skill):
                     part = replace(part, joint_axis=along)
         self.log.append(entry)
         self.part = part
+        self.q_goal = goal_q(part, self.slide, self.swing)   # the joint may have changed
         place_part(motion_service(self.ctx), part)
         self.world.set("part", part)
         if resisted:

@@ -14,7 +14,7 @@ from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import SkillContext, SkillResult
 from adl_exec.skillparams import params_for
 from adl_exec.worldmodel import WorldView
-from skills.manipulation.paths import HELD, amount_to_q, joint_path
+from skills.manipulation.paths import HELD, MOVING, goal_q, joint_path
 from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
 from skills.motion.skills import retreat_pose
 from skills.motion.values import ArmPose, Grasp
@@ -41,13 +41,14 @@ def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[
     if part.handle_kind == "bar":
         closings = [unit(np.cross(n, d))]
         shifts = [s for s in p.shifts_m if abs(s) < 0.5 * part.handle_length - 0.01] or [0.0]
-        tilt_axis = unit(d)
-    else:
+        tilt_axes = [unit(d)]
+    else:                  # a ball: any approach within the tilts, fingers either way
         _, _, u = part.face_now()
         closings = [unit(np.cross(n, u)), unit(u)]
-        shifts, tilt_axis = [0.0], unit(u)
+        shifts, tilt_axes = [0.0], [unit(u), unit(np.cross(n, u))]
     out = []
-    for tilt in p.tilts_deg:
+    for tilt_axis, tilt in ((ax, t) for ax in tilt_axes for t in p.tilts_deg
+                            if t != 0.0 or ax is tilt_axes[0]):
         R = rotation_about(tilt_axis, np.radians(tilt))
         a = R @ a0
         for shift in shifts:
@@ -64,16 +65,25 @@ def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[
 def part_task_feasible(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
                        p: PartGraspParams) -> bool:
     """From this grasp, can the arm move the part by the look-ahead and back off?"""
-    look = (p.lookahead_prismatic_m if part.joint == "prismatic"
-            else p.lookahead_revolute_deg)
+    look = goal_q(part, p.lookahead_prismatic_m, p.lookahead_revolute_deg)
+    # closed: it is to be opened by the look-ahead; open already (a task that closes it, or
+    # an attempt that left it half open): the way back to closed and a little further open
+    ends = [part.q + look] if part.q < 0.2 * look else [0.0, part.q + 0.3 * look]
+    scene = motion.scene
+    rest = {n: scene.pose_of(n) for n in MOVING if n in scene.obstacles}
     try:
-        q_to = part.q + amount_to_q(part, look)
-        path, _ = joint_path(motion, q_grasp, part, part.q, q_to)
-        T = motion.kin.fk(path[-1])
-        motion.cartesian_path(path[-1], line_poses(T, retreat_pose(T, p.retreat_m)),
-                              kind="retreat", allowed=HELD)
+        for q_to in ends:     # the part stays moved for the retreat's checks, then goes back
+            path, _ = joint_path(motion, q_grasp, part, part.q, q_to, keep_moved=True)
+            T = motion.kin.fk(path[-1])
+            motion.cartesian_path(path[-1], line_poses(T, retreat_pose(T, p.retreat_m)),
+                                  kind="retreat", allowed=HELD)
+            for name, pose in rest.items():
+                scene.move(name, pose)
     except MotionError:
         return False
+    finally:
+        for name, pose in rest.items():
+            scene.move(name, pose)
     return True
 
 

@@ -16,9 +16,11 @@ HELD = frozenset({"handle"})              # the gripper may touch the handle it 
 MOVING = ("part:face", "handle:part")     # obstacles that move with the part
 
 
-def amount_to_q(part: PartEstimate, amount: float) -> float:
-    """A task's opening (m for a prismatic part, deg for a revolute one) in joint units."""
-    return float(amount) if part.joint == "prismatic" else float(np.radians(amount))
+def goal_q(part: PartEstimate, slide_m: float, swing_deg: float) -> float:
+    """The task's opening for the part's joint as now hypothesised, in joint units: ``slide_m``
+    (m) if it slides, ``swing_deg`` (deg, as rad) if it swings -- so a task need not know which
+    it is, and a hypothesis that changes on the way changes the goal with it."""
+    return float(slide_m) if part.joint == "prismatic" else float(np.radians(swing_deg))
 
 
 def hand_poses(part: PartEstimate, T0: np.ndarray, dq: float) -> list[np.ndarray]:

@@ -11,6 +11,7 @@ import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
+from skills.manipulation.paths import goal_q
 from skills.perception.articulated_sense import PartSenseParams, sense_part
 
 
@@ -38,14 +39,15 @@ class _PartSensor(Skill):
 class PartOpened(_PartSensor):
     name = "partOpened"
     description = "Sense that the part is open: its face seen moved by most of the planned opening."
-    reads = ("part_goal",)
+    reads = ("part_goal_m", "part_goal_deg")
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         p = params_for(OpenedParams, self.ctx, self.name)
-        goal = self.world.get("part_goal")
         now, why = self.sense(inputs["part"])
         if now is None:
             return SkillResult.failure(f"the part is not seen: {why}")
+        slide, swing = self.world.get("part_goal_m"), self.world.get("part_goal_deg")
+        goal = None if slide is None or swing is None else goal_q(now, slide, swing)
         if goal is None or now.q < p.share_of_goal * goal:
             return SkillResult.failure(f"the part is open {now.opening_text()}, short of "
                                        f"{p.share_of_goal:.0%} of {now.opening_text(goal or 0)}")

@@ -62,9 +62,10 @@ class PartDetectParams:
     plane_threshold: float = 0.008                     # m, a point this near is on the plane
     n_planes: int = 5                                  # planes tried, largest first
     protrusion: tuple[float, float] = (0.015, 0.12)    # m in front of the face
-    bar_length: tuple[float, float] = (0.05, 0.35)     # m
-    knob_size: tuple[float, float] = (0.012, 0.09)     # m across
+    bar_length: tuple[float, float] = (0.07, 0.35)     # m
+    knob_size: tuple[float, float] = (0.012, 0.06)     # m across
     revolute_offset: float = 0.22                      # share of the face's width off centre
+    min_face: tuple[float, float] = (0.12, 0.08)       # m, the smallest part face (w, h)
     max_open_m: float = 0.6                            # a drawer is out at most this far
     seed: int = 0                                      # RANSAC's draws
 
@@ -160,6 +161,8 @@ def _handles(frame: Frame, pl: _Plane, roi: np.ndarray, P: np.ndarray,
         if m.sum() < 25:
             continue
         hp = pts[m]
+        if np.percentile((hp - pl.p0) @ pl.n, 98) > p.protrusion[1] - 0.015:
+            continue      # it runs out of the band: a wall or an edge, not a handle on it
         ab = np.column_stack([(hp - pl.p0) @ pl.u, (hp - pl.p0) @ pl.v])
         ab_c = ab - ab.mean(axis=0)
         _, evecs = np.linalg.eigh(ab_c.T @ ab_c / len(ab_c))
@@ -169,7 +172,9 @@ def _handles(frame: Frame, pl: _Plane, roi: np.ndarray, P: np.ndarray,
         if p.bar_length[0] <= ext1 <= p.bar_length[1] and ext2 <= 0.05 and ext1 > 2 * ext2:
             pose = _bar_pose(hp, pl, e1)
             kind = "bar"
-        elif p.knob_size[0] <= ext1 <= p.knob_size[1] and ext1 <= 1.6 * ext2:
+            if pose["length"] < 0.6 * p.bar_length[0]:
+                continue       # its grip is too short: posts or an edge, not a bar
+        elif p.knob_size[0] <= ext1 <= p.knob_size[1] and ext1 <= 2.2 * ext2:
             knob = _knob_pose(hp, pl)
             if knob is None:
                 continue
@@ -203,6 +208,19 @@ def _face(frame: Frame, pl: _Plane, roi: np.ndarray, P: np.ndarray, handle: dict
     return np.percentile(a, [0.5, 99.5]), np.percentile(b, [0.5, 99.5])
 
 
+def _fits(pl: _Plane, h: dict, face: tuple, p: PartDetectParams) -> bool:
+    """A handle stands on a face big enough to be a part's, inside it, and is shorter than
+    it (an edge of something else seen past a plane is not a handle)."""
+    (a_lo, a_hi), (b_lo, b_hi) = face
+    if a_hi - a_lo < p.min_face[0] or b_hi - b_lo < p.min_face[1]:
+        return False
+    a, b = (h["centre"] - pl.p0) @ pl.u, (h["centre"] - pl.p0) @ pl.v
+    if not (a_lo < a < a_hi and b_lo < b < b_hi):
+        return False
+    along_u = abs(h["dir"] @ pl.u) > 0.7
+    return h["length"] < 0.9 * ((a_hi - a_lo) if along_u else (b_hi - b_lo))
+
+
 def detect_parts(frame: Frame, base: np.ndarray, params: PartDetectParams = PartDetectParams(),
                  joint: str = "auto") -> list[PartEstimate] | str:
     """Every articulated part with a handle in view (see the module docstring), or why none."""
@@ -219,7 +237,7 @@ def detect_parts(frame: Frame, base: np.ndarray, params: PartDetectParams = Part
     for i, pl in enumerate(planes):
         for h in _handles(frame, pl, roi, P, p):
             face = _face(frame, pl, roi, P, h, p)
-            if face is None:
+            if face is None or not _fits(pl, h, face, p):
                 continue
             standoff = float((h["centre"] - pl.p0) @ pl.n)
             if any(np.linalg.norm(h["centre"] - e.handle_centre) < 0.04 and s <= standoff
@@ -309,6 +327,7 @@ class DetectPart(Skill):
         Param("joint", "str", "in", "auto (from the geometry), prismatic or revolute"),
     )
     tuning: ClassVar[type] = PartDetectParams
+    reads_optional = ("part",)      # the part as a motion of it has shown it
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         select, joint = str(inputs["select"]), str(inputs["joint"])
@@ -317,6 +336,17 @@ class DetectPart(Skill):
                                        f"{SELECTIONS} / {JOINTS}")
         frame = self.ctx.camera.capture()
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
+        known = self.world.get("part")
+        if known is not None and known.hypothesis.startswith("seen"):
+            # an earlier attempt saw how this part moves: sense it with that joint (a door
+            # left half open is no closed face to start from)
+            from skills.perception.articulated_sense import sense_part
+
+            sensed = sense_part(frame, known, known.q)
+            if not isinstance(sensed, str):
+                return SkillResult.success(f"the part as its motion showed it "
+                                           f"({sensed.part.joint}), open "
+                                           f"{sensed.part.opening_text()}", part=sensed.part)
         t0 = time.perf_counter()
         out = detect_parts(frame, base, params_for(PartDetectParams, self.ctx, self.name), joint)
         dt = round(time.perf_counter() - t0, 4)

@@ -101,7 +101,9 @@ def sense_part(frame: Frame, part: PartEstimate, q_expected: float,
     n_on = int(np.count_nonzero(np.abs((pts - p1) @ n1) < p.plane_threshold))
     if turned < p.turn_deg:
         if part.joint == "prismatic":
-            return PartSensing(part.at(offset), n_on, turned, offset)
+            moved = part.q > 0.03 and part.hypothesis == "geometry"
+            return PartSensing(part.at(offset, "seen sliding" if moved else None), n_on,
+                               turned, offset)
         # a revolute hypothesis: the angle that puts the handle's face where it is now
         R = float(np.linalg.norm(np.cross(part.joint_axis, part.handle_centre
                                           - part.joint_point)))
