@@ -139,6 +139,6 @@ actions:
   letGoPart:        # open the hand on the part's handle and back straight off it
     params: [part, gripper, p1, p2, here, traj]
     pre: [In(part, gripper), At(gripper, p1)]
-    checks: [currentPose(here), isRetreatPossible(traj, p2, here, 0.08)]
+    checks: [currentPose(here), isRetreatPossible(traj, p2, here, 0.05)]
     run: [openGripper(gripper), execute(traj)]
     effects: [not In(part, gripper), Empty(gripper), At(gripper, p2), not At(gripper, p1)]

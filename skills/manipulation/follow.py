@@ -66,6 +66,21 @@ class FollowParams:
     reflex_n: float = 5.0             # N: the contact reflex on anything but the handle
     accept_share: float = 0.85        # of the goal: enough when the arm can go no further
     max_unseen: int = 2               # segments on proprioception when the face is not seen
+    implausible_m: float = 0.05       # a sensed opening this far from where the unresisted
+    implausible_deg: float = 15.0     # hand took the part is a misreading (m, deg)
+    hinge_check_m: float = 0.04       # the hand (on the handle) off the sensed hinge's arc
+
+
+def hinge_mismatch(part: PartEstimate, tcp: np.ndarray) -> float:
+    """How far (m) the hand, which holds the handle, is from the circle the handle travels on
+    about the part's hinge: a hinge the camera misplaced does not pass this check."""
+    axis = unit(np.asarray(part.joint_axis, float))
+
+    def radius(x: np.ndarray) -> float:
+        d = np.asarray(x, float) - part.joint_point
+        return float(np.linalg.norm(d - axis * (axis @ d)))
+
+    return abs(radius(tcp) - radius(part.handle_centre))
 
 
 class IsPartMotionPossible(Skill):
@@ -198,6 +213,18 @@ class FollowPart(Skill):
         entry = {"segment": self.segments, "planned": round(self.q_planned, 4),
                  "max_tracking_error": round(self.max_err, 4), "resisted": resisted,
                  "view": view, "sense_s": round(time.perf_counter() - t0, 3)}
+        if (not isinstance(sensed, str) and sensed.part.joint == self.part.joint
+                and not sensed.switched) and abs(sensed.part.q - self.q_planned) > (
+                self.p.implausible_m if sensed.part.joint == "prismatic"
+                else np.radians(self.p.implausible_deg)) and not resisted:
+            planned = self.part.opening_text(self.q_planned)
+            sensed = (f"the face seen at {sensed.part.opening_text()} is implausibly far from "
+                      f"where the unresisted hand took it ({planned})")
+        if not isinstance(sensed, str) and sensed.part.joint == "revolute":
+            off = hinge_mismatch(sensed.part, self.ctx.arm.tcp_pose()[:3, 3])
+            if off > self.p.hinge_check_m or not -0.2 < sensed.part.q < 2.8:
+                sensed = (f"a hinge the hand is {off * 100:.0f} cm off the arc of, at "
+                          f"{sensed.part.opening_text()}: a misreading")
         if isinstance(sensed, str):
             entry["sensed"] = sensed
             self.log.append(entry)

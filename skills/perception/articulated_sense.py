@@ -2,10 +2,12 @@
 its joint.
 
 Given the part as estimated (its closed face, joint hypothesis and expected opening ``q``),
-the points of its face around the handle are taken where the hypothesis puts them (beside
-and around the handle, within 6 cm of the expected face; the handle and the fingers on it
-left out), a RANSAC plane is fitted to them (cloud.segment_plane, refined by least squares),
-and compared with the closed face:
+the points of its face are taken where the hypothesis puts them (a door's whole leaf; a
+drawer's front beside and around the handle, as it may be flush with its chest's front; from
+5 cm behind to 10 cm in front of the expected face: a part moved
+further than expected has come toward the robot; the handle and the fingers on it left
+out), a RANSAC plane is fitted to them (cloud.segment_plane, refined by least squares), and
+compared with the closed face:
 
 * the normal has not turned (< ``turn_deg``): the face moved straight along its normal by
   the plane's offset -- a prismatic joint, or a revolute one barely opened;
@@ -34,12 +36,13 @@ class PartSenseParams:
     """Tuning of the part sensing (``skill_params: {followPart: {...}}`` and the sensors)."""
 
     region_m: tuple[float, float] = (0.20, 0.12)   # m either side of the handle (across, up)
-    depth_m: float = 0.06                          # m either side of the expected face
+    depth_m: tuple[float, float] = (-0.05, 0.10)   # m behind / in front of the expected face
     handle_clear_m: float = 0.05                   # m around the handle left out (fingers)
     plane_threshold: float = 0.005                 # m
     min_points: int = 60                           # face points to trust a fit
     turn_deg: float = 3.0                          # a face turned more than this: revolute
     hinge_refit_deg: float = 8.0                   # the hinge is refitted past this turn
+    refit_points: int = 150                        # and on at least this many face points
     seed: int = 0
 
 
@@ -68,13 +71,18 @@ def face_points(frame: Frame, part: PartEstimate, q: float,
     if v[2] < 0:
         v = -v
     P = pixel_points(frame, strided_pixels(frame, 2))
-    rel = P - hc
-    a, b, d = rel @ u, rel @ v, (P - c) @ n
-    half_a = min(p.region_m[0], 0.5 * part.width - 0.01)
-    half_b = min(p.region_m[1], 0.5 * part.height - 0.01)
-    near = (np.abs(a) < half_a) & (np.abs(b) < half_b) & (np.abs(d) < p.depth_m)
-    handle = ((np.abs(a) < 0.5 * part.handle_length + p.handle_clear_m)
-              & (np.abs(b) < p.handle_clear_m) & (d > 0.012))
+    if part.joint == "revolute":    # a door leaf is its whole face: less of it is hidden
+        a, b = (P - c) @ u, (P - c) @ v
+        half_a, half_b = 0.5 * part.width - 0.03, 0.5 * part.height - 0.03
+    else:                           # a drawer's front may be flush with its chest's: near
+        a, b = (P - hc) @ u, (P - hc) @ v                               # the handle only
+        half_a = min(p.region_m[0], 0.5 * part.width - 0.01)
+        half_b = min(p.region_m[1], 0.5 * part.height - 0.01)
+    d = (P - c) @ n
+    near = (np.abs(a) < half_a) & (np.abs(b) < half_b) & (d > p.depth_m[0]) & (d < p.depth_m[1])
+    ah, bh = (P - hc) @ u, (P - hc) @ v
+    handle = ((np.abs(ah) < 0.5 * part.handle_length + p.handle_clear_m)
+              & (np.abs(bh) < p.handle_clear_m) & (d > 0.012))
     return P[near & ~handle]
 
 
@@ -108,10 +116,11 @@ def sense_part(frame: Frame, part: PartEstimate, q_expected: float,
         R = float(np.linalg.norm(np.cross(part.joint_axis, part.handle_centre
                                           - part.joint_point)))
         return PartSensing(part.at(offset / max(R, 0.05)), n_on, turned, offset)
-    if part.joint == "revolute" and turned < p.hinge_refit_deg:
+    if part.joint == "revolute" and (turned < p.hinge_refit_deg or n_on < p.refit_points):
         axis = unit(np.asarray(part.joint_axis, float))   # too little turn to place the hinge
         angle = float(np.arctan2(axis @ np.cross(n0, n1), n0 @ n1))
-        return PartSensing(part.at(angle), n_on, turned, offset)
+        return PartSensing(part.at(angle, "seen turning" if turned > 5.0 else None), n_on,
+                           turned, offset)
     w = unit(np.cross(n0, n1))
     hc = np.asarray(part.handle_centre, float)
     A = np.vstack([n0, n1, w])
@@ -125,6 +134,5 @@ def sense_part(frame: Frame, part: PartEstimate, q_expected: float,
     elif moved > 0.03:
         switched = f"the hinge is {moved * 100:.0f} cm from where the geometry put it"
     now = replace(part, joint="revolute", joint_point=hinge, joint_axis=axis, q=angle,
-                  hypothesis="seen turning" if switched or part.hypothesis == "seen turning"
-                  else part.hypothesis)
+                  hypothesis="seen turning")
     return PartSensing(now, n_on, turned, offset, switched)
