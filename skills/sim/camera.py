@@ -97,6 +97,7 @@ class RGBDCamera:
                            [0.0, 0.0, 1.0]])
         self._proj = p.computeProjectionMatrixFOV(self.vfov_deg, self.width / self.height,
                                                   self.near, self.far)
+        self._ws: dict[str, np.ndarray] | None = None  # _incidence_deg's buffers
 
     def set_pose(self, position, look_at) -> None:
         """Move the camera (e.g. a pan-tilt head); keeps world z as the image's up."""
@@ -157,18 +158,50 @@ class RGBDCamera:
         return shadow if b > 0 else shadow[:, ::-1]
 
     def _incidence_deg(self, d: np.ndarray) -> np.ndarray:
-        """Angle between the viewing ray and the surface normal (from the clean depth)."""
-        pts = camera_rays(self.K, self.height, self.width) * d[:, :, None]
-        gx = np.zeros_like(pts)
-        gy = np.zeros_like(pts)
-        gx[:, 1:-1] = pts[:, 2:] - pts[:, :-2]
-        gy[1:-1] = pts[2:] - pts[:-2]
-        n = np.cross(gx, gy)
+        """Angle (deg) between the viewing ray and the surface normal (from the clean depth;
+        0 where undefined).  The normal is the cross product of the central differences of
+        the back-projected points along a row and a column.  Computed per coordinate plane in
+        buffers kept between frames (fresh 7 MB arrays cost their page faults every frame),
+        in the order numpy's cross / sum / norm over the last axis use, so the result is
+        bit-identical to theirs at about a third of the time.  A new array is returned."""
+        ws = self._workspace(d.shape)
+        pts, gx, gy = ws["pts"], ws["gx"], ws["gy"]        # (3, H, W); gx, gy borders stay 0
+        n, dot, norms, p_norm, tmp = ws["n"], ws["dot"], ws["norms"], ws["p_norm"], ws["tmp"]
+        np.multiply(ws["rays"], d[None], out=pts)         # camera-frame points
+        np.subtract(pts[:, :, 2:], pts[:, :, :-2], out=gx[:, :, 1:-1])
+        np.subtract(pts[:, 2:], pts[:, :-2], out=gy[:, 1:-1])
+        (a0, a1, a2), (b0, b1, b2) = gx, gy
+        for i, (u, v, w, x) in enumerate(((a1, b2, a2, b1), (a2, b0, a0, b2),
+                                          (a0, b1, a1, b0))):
+            np.multiply(u, v, out=n[i])                    # n = gx x gy
+            np.multiply(w, x, out=tmp)
+            np.subtract(n[i], tmp, out=n[i])
+        for out, (u, v) in ((dot, (n, pts)), (norms, (n, n)), (p_norm, (pts, pts))):
+            np.multiply(u[0], v[0], out=out)               # ((u0 v0 + u1 v1) + u2 v2)
+            for k in (1, 2):
+                np.multiply(u[k], v[k], out=tmp)
+                np.add(out, tmp, out=out)
+        np.sqrt(norms, out=norms)
+        np.sqrt(p_norm, out=p_norm)
         with np.errstate(invalid="ignore", divide="ignore"):
-            cos = np.abs(np.sum(n * pts, axis=2)) / (np.linalg.norm(n, axis=2)
-                                                    * np.linalg.norm(pts, axis=2))
-        ang = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
-        return np.where(np.isfinite(ang), ang, 0.0)
+            np.abs(dot, out=dot)
+            np.multiply(norms, p_norm, out=norms)
+            ang = np.divide(dot, norms)
+        np.clip(ang, 0.0, 1.0, out=ang)
+        np.arccos(ang, out=ang)
+        np.degrees(ang, out=ang)
+        ang[~np.isfinite(ang)] = 0.0
+        return ang
+
+    def _workspace(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+        """Buffers for _incidence_deg, made on first use (about 40 MB at 640x480)."""
+        if self._ws is None or self._ws["dot"].shape != shape:
+            h, w = shape
+            rays = np.ascontiguousarray(np.moveaxis(camera_rays(self.K, h, w), 2, 0))
+            self._ws = {"rays": rays, **{k: np.zeros((3, h, w)) for k in ("pts", "gx", "gy",
+                                                                           "n")},
+                        **{k: np.zeros((h, w)) for k in ("dot", "norms", "p_norm", "tmp")}}
+        return self._ws
 
     def _noisy(self, depth: np.ndarray) -> np.ndarray:
         d = depth.copy()
