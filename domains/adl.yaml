@@ -136,9 +136,10 @@ actions:
     run: [followPart(part, traj, part, 0, 0)]
     verify: [Closed(part)]
     effects: [Closed(part), not Opened(part), At(gripper, p2), not At(gripper, p1)]
-  letGoPart:        # open the hand on the part's handle and back straight off it
-    params: [part, gripper, p1, p2, here, traj]
+  letGoPart:        # open the hand on the part's handle and back straight off it (m)
+    params: [part, gripper, p1, p2, here, traj, distance]
     pre: [In(part, gripper), At(gripper, p1)]
-    checks: [currentPose(here), isRetreatPossible(traj, p2, here, 0.05)]
+    checks: [currentPose(here), isRetreatPossible(traj, p2, here, distance)]
+    defaults: {distance: 0.08}
     run: [openGripper(gripper), execute(traj)]
     effects: [not In(part, gripper), Empty(gripper), At(gripper, p2), not At(gripper, p1)]

@@ -64,7 +64,11 @@ tree:
                       - sequence:
                           name: let go
                           children:
-                            - action: letGoPart(part, gripper, pose3, pose4, here, traj3)
+                            - fallback:
+                                name: back off the handle
+                                children:
+                                  - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.08)
+                                  - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.04)
                             - action: moveTo(gripper, pose4, home, traj4)
                       - retry:
                           times: 3

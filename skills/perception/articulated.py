@@ -11,11 +11,11 @@ hypothesis from the geometry -- the same detector for every such object, no per-
    plane's largest contiguous run;
 4. the handle's pose: a bar's axis from PCA along it and a circle fit across it (its
    standoff and radius), a knob's centre from a sphere fit of its cap;
-5. the joint: a handle far off the face's middle (> 22 % of its width) hangs on a door, which
-   turns about the face's vertical edge farther from the handle (hinge axis signed so the
-   handle swings toward the robot); a handle in the middle pulls a drawer out along the
-   face's normal.  A part found in front of a parallel plane of its object (an open drawer)
-   is reported open by that distance.
+5. the joint: a handle far off the face's middle (> 22 % of its width, 11 % for a vertical
+   bar) hangs on a door, which turns about the face's vertical edge farther from the handle
+   (hinge axis signed so the handle swings toward the robot); a handle in the middle pulls a
+   drawer out along the face's normal.  A part found in front of a parallel plane of its
+   object (an open drawer) is reported open by that distance.
 
 Nothing here reads the simulator: the frame (depth + calibration) and the robot's base only.
 """
@@ -37,6 +37,7 @@ from skills.perception.articulated_types import PartEstimate
 from skills.perception.cloud import (
     UP,
     depth_edges,
+    organized_normals,
     pixel_points,
     plane_heights,
     ransac_planes,
@@ -186,23 +187,28 @@ def _handles(frame: Frame, pl: _Plane, roi: np.ndarray, P: np.ndarray,
     return found
 
 
-def _face(frame: Frame, pl: _Plane, roi: np.ndarray, P: np.ndarray, handle: dict,
-          p: PartDetectParams) -> tuple[np.ndarray, np.ndarray] | None:
+def _face(frame: Frame, pl: _Plane, roi: np.ndarray, P: np.ndarray, normals: np.ndarray,
+          handle: dict, p: PartDetectParams) -> tuple[np.ndarray, np.ndarray] | None:
     """The face patch under the handle: (a range, b range) in the plane's (u, v)."""
-    with np.errstate(invalid="ignore"):
-        on = roi & (np.abs(pl.heights) < p.plane_threshold)
+    with np.errstate(invalid="ignore"):    # on the plane and facing as it does: not the strip
+        on = (roi & (np.abs(pl.heights) < p.plane_threshold)     # where a surface crosses it
+              & (np.abs(normals @ pl.n) > 0.9))
     edges = cv2.dilate(depth_edges(frame.depth).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     n_lab, lab = cv2.connectedComponents((on & ~edges).astype(np.uint8), connectivity=4)
     H, W = frame.depth.shape
     vs, us = np.divmod(handle["pix"], W)
     win = lab[max(0, vs.min() - 12):min(H, vs.max() + 13), max(0, us.min() - 12):
               min(W, us.max() + 13)]
-    ids, counts = np.unique(win[win > 0], return_counts=True)
+    ids = np.unique(win[win > 0])
     if len(ids) == 0:
         return None
-    patch = np.flatnonzero(lab == ids[np.argmax(counts)])
-    if len(patch) < 100:
+    # the handle's own edges may cut its face in pieces: the face is every sizeable piece of
+    # the plane that reaches the handle
+    sizes = np.bincount(lab.ravel(), minlength=n_lab)
+    keep = ids[sizes[ids] >= 100]
+    if len(keep) == 0:
         return None
+    patch = np.flatnonzero(np.isin(lab, keep))
     pts = P.reshape(-1, 3)[patch[:: max(1, len(patch) // 20000)]]
     a, b = (pts - pl.p0) @ pl.u, (pts - pl.p0) @ pl.v
     return np.percentile(a, [0.5, 99.5]), np.percentile(b, [0.5, 99.5])
@@ -229,6 +235,7 @@ def detect_parts(frame: Frame, base: np.ndarray, params: PartDetectParams = Part
     if not planes:
         return "no vertical plane facing the robot (no cabinet, drawer or door front in view)"
     P = depth_to_points(frame)
+    normals = organized_normals(P.astype(np.float32))
     rel = P - base
     with np.errstate(invalid="ignore"):
         roi = ((rel[..., 0] >= p.roi_ahead[0]) & (rel[..., 0] <= p.roi_ahead[1])
@@ -236,7 +243,7 @@ def detect_parts(frame: Frame, base: np.ndarray, params: PartDetectParams = Part
     parts: list[tuple[float, PartEstimate]] = []
     for i, pl in enumerate(planes):
         for h in _handles(frame, pl, roi, P, p):
-            face = _face(frame, pl, roi, P, h, p)
+            face = _face(frame, pl, roi, P, normals, h, p)
             if face is None or not _fits(pl, h, face, p):
                 continue
             standoff = float((h["centre"] - pl.p0) @ pl.n)
@@ -261,8 +268,9 @@ def _estimate(pl: _Plane, others: list[_Plane], h: dict, face: tuple, P: np.ndar
     hc = np.asarray(h["centre"], float)
     a_h, b_h = float((hc - pl.p0) @ pl.u), float((hc - pl.p0) @ pl.v)
     offset = (a_h - 0.5 * (a_lo + a_hi)) / max(width, 1e-6)
-    kind = joint if joint != "auto" else (
-        "revolute" if abs(offset) > p.revolute_offset else "prismatic")
+    vertical_bar = h["kind"] == "bar" and abs(unit(h["dir"]) @ pl.v) > 0.8
+    hinged = abs(offset) > (p.revolute_offset / 2 if vertical_bar else p.revolute_offset)
+    kind = joint if joint != "auto" else ("revolute" if hinged else "prismatic")
     if kind == "revolute":
         a_hinge = a_lo if offset > 0 else a_hi
         point = pl.p0 + a_hinge * pl.u + b_h * pl.v
