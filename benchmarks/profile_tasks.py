@@ -10,8 +10,10 @@ contact query, other pybullet call: by the project source line its innermost fra
 project Python; libraries: numpy, open3d, OMPL...), and the table gives seconds per phase
 and kind.  The ratio is the run's own
 ``sim_s / wall_s`` (summary.json; wall from the start of run_task, so imports and task
-loading are not in it) and sim s over the whole process's wall time; the profiler slows the
-run a little, so ``--plain`` also times one run without it.  Results go to
+loading are not in it); the profiler slows the run a little, so ``--plain`` also times one
+run without it, with the CPU time (all threads) of its imports and of the run itself: sim s
+per CPU s of the run is how much faster than real time it is on one core of its own (wall
+time on a machine others load is not).  Results go to
 ``benchmarks/results/profile_tasks.json`` (or ``--out``).  Never ends on a traceback: a run
 or a profile that fails is a recorded failure with its reason.
 """
@@ -20,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import shutil
 import subprocess
 import sys
@@ -115,43 +116,65 @@ def breakdown(raw: Path, rate: float) -> dict[str, Any]:
             "top_project_frames_s": {f: round(s, 2) for f, s in top}}
 
 
-def _children_cpu() -> float:
-    """CPU seconds (user + system) of the finished child processes so far."""
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
+# The plain run: imports first (the project and its plug-ins), then the run, with the CPU
+# time of each (all threads of the process); the run's share is what one core needs.
+TIMED_RUN = """
+import json, sys, time
+c0, w0 = time.process_time(), time.perf_counter()
+from adl_exec import cli
+try:
+    import adl_exec.campaign_preload  # noqa: F401  (every plug-in, where it exists)
+except ImportError:
+    pass
+c1, w1 = time.process_time(), time.perf_counter()
+code = cli.main(["run", sys.argv[1], "--seed", sys.argv[2], "--quiet", "--out", sys.argv[3]])
+c2, w2 = time.process_time(), time.perf_counter()
+print("TIMES " + json.dumps({"import_cpu_s": c1 - c0, "import_wall_s": w1 - w0,
+                            "run_cpu_s": c2 - c1, "run_process_wall_s": w2 - w1}))
+"""
 
 
 def run_task(task: str, seed: int, out: Path, profile: Path | None,
              rate: int) -> dict[str, Any]:
     """One run (under py-spy when ``profile``); its summary's times, or the failure."""
-    cmd = [sys.executable, "-m", "adl_exec.cli", "run", task, "--seed", str(seed), "--quiet",
-           "--out", str(out)]
-    if profile is not None:
+    if profile is None:
+        cmd = [sys.executable, "-c", TIMED_RUN, task, str(seed), str(out)]
+    else:
         spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
         cmd = [spy, "record", "--format", "raw", "--full-filenames", "-o", str(profile),
-               "--rate", str(rate), "--", *cmd]
-    t0, cpu0 = time.perf_counter(), _children_cpu()
+               "--rate", str(rate), "--", sys.executable, "-m", "adl_exec.cli", "run", task,
+               "--seed", str(seed), "--quiet", "--out", str(out)]
+    t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=1800)
     except (OSError, subprocess.SubprocessError) as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
-    process_wall, process_cpu = time.perf_counter() - t0, _children_cpu() - cpu0
+    process_wall = time.perf_counter() - t0
     try:
         summary = json.loads((out / "summary.json").read_text())
     except (OSError, ValueError):
         return {"error": f"no summary (exit {proc.returncode}): {proc.stderr[-400:]}"}
     sim, wall = float(summary.get("sim_s") or 0.0), float(summary.get("wall_s") or 0.0)
-    return {"outcome": summary.get("outcome"), "sim_s": sim, "run_wall_s": wall,
-            "process_wall_s": round(process_wall, 2), "process_cpu_s": round(process_cpu, 2),
-            "sim_per_wall": round(sim / wall, 2) if wall else None,
-            "sim_per_process_wall": round(sim / process_wall, 2) if process_wall else None}
+    rec: dict[str, Any] = {
+        "outcome": summary.get("outcome"), "sim_s": sim, "run_wall_s": wall,
+        "process_wall_s": round(process_wall, 2),
+        "sim_per_wall": round(sim / wall, 2) if wall else None}
+    times = [ln[6:] for ln in proc.stdout.splitlines() if ln.startswith("TIMES ")]
+    if times:
+        t = json.loads(times[-1])
+        rec.update({k: round(v, 2) for k, v in t.items()})
+        rec["sim_per_run_cpu"] = round(sim / t["run_cpu_s"], 2) if t["run_cpu_s"] else None
+    return rec
 
 
-def profile_one(task: str, seed: int, rate: int, plain: bool, keep: Path) -> dict[str, Any]:
+def profile_one(task: str, seed: int, rate: int, plain: bool, keep: Path,
+                profile_off: bool = False) -> dict[str, Any]:
     name = f"{task.replace(' ', '_')}-{seed}"
     rec: dict[str, Any] = {"task": task, "seed": seed}
     if plain:
         rec["plain"] = run_task(task, seed, keep / f"{name}-plain", None, rate)
+        if profile_off:
+            return rec
     raw = keep / f"{name}.raw"
     rec["profiled"] = run_task(task, seed, keep / f"{name}-prof", raw, rate)
     rec["raw"] = str(raw)
@@ -173,9 +196,14 @@ def show(rec: dict[str, Any]) -> None:
             print(f"  {label}: FAILED {r['error']}")
             continue
         print(f"  {label}: {r['outcome']}, sim {r['sim_s']:.1f} s, run wall {r['run_wall_s']:.2f}"
-              f" s -> {r['sim_per_wall']}x real time; whole process {r['process_wall_s']:.1f} s"
-              f" wall, {r['process_cpu_s']:.1f} s CPU -> {r['sim_per_process_wall']}x")
-    prof = rec.get("profile", {})
+              f" s -> {r['sim_per_wall']}x real time; whole process {r['process_wall_s']:.1f} s")
+        if "run_cpu_s" in r:
+            print(f"    CPU: imports {r['import_cpu_s']:.2f} s, the run (task loading, world, "
+                  f"task) {r['run_cpu_s']:.2f} s -> {r['sim_per_run_cpu']}x real time on one "
+                  "core")
+    prof = rec.get("profile")
+    if not prof:
+        return
     if "error" in prof:
         print(f"  profile: {prof['error']}")
         return
@@ -196,7 +224,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rate", type=int, default=200, help="samples per second")
     ap.add_argument("--keep", help="folder for the runs and py-spy's raw stacks (default: "
                     "a temporary one, removed)")
-    ap.add_argument("--plain", action="store_true", help="also time one run without py-spy")
+    ap.add_argument("--plain", action="store_true", help="also time one run without py-spy "
+                    "(CPU time of its imports and of the run)")
+    ap.add_argument("--no-profile", action="store_true", help="only the --plain run")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "profile_tasks.json"))
     args = ap.parse_args(argv)
     tasks = [(args.task, args.seed)] if args.task else DEFAULT_TASKS
@@ -206,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
         for task, seed in tasks:
             try:
                 keep.mkdir(parents=True, exist_ok=True)
-                rec = profile_one(task, seed, args.rate, args.plain, keep)
+                rec = profile_one(task, seed, args.rate, args.plain or args.no_profile, keep,
+                                  args.no_profile)
             except Exception as exc:  # noqa: BLE001 - a benchmark records, never crashes
                 rec = {"task": task, "seed": seed, "error": f"{type(exc).__name__}: {exc}"}
                 print(f"\n== {task!r} seed {seed}: FAILED {rec['error']}")
