@@ -115,6 +115,10 @@ def test_plan_and_execute_around_an_obstacle(name):
         plan = run_skill(IsMotionPossible, ctx, start=home, goal=goal)
         assert plan.status == Status.SUCCESS, plan.reason
         body = next(e for e in backend.entities.values() if e.kind == "primitive").body
+        # the hand at the opening the planning scene models (an open hand is wider than the
+        # model, for both robots: a known limit of the planning scene)
+        ctx.gripper.command(desc.gripper.planning_width)
+        backend.advance(1.0)
         result = run_skill(Execute, ctx, max_sim_s=120.0, traj=plan.outputs["traj"])
         assert result.status == Status.SUCCESS, result.reason
         touches = p.getContactPoints(bodyA=backend.robot.body, bodyB=body,

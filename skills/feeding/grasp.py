@@ -73,7 +73,7 @@ def spoon_grasp(ctx: Any, spoon: Any, world: Any = None) -> SkillResult:
     S = spoon_frame_from_handle(spoon.end, spoon.axis)
     cands = spoon_grasp_candidates(spoon, P)
     options = grasp_postures(mo, cands, q_now, ctx.rng, P.pre_grasp_m,
-                             max_solutions=P.max_solutions)
+                             max_solutions=P.max_solutions, width=2 * float(spoon.radius))
     why = "no reachable posture"
     for rank, (_, T, T_pre, q, q_pre, a) in enumerate(options, start=1):
         held = HeldObject("spoon", np.linalg.inv(T) @ S)

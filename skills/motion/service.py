@@ -297,13 +297,21 @@ class MotionService:
 def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
                    q_now: np.ndarray, rng: np.random.Generator, pre_distance: float, *,
                    allowed: frozenset[str] = frozenset(), max_solutions: int = 3,
+                   width: float | None = None,
                    ) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                    np.ndarray]]:
     """Every reachable posture for the (grasp pose, approach) ``candidates`` with a reachable
     pre-grasp ``pre_distance`` back along the approach, cheapest first: close to the current
-    posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach)."""
+    posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach), T the
+    tool pose.  An object ``width`` m thick that the gripper holds beyond its tool frame (the
+    JACO2's fingertip pinch, GripperDescription.hold_depth) puts the tool that much back along
+    the approach from the candidate pose."""
+    desc = getattr(motion.kin, "description", None)
+    depth = desc.gripper.hold_depth(width) if desc is not None else 0.0
     options = []
-    for T, approach in candidates:
+    for T_obj, approach in candidates:
+        T = T_obj.copy()
+        T[:3, 3] -= np.asarray(approach, float) * depth
         T_pre = T.copy()
         T_pre[:3, 3] -= approach * pre_distance
         for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng), allowed=allowed,

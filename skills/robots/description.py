@@ -77,6 +77,15 @@ class GripperDescription:
     position_gain: float = 0.05
     friction: float = 1.2
     fingers: tuple[tuple[str, ...], tuple[str, ...]] = ((), ())
+    pinch_below_m: float = 0.0     # m: objects thinner than this are held at the fingertips...
+    pinch_depth_m: float = 0.0     # m: ... this far beyond the tool frame along the approach
+
+    def hold_depth(self, width: float | None) -> float:
+        """How far beyond the tool frame, along the approach (m), an object ``width`` m thick
+        is held: at the fingertips when it is too thin for the pads to squeeze mid-pad."""
+        if width is not None and 0.0 < width < self.pinch_below_m:
+            return self.pinch_depth_m
+        return 0.0
 
     @property
     def sensing(self) -> tuple[tuple[str, ...], tuple[str, ...]]:

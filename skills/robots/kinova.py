@@ -52,6 +52,8 @@ MAX_OPENING = 0.08               # m: the fingers open this far, not the full 12
 #                                  the tips flare 6 cm to each side of the palm)
 PLANNING_OPENING = 0.04          # m: the opening the planning scene models (closed on a handle
 #                                  or a spoon, with margin: as the Panda's 40 mm of 80)
+PINCH_BELOW = 0.016              # m: thinner objects (a spoon's handle) are pinched at the tips
+PINCH_AT_WIDTH = 0.011           # m: the opening the pinch point is measured at
 FINGER_LEVER_M = 0.08            # m: finger joint axis to the pad contact
 FINGER_EFFORT = 2.0              # N m: the finger joints' limit tag
 
@@ -83,6 +85,9 @@ def describe() -> RobotDescription:
     widths, angles = finger_table(fingers_only, FINGERS, PADS, 0.0, 1.51)
     at = float(np.interp(TOOL_AT_WIDTH, widths, angles))
     tool_xyz = pad_midpoint(fingers_only, FINGERS, PADS, at, HAND)
+    pinch_xyz = pad_midpoint(fingers_only, FINGERS, PADS,
+                             float(np.interp(PINCH_AT_WIDTH, widths, angles)), HAND)
+    pinch_depth = float(tool_xyz[2] - pinch_xyz[2])    # along -z of link 6: the approach
     add_tool_frame(root, TOOL, HAND, tool_xyz, TOOL_RPY)
     urdf = write_cached(root, "kinova_jaco2")
     joints = urdf_joints(urdf)
@@ -94,6 +99,7 @@ def describe() -> RobotDescription:
         planning_width=PLANNING_OPENING,
         table_width=widths, table_angle=angles, lever_m=FINGER_LEVER_M,
         max_effort=FINGER_EFFORT, position_gain=0.2, friction=1.2,
+        pinch_below_m=PINCH_BELOW, pinch_depth_m=max(pinch_depth, 0.0),
         fingers=((f"{P}link_finger_1", f"{P}link_finger_tip_1"),
                  (f"{P}link_finger_2", f"{P}link_finger_tip_2")))
     ignore = always_touching(urdf, ARM, lower, upper, FINGERS, (0.0, max(angles)))
