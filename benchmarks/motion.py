@@ -3,6 +3,7 @@ plain OMPL RRTConnect + simplify + toppra, on a fixed seeded set of queries in t
 (door, feeding table, cluttered shelf), level-constrained transports included.
 
     python benchmarks/motion.py [--quick] [--seed 0] [--out benchmarks/results/motion.json]
+    python benchmarks/motion.py --robot kinova_jaco2 --out benchmarks/results/motion_jaco2.json
 
 Level-constrained trajectories are executed in pybullet and the TCP's tilt is read from the
 simulation at every physics step.  Prints a table and writes JSON (keys in the issue).
@@ -29,11 +30,14 @@ from skills.motion.planner import plan_joint_path, seed_ompl  # noqa: E402
 from skills.motion.scene import PlanningScene  # noqa: E402
 from skills.motion.service import FREE_MARGIN, MotionError, MotionService  # noqa: E402
 from skills.motion.timing import parameterise  # noqa: E402
+from skills.robots import load  # noqa: E402
 from skills.sim.backend import PybulletBackend  # noqa: E402
 from skills.sim.robot import TrackController  # noqa: E402
 
 BASE = Pose(np.array([0.0, 0.0, 0.6]), np.array([0.0, 0.0, 0.0, 1.0]))
-HOME = np.array([0.0, -1.0, 0.0, -2.7, 0.0, 1.75, 0.785])
+HOME = np.array([0.0, -1.0, 0.0, -2.7, 0.0, 1.75, 0.785])   # the Panda's; --robot sets it
+HOMES = {"franka_panda": HOME.copy()}     # others: their description's named 'home'
+ROBOT = "franka_panda"
 IDENT = np.array([0.0, 0.0, 0.0, 1.0])
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])     # TCP z pointing down (x-y-z-w)
 FORWARD = np.array([0.0, 0.7071068, 0.0, 0.7071068])   # TCP z along +x: into the shelf
@@ -71,8 +75,15 @@ def box(scene: PlanningScene, name: str, centre, half, quat=IDENT) -> None:
     scene.add_box(name, Pose(np.array(centre, float), np.array(quat, float)), np.array(half))
 
 
+def use_robot(name: str) -> None:
+    """Benchmark the robot description ``name`` (its home: HOMES or the description's)."""
+    global ROBOT, HOME  # noqa: PLW0603 - one robot per benchmark run
+    ROBOT = name
+    HOME = np.array(HOMES.get(name, load(name).named_configs.get("home")), float)
+
+
 def build_scene(kind: str) -> PlanningScene:
-    s = PlanningScene(BASE)
+    s = PlanningScene(BASE, description=load(ROBOT))
     box(s, "pedestal", [0, 0, 0.298], [0.146, 0.146, 0.298])
     box(s, "floor", [0, 0, -0.05], [3, 3, 0.05])
     if kind == "door":
@@ -177,7 +188,7 @@ def executed_tilt(sim: PybulletBackend, traj) -> float:
     import pybullet as p
 
     robot = sim.robot
-    for j, v in enumerate(traj.q[0]):
+    for j, v in zip(robot.idx.arm_joints, traj.q[0], strict=True):
         p.resetJointState(robot.body, j, float(v), physicsClientId=sim.client)
     robot.set_controller(TrackController(traj, sim.time))
     worst = 0.0
@@ -185,7 +196,8 @@ def executed_tilt(sim: PybulletBackend, traj) -> float:
     while sim.time < end:
         sim.step()
         R = np.array(p.getMatrixFromQuaternion(
-            p.getLinkState(robot.body, 11, physicsClientId=sim.client)[5])).reshape(3, 3)
+            p.getLinkState(robot.body, robot.idx.tcp_link,
+                           physicsClientId=sim.client)[5])).reshape(3, 3)
         worst = max(worst, float(np.degrees(np.arccos(np.clip(abs(R[2, 2]), -1, 1)))))
     return worst
 
@@ -250,11 +262,12 @@ def brake_figures(sim: PybulletBackend) -> dict:
     kin, robot = sim.robot.kin, sim.robot
     out = {}
     for label, scale in (("full_speed", 1.0), ("free_motion_speed", 0.45)):
-        direction = np.array([1, -1, 1, 1, -1, 1, -1], float)
-        q0 = HOME + np.array([0, 0.5, 0, 0.4, 0, 0, 0])
+        dof = len(HOME)
+        direction = np.resize(np.array([1, -1, 1, 1, -1, 1, -1], float), dof)
+        q0 = HOME + np.resize(np.array([0, 0.5, 0, 0.4, 0, 0, 0]), dof)
         qd0 = direction * kin.vel_limits * scale
-        for j in range(7):
-            p.resetJointState(robot.body, j, float(q0[j]), float(qd0[j]),
+        for k, j in enumerate(robot.idx.arm_joints):
+            p.resetJointState(robot.body, j, float(q0[k]), float(qd0[k]),
                               physicsClientId=sim.client)
         t_stop = sim.time
         ctrl = robot.brake(t_stop)
@@ -319,14 +332,16 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="about 15 queries")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "motion.json"))
+    ap.add_argument("--robot", default="franka_panda", help="a robot description (skills/robots)")
     args = ap.parse_args()
+    use_robot(args.robot)
     seed_ompl(args.seed + 1)
     rng = np.random.default_rng(args.seed)
     per_scene = {"door": (20, 0), "feeding": (20, 14), "shelf": (20, 8)}
     if args.quick:
         per_scene = {"door": (4, 0), "feeding": (5, 4), "shelf": (4, 2)}
     world = {"physics": {"rate_hz": 240},
-             "entities": [{"kind": "robot", "name": "arm", "description": "franka_panda",
+             "entities": [{"kind": "robot", "name": "arm", "description": ROBOT,
                            "base": {"position": [0, 0, 0.6]},
                            "named_configs": {"home": HOME.tolist()}}]}
     sim = PybulletBackend(world, args.seed)
@@ -357,6 +372,7 @@ def main() -> int:
         brake = {"error": {"ok": False, "reason": f"{type(err).__name__}: {err}"}}
     sim.close()
     report = summarise(ours)
+    report["robot"] = ROBOT
     report["brake"] = brake
     report["baseline"] = summarise([(q, o) for q, o in base if q.feasible])
     report["ratios_ours_over_baseline"] = {
