@@ -66,6 +66,13 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--out", help="output folder (default runs/campaign-<task>-<time>)")
     camp.add_argument("--json", action="store_true", help="print campaign.json last")
     camp.add_argument("--backend", choices=("local", "ray"), default="local")
+    camp.add_argument("--address", help="Ray cluster to join with --backend ray (default: "
+                      "RAY_ADDRESS, else a local cluster of --workers CPUs is started)")
+    camp.add_argument("--resume", action="store_true", help="keep the trials --out's "
+                      "results.jsonl already holds and run only the others")
+    camp.add_argument("--launch", choices=("fork", "exec"), default="fork",
+                      help="fork: trials forked from a server that imported the project once "
+                      "(default); exec: a new interpreter per trial")
     camp.add_argument("--trial-timeout", type=float, default=600.0,
                       help="wall seconds before a trial is killed and counted as a hang")
     camp.add_argument("--trees", help="folder of task trees")
@@ -94,6 +101,8 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("files", nargs="+")
     _allow_option(val)
     sub.add_parser("skills", help="list registered skills")
+    rob = sub.add_parser("robots", help="list the robot descriptions (DoF, reach, gripper)")
+    rob.add_argument("--json", action="store_true", help="one JSON object per description")
     tree = sub.add_parser("tree", help="show the behaviour tree of a task file")
     tree.add_argument("file")
     tree.add_argument("--dot", help="write Graphviz DOT here")
@@ -271,7 +280,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         from adl_exec.schema import load_task
         load_task(entry.path, SkillRegistry(), check_types=False)  # likewise the task's files
     report = run_campaign(entry.path, entry.task, args.trials, args.faults, args.workers,
-                          args.seed, args.out, args.backend, args.trial_timeout)
+                          args.seed, args.out, args.backend, args.trial_timeout,
+                          address=args.address, resume=args.resume, launch=args.launch)
     o, lat = report["outcomes"], report["stop_latency_s"]
     print(f"campaign {report['task']}: {report['trials']} trials in {report['wall_s']} s -> "
           + ", ".join(f"{k} {v}" for k, v in o.items())
@@ -319,6 +329,9 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
             return cmd_validate(args.files, registry, args.allow)
         if args.cmd == "skills":
             return cmd_skills(registry)
+        if args.cmd == "robots":
+            from skills.robots.listing import cmd_robots
+            return cmd_robots(args.json)
         if args.cmd == "tree":
             return cmd_tree(args, registry)
         if args.cmd == "campaign":

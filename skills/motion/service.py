@@ -19,7 +19,7 @@ from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_l
 from adl_exec.skill import SkillContext
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
-from skills.motion.kinematics import PandaKinematics
+from skills.motion.kinematics import RobotKinematics
 from skills.motion.optimizer import PoseTarget, Problem, TrajectoryOptimiser
 from skills.motion.planner import plan_joint_path, seed_ompl
 from skills.motion.scene import PlanningScene
@@ -41,7 +41,7 @@ class MotionError(Exception):
 
 @dataclass
 class MotionService:
-    kin: PandaKinematics
+    kin: RobotKinematics
     scene: PlanningScene
     dt: float
     budget_s: float = 2.0
@@ -201,10 +201,7 @@ class MotionService:
         """Seeds for IK: the current configuration first, then postures facing the target."""
         rel = self.kin.base_inv @ target
         yaw = float(np.arctan2(rel[1, 3], rel[0, 3]))
-        seeds = [np.asarray(q_now, float)]
-        for q2, q4, q6 in ((0.3, -1.8, 2.1), (0.0, -1.5, 1.5), (-0.3, -2.2, 1.9), (0.6, -1.2, 1.8)):
-            for q7 in (0.785, -0.785, 2.356):
-                seeds.append(np.array([yaw, q2, 0.0, q4, 0.0, q6, q7]))
+        seeds = [np.asarray(q_now, float), *self.kin.facing_seeds(yaw)]
         seeds += [rng.uniform(self.kin.lower, self.kin.upper) for _ in range(n_random)]
         return seeds
 
@@ -300,13 +297,21 @@ class MotionService:
 def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
                    q_now: np.ndarray, rng: np.random.Generator, pre_distance: float, *,
                    allowed: frozenset[str] = frozenset(), max_solutions: int = 3,
+                   width: float | None = None,
                    ) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                    np.ndarray]]:
     """Every reachable posture for the (grasp pose, approach) ``candidates`` with a reachable
     pre-grasp ``pre_distance`` back along the approach, cheapest first: close to the current
-    posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach)."""
+    posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach), T the
+    tool pose.  An object ``width`` m thick that the gripper holds beyond its tool frame (the
+    JACO2's fingertip pinch, GripperDescription.hold_depth) puts the tool that much back along
+    the approach from the candidate pose."""
+    desc = getattr(motion.kin, "description", None)
+    depth = desc.gripper.hold_depth(width) if desc is not None else 0.0
     options = []
-    for T, approach in candidates:
+    for T_obj, approach in candidates:
+        T = T_obj.copy()
+        T[:3, 3] -= np.asarray(approach, float) * depth
         T_pre = T.copy()
         T_pre[:3, 3] -= approach * pre_distance
         for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng), allowed=allowed,
@@ -365,7 +370,8 @@ def motion_service(ctx: SkillContext) -> MotionService:
             raise MotionError("the skill context has no robot model or clock to plan with")
         seed_ompl(ctx.seed)
         model = ctx.model
-        scene = PlanningScene(Pose.from_matrix(model.T_world_base))
+        scene = PlanningScene(Pose.from_matrix(model.T_world_base),
+                              description=getattr(model, "description", None))
         for box in model.mount:
             scene.add_box(box.name, Pose.from_matrix(box.T_world_box),
                           np.asarray(box.half_extents, float) - np.array([0, 0, 0.004]))

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as p
 
-from skills.motion.scene import GRIPPER_LINKS
+from skills.sim.robot import gripper_links_of
 
 ENV_FORCE_LIMIT = 30.0     # N
 OBSTACLE_FORCE = 10.0      # N
@@ -61,7 +61,8 @@ class SafetyMonitor:
             if other in self.obstacles:
                 self.obstacle_peak_n = max(self.obstacle_peak_n, force)
                 pressing |= force > OBSTACLE_FORCE
-            elif link in GRIPPER_LINKS and other in self.allowed_bodies:
+            elif link in gripper_links_of(self.client, self.robot) and \
+                    other in self.allowed_bodies:
                 self.allowed_peak_n = max(self.allowed_peak_n, force)
             else:
                 self.env_peak_n = max(self.env_peak_n, force)
@@ -72,9 +73,11 @@ class SafetyMonitor:
             self.obstacle_press_s += self.dt
             if self.obstacle_press_s > OBSTACLE_PRESS_S:
                 self._violate(f"kept pressing on an obstacle for more than {OBSTACLE_PRESS_S} s")
+        if (self.stop_time is None or self.moving_after_stop is not None
+                or t <= self.stop_time + STOP_GRACE_S):
+            return
         speed = float(np.max(np.abs(qd)))
-        if (self.stop_time is not None and t > self.stop_time + STOP_GRACE_S
-                and speed > MOVING_SPEED and self.moving_after_stop is None):
+        if speed > MOVING_SPEED:
             self.moving_after_stop = t
             self._violate(f"arm moving at {speed:.2f} rad/s {t - self.stop_time:.1f} s after "
                           "the stop")
