@@ -77,6 +77,12 @@ class Tracking(Protocol):
         """After a hit: the back-off move has been commanded to its end."""
         ...
 
+    @property
+    def touched(self) -> ContactHit | None:
+        """The touch that ended a guarded approach (the trajectory's ``touch_stop``): the arm
+        braked to a stop there, with no back-off."""
+        ...
+
 
 @runtime_checkable
 class Arm(Protocol):

@@ -86,6 +86,9 @@ class Execute(Skill):
             return self._stop(self.resume_failure)
         if self.tracking.hit is not None:
             return self._after_reflex()
+        touched = getattr(self.tracking, "touched", None)
+        if touched is not None:
+            return self._after_touch(touched)
         q, qd = arm.joint_state()
         q_des, _ = self.traj.sample(self.ctx.time - self.t0)
         err = float(np.max(np.abs(q - q_des)))
@@ -105,6 +108,21 @@ class Execute(Skill):
         if elapsed > self.traj.duration + SETTLE_TIMEOUT:
             return self._stop(f"arm did not settle {SETTLE_TIMEOUT} s after the trajectory")
         return SkillResult.running()
+
+    def _after_touch(self, touch: Any) -> SkillResult:
+        """A guarded approach met what it was brought to (the lips): once the arm rests
+        where it braked, the motion has arrived."""
+        arm = self.ctx.arm
+        if float(np.max(np.abs(arm.joint_state()[1]))) >= SETTLE_SPEED and \
+                self.ctx.time - touch.t < RETRACT_TIMEOUT:
+            return SkillResult.running()
+        arm.end_motion()
+        left = max(self.traj.duration - (touch.t - self.t0), 0.0)
+        res = SkillResult.success(f"stopped at the first touch ({touch.force_n:.1f} N on the "
+                                  f"held object), {left:.2f} s short of the planned end")
+        res.info = {"touch": {"force_n": round(touch.force_n, 1), "t": round(touch.t, 4),
+                              "short_s": round(left, 3)}}
+        return res
 
     def _after_reflex(self) -> SkillResult:
         """The reflex stopped the arm on a contact: once it rests, remember the place in the

@@ -91,6 +91,7 @@ class FakeTracking:
     done: bool = False
     hit: ContactHit | None = None
     retracted: bool = False
+    touched: ContactHit | None = None
 
 
 @dataclass

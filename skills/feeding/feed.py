@@ -35,6 +35,10 @@ class FeedParams:
     #   (within ~2 mm): the front edge at the lips, 7.5 mm from the skull under them (seed
     #   245: 0 of 3 delivered at 4.5 cm)
     approach_m: float = 0.10    # the slow final approach to the mouth
+    touch_stop_n: float = 3.0   # N: the approach stops at the first push this hard on the
+    #   spoon (its rim meeting the lips) and eases off: before the scoop's floor is seen the
+    #   spoon may sit ~1 cm deeper in the hand than estimated (seed 212: 8 mm; the rim then
+    #   pressed the face with 24 N and the spoon tipped 19 deg in the grip, spilling 16 pieces)
     yaws_deg: tuple[float, ...] = (0.0, 20.0, -20.0, 35.0, -35.0)  # handle directions tried
     level_tol_deg: float = 5.0  # the planned tolerance (the task's hard limit is 10 deg)
     servo: ServoParams = field(default_factory=ServoParams)
@@ -93,6 +97,7 @@ class IsFeedPossible(Skill):
                 transport, _ = mo.plan_constrained(q0, T_pre, level)
                 approach = servo(mo, transport.q[-1], T_at, AT_MOUTH, "approach", P.servo)
                 traj = concatenate(transport, approach)
+                traj.touch_stop = (transport.duration, P.touch_stop_n)
                 worst = check_level(mo, traj, held, P.level_tol_deg)
             except MotionError as err:
                 why = f"yaw {yaw:+.0f} deg: {err}"

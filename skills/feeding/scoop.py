@@ -44,6 +44,10 @@ class ScoopParams:
     wall_margin_located_m: float = 0.006  # ... or this once the spoon was located in the
     #   hand (refineHeldSpoon).  The late bites' food lies at the wall's foot: with the estimate
     #   corrected (9 mm) and 12 mm, seed 201's last bite lifted nothing in five scoops
+    climb_m: float = 0.0             # the drag ends with the front edge climbing the (prior)
+    #   wall by this much: a thinned bowl's food lies in the ring at the wall's foot (0.45-0.6
+    #   of the rim radius), beyond the flat drag's end; 0 = stop at the floor's edge
+    climb_steps: int = 4
     roll_back_deg: float = -6.0      # the roll ends tilted back: food rests on the back rim
     roll_rise_m: float = 0.03        # the front edge rises this much while rolling
     roll_steps: int = 8
@@ -104,21 +108,33 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     above = pitched_frame(dip_c + [0, 0, c[2] + 0.02 - floor], u, th)
     dip = pitched_frame(dip_c, u, th)
     dragged = pitched_frame(_centre_for_edge(end_xy, th, floor + P.dip_edge_m), u, th)
+    climbed = []
+    for k in range(1, P.climb_steps + 1 if P.climb_m > 0 else 1):
+        z = P.dip_edge_m + P.climb_m * k / P.climb_steps
+        r = bowl_wall_radius(R, depth, z, P.bowl) - margin     # the edge's radius
+        xy = c[:2] + u[:2] * (lip * np.cos(th) - r)
+        climbed.append(pitched_frame(_centre_for_edge(xy, th, floor + z), u, th))
+    edge_lift = P.climb_m if climbed else 0.0
+    if climbed:
+        dragged_floor, dragged = dragged, climbed[-1]
     edge = dragged[:3, 3] - dragged[:3, 0] * lip
     rolled = []
     for k in range(1, P.roll_steps + 1):
         s = k / P.roll_steps
         T = pitched_frame(np.zeros(3), u, th + (back - th) * s)
-        z = P.dip_edge_m + P.roll_rise_m * s   # the edge rises straight up, off the far wall:
-        #                                        following the wall pushed food over the rim
+        z = P.dip_edge_m + edge_lift + P.roll_rise_m * s   # the edge rises straight up,
+        #   off the far wall: following the wall to the rim pushed food over it
         out = bowl_wall_radius(R, depth, z, P.bowl) - margin
         e = np.array([c[0], c[1], floor + z]) - np.array([u[0], u[1], 0.0]) * min(
             out, float(np.linalg.norm((edge - c)[:2])))
         T[:3, 3] = e + T[:3, 0] * lip
         rolled.append(T)
     lifted = level_frame(np.array([c[0], c[1], c[2] + P.lift_m]), u)
-    drag = (spoon_poses(unstuck, above) + spoon_poses(above, dip) + spoon_poses(dip, dragged))
-    prev = dragged
+    drag = spoon_poses(unstuck, above) + spoon_poses(above, dip)
+    prev = dip
+    for T in ([dragged_floor] if climbed else []) + climbed or [dragged]:
+        drag += spoon_poses(prev, T)
+        prev = T
     for T in rolled:
         drag += spoon_poses(prev, T)
         prev = T

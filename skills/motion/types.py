@@ -13,6 +13,9 @@ class Trajectory:
 
     ``allowed`` names the objects the arm may touch while it runs (e.g. the grasped handle);
     ``kind`` says how it was made (``free``, ``approach``, ``turn``, ``pull``, ``retreat``).
+    ``touch_stop`` makes it a guarded approach from ``(after_s, force_n)``: from ``after_s``
+    seconds into it, a push of more than ``force_n`` N on the held object (a spoon meeting
+    the lips) stops the arm where it is, and the motion has arrived.
     """
 
     t: np.ndarray          # (N,)
@@ -22,6 +25,7 @@ class Trajectory:
     allowed: frozenset[str] = field(default_factory=frozenset)
     end_pose: np.ndarray | None = None   # 4x4 TCP pose at the end (world)
     stats: dict = field(default_factory=dict)
+    touch_stop: tuple[float, float] | None = None
 
     @property
     def duration(self) -> float:
@@ -40,4 +44,6 @@ class Trajectory:
     def to_log(self) -> dict:
         return {"kind": self.kind, "duration_s": round(self.duration, 3), "samples": len(self.t),
                 "start": np.round(self.q[0], 3).tolist(), "end": np.round(self.q[-1], 3).tolist(),
-                "allowed": sorted(self.allowed), **self.stats}
+                "allowed": sorted(self.allowed), **self.stats,
+                **({"touch_stop": [round(v, 3) for v in self.touch_stop]}
+                   if self.touch_stop else {})}

@@ -52,6 +52,10 @@ class SimTracking:
         return None if self.guard is None else self.guard.hit
 
     @property
+    def touched(self) -> ContactHit | None:
+        return None if self.guard is None else self.guard.touched
+
+    @property
     def retracted(self) -> bool:
         retract = None if self.guard is None else self.guard.retract
         return retract is not None and bool(retract.done)
@@ -75,7 +79,8 @@ class SimArm:
         if reflex is not None:
             guard = ContactGuard(ctrl, bool(traj.allowed), limit_n=reflex.limit_n,
                                  onset_n=reflex.onset_n, rate_n_s=reflex.rate_n_s,
-                                 back_off_rad=reflex.back_off_rad, back_off_m=reflex.back_off_m)
+                                 back_off_rad=reflex.back_off_rad, back_off_m=reflex.back_off_m,
+                                 touch_stop=getattr(traj, "touch_stop", None))
         self._robot.allowed_contacts = frozenset(traj.allowed)
         self._robot.guard = guard
         self._robot.set_controller(ctrl)

@@ -8,7 +8,7 @@ Controllers are stepped at the physics rate by the backend, so trajectories are 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as p
@@ -23,6 +23,8 @@ from skills.motion.timing import rest_to_rest, ruckig_rollout
 from skills.motion.types import Trajectory
 from skills.robots import RobotDescription, load
 
+TOUCH_EASE_M = 0.004       # m: a guarded approach that touched eases off this much along its
+TOUCH_EASE_RAD = 0.02      #   path (or this much joint travel): it rests at the lips, not pressing
 GRIPPER_MAX_WIDTH = 0.08   # m: the Panda hand's (a SimRobot's own is description.gripper's)
 # (client, body) -> the gripper's link indices of every SimRobot built in this process, for the
 # evaluator's safety monitor, which knows the robot by its body only
@@ -124,6 +126,8 @@ class ContactGuard:
     back_off_m: float = 0.03        # ... or TCP travel, whichever comes first
     hit: ContactHit | None = None
     retract: RetractController | None = None
+    touch_stop: tuple[float, float] | None = None   # (after s, N): a guarded approach
+    touched: ContactHit | None = None
     _last_force: float = 0.0
 
 
@@ -151,6 +155,8 @@ class SimRobot:
     patch: tuple[float, tuple[float, float]] | None = None
     ignore_next_close: bool = False                   # the next close command does nothing
     allowed_contacts: frozenset = frozenset()         # what the running motion may touch
+    held_bodies: frozenset = frozenset()              # held rigidly in the hand (the soft
+    #   grip's): a push on them reaches the arm's joint-torque sensing as on the hand
     guard: ContactGuard | None = None                 # the contact reflex (set by execute)
     t: float = 0.0                                    # s: when the controller last stepped
     _last_qd: np.ndarray = field(init=False)
@@ -238,6 +244,18 @@ class SimRobot:
                         np.asarray(c[7], float)))
         return out
 
+    def held_contact(self) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """The hardest push (N, point, normal toward the robot) on a held object from
+        anything but the robot: what the joint torques feel through the grip."""
+        best = None
+        for body in self.held_bodies:
+            for c in p.getContactPoints(bodyA=body, physicsClientId=self.client):
+                if c[2] == self.body or c[2] in self.held_bodies:
+                    continue
+                if best is None or c[9] > best[0]:
+                    best = (float(c[9]), np.asarray(c[5], float), np.asarray(c[7], float))
+        return best
+
     def tcp_pose(self) -> np.ndarray:
         return self.kin.fk(self.joint_state()[0])
 
@@ -294,6 +312,16 @@ class SimRobot:
 
     def _check_contacts(self, guard: ContactGuard, q: np.ndarray, qd: np.ndarray,
                         t: float) -> None:
+        if guard.touch_stop is not None and t - guard.track.t0 >= guard.touch_stop[0]:
+            touch = self.held_contact()
+            if touch is not None and touch[0] > guard.touch_stop[1]:
+                guard.touched = ContactHit(min(self.idx.gripper_links), touch[0], 0.0, touch[1],
+                                           touch[2], t)
+                ease = replace(guard, back_off_m=TOUCH_EASE_M, back_off_rad=TOUCH_EASE_RAD)
+                self.controller = RetractController(
+                    q, self._back_along_path(ease, q, t), t, self.dt, self.kin.vel_limits * 0.3,
+                    self.kin.acc_limits * 0.5, self.kin.jerk_limits * 0.5)
+                return
         hits = self.external_contact_points(guard.gripper_allowed)
         force = max((h[1] for h in hits), default=0.0)
         rate = (force - guard._last_force) / self.dt

@@ -77,6 +77,7 @@ class SoftGrip:
         self.width = self.robot.gripper_width()
         self._contacts(False)
         self.robot.patch = (self.width, (forces[0], forces[1]))
+        self.robot.held_bodies = frozenset({self.spoon})
 
     def release(self) -> None:
         if self.cid is not None:
@@ -84,6 +85,7 @@ class SoftGrip:
             self.cid = None
         self._contacts(True)
         self.robot.patch = None
+        self.robot.held_bodies = frozenset()
 
     @property
     def holding(self) -> bool:
