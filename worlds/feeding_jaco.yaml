@@ -42,8 +42,8 @@ entities:
     spoon: spoon
     food: food
     head_x: {nominal: -0.12, range: 0.03}        # m, head centre: over the wheelchair's seat
-    head_y: {nominal: 0.33, range: 0.03}
-    mouth_height: {nominal: 1.12, range: 0.03}   # m above the floor: seated in the wheelchair
+    head_y: {nominal: 0.31, range: 0.03}
+    mouth_height: {nominal: 1.08, range: 0.03}   # m above the floor: seated in the wheelchair
     face_yaw_deg: {nominal: 0.0, range: 10.0}    # 0 = facing +x, toward the table
     head_radius: 0.09
     mouth_region: {depth: 0.06, half_width: 0.03, half_height: 0.025}  # m, in front of the lips
@@ -67,7 +67,7 @@ entities:
     far: 4.0
     views:
       table: {position: [0.10, -0.50, 1.40], look_at: [0.52, 0.0, 0.75]}
-      user: {position: [0.55, 0.10, 1.40], look_at: [-0.04, 0.33, 1.10]}   # the face, from the table
+      user: {position: [0.55, 0.10, 1.40], look_at: [-0.04, 0.31, 1.06]}   # the face, from the table
       scoop: {position: [0.58, -0.42, 1.22], look_at: [0.52, 0.02, 0.86]}   # into the lifted spoon, clear of the arm
     noise:
       depth_sigma_at_1m: 0.0015
