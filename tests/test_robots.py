@@ -129,3 +129,31 @@ def test_plan_and_execute_around_an_obstacle(name):
         assert backend.monitor.env_peak_n == 0.0
     finally:
         backend.close()
+
+
+POSITIONED_CASES = [   # (text replaced, replacement, message), in worlds/door_jaco.yaml
+    ("description: kinova_jaco2", "description: kinova_jaco",
+     r"^\S+door_jaco.yaml:\d+:\d+: error: .*'kinova_jaco'.*did you mean 'kinova_jaco2'"),
+    ("home: [1.57, 3.6, 5.9, 3.14, 2.0, -4.71]", "home: [1.57, 3.6, 5.9, 3.14, 2.0, -4.71, 0]",
+     r"7 joint value\(s\), expected 6 values, one per joint of kinova_jaco2"),
+    ("home: [1.57, 3.6, 5.9,", "home: [1.57, 0.2, 5.9,",
+     r"0.2 rad for joint 2, expected a value in \[0.820305, 5.46288\]"),
+    ("description: kinova_jaco2", "description: /etc/robot.urdf",
+     r"a .urdf path relative to the world's folder"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "message"), POSITIONED_CASES)
+def test_robot_entity_errors_are_positioned(tmp_path, capsys, old, new, message):
+    import re
+    from pathlib import Path
+
+    from adl_exec.cli import main
+
+    text = (Path(__file__).resolve().parents[1] / "worlds" / "door_jaco.yaml").read_text()
+    assert old in text
+    bad = tmp_path / "door_jaco.yaml"
+    bad.write_text(text.replace(old, new, 1))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err, re.M), err
