@@ -18,7 +18,8 @@ entities:
   - kind: articulated
     name: chest
     base:
-      position: [{nominal: 0.72, range: 0.05}, {nominal: 0.0, range: 0.06}, 0.0]
+      position: [{nominal: 0.80, range: 0.05}, {nominal: 0.0, range: 0.06}, 0.0]   # pulled
+      #   out 30 cm, a drawer of a chest nearer than ~0.72 m brings the forearm onto the pedestal
       yaw_deg: {nominal: 0.0, range: 10.0}
     scale: {nominal: 1.0, range: 0.06}
     body:                                  # the carcass: sides, back, top, plinth, divider
@@ -70,7 +71,7 @@ entities:
     width: 640
     height: 480
     position: [0.0, 0.55, 1.45]        # beside the arm's shoulder: the arm at home hides
-    look_at: [0.72, 0.0, 0.45]         # nothing of the chest
+    look_at: [0.80, 0.0, 0.45]         # nothing of the chest
     noise:
       depth_sigma_at_1m: 0.0015
       depth_quantum_at_1m: 0.001

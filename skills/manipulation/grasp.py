@@ -31,6 +31,7 @@ class PartGraspParams:
     lookahead_prismatic_m: float = 0.25       # the pull the grasp must allow (drawer)
     lookahead_revolute_deg: float = 45.0      # the swing it must allow (door)
     retreat_m: float = 0.06
+    max_postures: int = 16                    # the cheapest this many are looked ahead from
 
 
 def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[np.ndarray,
@@ -94,7 +95,8 @@ def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -
     q_now, _ = ctx.arm.joint_state()
     candidates = part_grasp_candidates(part, p)
     options = grasp_postures(motion, candidates, q_now, ctx.rng, p.pre_grasp_m, allowed=HELD)
-    for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options, start=1):
+    for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures],
+                                                             start=1):
         if part_task_feasible(motion, q, part, p):
             grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q), approach,
                           width=2 * float(part.handle_radius))
@@ -102,8 +104,9 @@ def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -
                                        f"({len(candidates)} grasp poses)", grasp=grasp)
     return SkillResult.failure(
         f"no grasp on the {part.handle_kind} at {np.round(part.handle_now()[0], 3).tolist()} "
-        f"lets the arm move the part along its {part.joint} joint: {len(options)} reachable "
-        f"postures of {len(candidates)} grasp poses")
+        f"lets the arm move the part along its {part.joint} joint: the cheapest "
+        f"{min(len(options), p.max_postures)} of {len(options)} reachable postures of "
+        f"{len(candidates)} grasp poses")
 
 
 part_handle_grasp.tuning = {"isGraspPossible.part": PartGraspParams}  # type: ignore[attr-defined]

@@ -9,10 +9,12 @@ from typing import Any
 import numpy as np
 
 from adl_exec.geometry import Pose
-from skills.motion.service import arc_poses, line_poses
+from skills.motion.service import MotionError, arc_poses, line_poses
 from skills.perception.articulated_types import PartEstimate
 
 HELD = frozenset({"handle"})              # the gripper may touch the handle it holds
+CLEARANCE_M = 0.015                       # m the moving arm keeps from everything else
+BASE_LINKS = 1                            # links up to this one sit on the mount: not checked
 MOVING = ("part:face", "handle:part")     # obstacles that move with the part
 
 
@@ -59,6 +61,15 @@ def joint_path(motion: Any, q_start: np.ndarray, part: PartEstimate, q_from: flo
     try:
         path = motion.cartesian_path(q_start, poses, kind="pull", allowed=HELD,
                                      before_check=carry)
+        for i, q in enumerate(path[1:]):   # and keep clear of all else but the part (the arm
+            carry(i)                       # is stiff: a plan that shaves the pedestal hits it)
+            near = [(link, d) for link, d, _, _ in scene.closest(q, HELD | {"part:face"},
+                                                                 CLEARANCE_M)
+                    if link > BASE_LINKS]
+            if near:
+                link, d = min(near, key=lambda ld: ld[1])
+                raise MotionError(f"pull: robot link {link} {d * 1000:.0f} mm from an obstacle "
+                                  f"(< {CLEARANCE_M * 100:.1f} cm) at pose {i + 1}/{len(poses)}")
     except Exception:
         keep_moved = False
         raise
