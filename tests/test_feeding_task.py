@@ -94,6 +94,8 @@ def test_one_bite_end_to_end(tmp_path):
     bite = m["bites"][0]
     assert 1 <= bite["delivered"] <= bite["food_on_spoon"], describe_run(s)
     assert m["delivered_total"] == bite["delivered"]
+    # the meal's accounting: the pieces eaten came out of the bowl
+    assert 0 < m["food_left"] <= m["food_start"] - m["delivered_total"], describe_run(s)
     assert bite["max_tilt_deg"] <= TILT_MAX_DEG and m["food_on_user"] == 0, describe_run(s)
     assert bite["min_head_clearance_m"] >= CLEARANCE_MIN_M, describe_run(s)
     # the food check after the scoop: the camera's view of the scoop found, the spoon located

@@ -154,6 +154,7 @@ class BiteScorer:
         self.carry_tilt_max = 0.0
         self.carry_tilt_at: dict[str, Any] = {}
         self._k = 0
+        self.food_start = int(scene.in_bowl(scene.food_positions()).sum())   # the meal
 
     def note_action(self, name: str, status: str, t: float, sim_s: float | None) -> None:
         if status == "start":
@@ -243,12 +244,15 @@ class BiteScorer:
 
     def summary(self) -> dict[str, Any]:
         self._close(self.scene.time)
+        left = int(self.scene.in_bowl(self.scene.food_positions()).sum())
         return {"bites": [dict(b) for b in self.bites],
                 "delivered_total": int(sum(b["delivered"] for b in self.bites)),
                 "food_on_user": self._on_user(),
                 "carry_max_tilt_deg": round(self.carry_tilt_max, 2),
                 "carry_max_tilt_at": self.carry_tilt_at,
-                "food_left_in_bowl": int(self.scene.in_bowl(self.scene.food_positions()).sum()),
+                "food_start": self.food_start,      # pieces in the bowl when the task began
+                "food_left": left,                  # ... and when it ended
+                "food_left_in_bowl": left,
                 "food_spilled": len(self.scene.food) - len(self.scene.eaten)
                 - len(self._in_play()),
                 # the state the run leaves the spoon in (e.g. after a stop): level, still
