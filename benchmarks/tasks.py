@@ -118,6 +118,18 @@ def judge(summary: dict) -> str:
     return ""
 
 
+def commit() -> str:
+    """The checkout's commit, with '+dirty' when tracked files differ from it."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, cwd=ROOT, timeout=30).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, cwd=ROOT, timeout=30).stdout
+    except (subprocess.SubprocessError, OSError):
+        return "unknown"
+    return head + ("+dirty" if dirty.strip() else "")
+
+
 def _median(values: list[float], digits: int) -> float | None:
     return round(statistics.median(values), digits) if values else None
 
@@ -150,7 +162,8 @@ def main() -> int:
     table = {name: [sum(r.get("subtasks", {}).get(name, [0, 0])[k] for r in results)
                     for k in (0, 1)] for name, _ in SUBTASKS}
     report = {
-        "task": args.task, "world": args.world, "seeds": args.seeds, "trials": len(results),
+        "task": args.task, "world": args.world, "seeds": args.seeds, "commit": commit(),
+        "trials": len(results),
         "successes": len(ok), "success_rate": round(len(ok) / max(1, len(results)), 3),
         "subtasks": {k: {"attempts": a, "successes": s} for k, (a, s) in table.items()},
         "sim_s_median": _median([r["sim_s"] for r in results if "sim_s" in r], 2),
