@@ -41,6 +41,20 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
+def collect_one(seed: int, out_root: Path) -> dict:
+    """A seed's summary from a run folder written before (``--collect``), or a record that it
+    was not run (a sweep stopped early)."""
+    out = out_root / f"seed{seed}"
+    try:
+        summary = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {"seed": seed, "success": False, "outcome": "not run",
+                "reason": "no summary.json (not run, or still running)"}
+    summary.setdefault("seed", seed)
+    summary["subtasks"] = subtask_counts(summary, out / "events.jsonl")
+    return summary
+
+
 def run_one(task: str, world: str | None, seed: int, out_root: Path) -> dict:
     """One seed's summary plus its sub-task counts; failures are records, not exceptions."""
     out = out_root / f"seed{seed}"
@@ -142,13 +156,16 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default=None, help="run folders (default runs/tasks_<task>)")
     ap.add_argument("--results", default=None, help="the summary JSON to write")
+    ap.add_argument("--collect", action="store_true",
+                    help="score the run folders already in --out instead of running")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     slug = "".join(c if c.isalnum() else "_" for c in Path(args.task).stem)
     out_root = ROOT / (args.out or f"runs/tasks_{slug}")
     results = []
     with ThreadPoolExecutor(args.workers) as pool:
-        jobs = pool.map(lambda s: run_one(args.task, args.world, s, out_root), seeds)
+        jobs = pool.map(lambda s: collect_one(s, out_root) if args.collect
+                        else run_one(args.task, args.world, s, out_root), seeds)
         for i, res in enumerate(jobs, start=1):
             res["failure"] = judge(res)
             m = res.get("measures") or {}
@@ -163,6 +180,7 @@ def main() -> int:
                     for k in (0, 1)] for name, _ in SUBTASKS}
     report = {
         "task": args.task, "world": args.world, "seeds": args.seeds, "commit": commit(),
+        "collected": args.collect, "not_run": sum(r.get("outcome") == "not run" for r in results),
         "trials": len(results),
         "successes": len(ok), "success_rate": round(len(ok) / max(1, len(results)), 3),
         "subtasks": {k: {"attempts": a, "successes": s} for k, (a, s) in table.items()},
@@ -177,9 +195,11 @@ def main() -> int:
     print(f"\n{'sub-task':12s} attempts successes")
     for name, (a, s) in table.items():
         print(f"{name:12s} {a:8d} {s:9d}")
-    print(f"\nsuccess {len(ok)}/{len(results)} ({100 * report['success_rate']:.0f}%), median sim "
-          f"{report['sim_s_median']} s, median wall {report['wall_s_median']} s")
-    for f in report["failures"]:
+    ran = len(results) - report["not_run"]
+    print(f"\nsuccess {len(ok)}/{len(results)} ({100 * report['success_rate']:.0f}%)"
+          + (f", {len(ok)}/{ran} of those run" if report["not_run"] else "")
+          + f", median sim {report['sim_s_median']} s, median wall {report['wall_s_median']} s")
+    for f in (f for f in report["failures"] if "not run" not in f["reason"]):
         print(f"  seed {f['seed']}: {f['reason'][:160]}")
     results_file = Path(args.results or ROOT / "benchmarks" / "results" / f"tasks_{slug}.json")
     results_file.parent.mkdir(parents=True, exist_ok=True)
