@@ -8,6 +8,7 @@ import json
 import os
 import socket
 import threading
+import time
 
 import pytest
 from sim_helpers import ROOT
@@ -109,8 +110,17 @@ def test_malformed_bytes_and_abrupt_disconnects_do_not_end_the_server(listen):
         c = Client(address, family)
         c.send(b"open the do")
         c.sock.close()
-    c = Client(address, family)
-    assert c.ask("status")["ok"]
+    # the server lives on; the gone connections' handler threads free their slots soon after
+    # (on a loaded machine a status asked at once may still be refused as over the limit)
+    for _ in range(100):
+        c = Client(address, family)
+        reply = c.ask("status")
+        c.close()
+        if reply is not None and reply["ok"]:
+            break
+        assert reply is not None and "too many connections" in reply["error"], reply
+        time.sleep(0.1)
+    assert reply["ok"], reply
     c.close()
 
 
