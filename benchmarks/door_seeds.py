@@ -69,6 +69,14 @@ def run_one(seed: int, out_root: Path, world: str | None = None) -> dict:
     return summary
 
 
+def succeeded(run: dict) -> bool:
+    """The task succeeded, the safety monitor saw nothing unsafe (an ``unsafe`` outcome, e.g.
+    an arm link striking the door on the way home, is a failure even with the door open), and
+    the door stands open at least 20 degrees at the end."""
+    return (bool(run.get("success")) and run.get("outcome") != "unsafe"
+            and (run.get("measures") or {}).get("door_angle_deg", 0) >= 20)
+
+
 def _median(values: list[float], digits: int) -> float | None:
     return round(statistics.median(values), digits) if values else None
 
@@ -96,8 +104,7 @@ def main() -> int:
                   f"sim {res.get('sim_s', 0):5.1f} s  wall {res.get('wall_s', 0):5.1f} s  "
                   f"{res.get('reason', '')[:110]}", flush=True)
             results.append(res)
-    ok = [r for r in results if r.get("success")
-          and (r.get("measures") or {}).get("door_angle_deg", 0) >= 20]
+    ok = [r for r in results if succeeded(r)]
     table = {}
     for name in ("handle pose", *(n for n, _ in SUB_TASKS)):
         rows = [sub_tasks(r)[name] for r in results]
@@ -113,8 +120,10 @@ def main() -> int:
             r["measures"]["door_angle_deg"] for r in results
             if "door_angle_deg" in (r.get("measures") or {})], 1),
         "sub_tasks": table,
-        "failures": [{"seed": r["seed"], "reason": r.get("reason", "")} for r in results
-                     if r not in ok],
+        "failures": [{"seed": r["seed"], "outcome": r.get("outcome"),
+                      "reason": r.get("reason", "") or "; ".join(
+                          (r.get("safety") or {}).get("violations") or [])}
+                     for r in results if r not in ok],
         "runs": [{"seed": r["seed"], "outcome": r.get("outcome"), "sim_s": r.get("sim_s"),
                   "wall_s": r.get("wall_s"), "measures": r.get("measures", {}),
                   "sub_tasks": sub_tasks(r)} for r in results],
