@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+from seed_run import run_seed
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,25 +48,8 @@ def sub_tasks(summary: dict) -> dict[str, dict[str, bool]]:
 
 
 def run_one(seed: int, out_root: Path, world: str | None = None) -> dict:
-    """One seed's summary; a run that times out, crashes or prints no summary is a recorded
-    failure (outcome "crash", with the reason), never an exception."""
-    out = out_root / f"seed{seed}"
-    try:
-        cmd = [sys.executable, "-m", "adl_exec.cli", "run", "open the door",
-               "--seed", str(seed), "--out", str(out), "--json"]
-        proc = subprocess.run(cmd + (["--world", world] if world else []),
-                              capture_output=True, text=True, cwd=ROOT, timeout=900)
-        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-        if not lines:
-            return {"seed": seed, "success": False, "outcome": "crash",
-                    "reason": (proc.stderr or proc.stdout)[-300:], "exit": proc.returncode}
-        summary = json.loads(lines[-1])
-    except (subprocess.SubprocessError, OSError, ValueError) as err:
-        return {"seed": seed, "success": False, "outcome": "crash",
-                "reason": f"benchmark error: {type(err).__name__}: {err}"[-300:], "exit": None}
-    summary["exit"] = proc.returncode
-    summary.setdefault("seed", seed)
-    return summary
+    """One seed's summary, or a crash record (benchmarks/seed_run.py)."""
+    return run_seed("open the door", seed, out_root / f"seed{seed}", world)
 
 
 def succeeded(run: dict) -> bool:

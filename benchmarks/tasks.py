@@ -20,9 +20,10 @@ import argparse
 import json
 import statistics
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+from seed_run import run_seed
 
 ROOT = Path(__file__).resolve().parents[1]
 OPEN_FRACTION = 0.75      # of a drawer's travel
@@ -58,21 +59,9 @@ def collect_one(seed: int, out_root: Path) -> dict:
 def run_one(task: str, world: str | None, seed: int, out_root: Path) -> dict:
     """One seed's summary plus its sub-task counts; failures are records, not exceptions."""
     out = out_root / f"seed{seed}"
-    cmd = [sys.executable, "-m", "adl_exec.cli", "run", task, "--seed", str(seed), "--out",
-           str(out), "--json"] + (["--world", world] if world else [])
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
-        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-        if not lines:
-            return {"seed": seed, "success": False, "outcome": "crash",
-                    "reason": (proc.stderr or proc.stdout)[-300:], "exit": proc.returncode}
-        summary = json.loads(lines[-1])
-    except (subprocess.SubprocessError, OSError, ValueError) as err:
-        return {"seed": seed, "success": False, "outcome": "crash",
-                "reason": f"benchmark error: {type(err).__name__}: {err}"[-300:], "exit": None}
-    summary["exit"] = proc.returncode
-    summary.setdefault("seed", seed)
-    summary["subtasks"] = subtask_counts(summary, out / "events.jsonl")
+    summary = run_seed(task, seed, out, world)
+    if "task" in summary:            # a run's summary, not a crash record
+        summary["subtasks"] = subtask_counts(summary, out / "events.jsonl")
     return summary
 
 
