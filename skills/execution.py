@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from adl_exec.interfaces import ReflexSettings
+from adl_exec.interfaces import ContactHit, ReflexSettings
 from adl_exec.skill import Param, Skill, SkillResult
 from skills.motion.contact_marks import mark_contact
 from skills.motion.service import ACC_SCALE, CARTESIAN_SPEED, FREE_SPEED, motion_service
@@ -86,9 +86,8 @@ class Execute(Skill):
             return self._stop(self.resume_failure)
         if self.tracking.hit is not None:
             return self._after_reflex()
-        touched = getattr(self.tracking, "touched", None)
-        if touched is not None:
-            return self._after_touch(touched)
+        if self.tracking.touched is not None:
+            return self._after_touch(self.tracking.touched)
         q, qd = arm.joint_state()
         q_des, _ = self.traj.sample(self.ctx.time - self.t0)
         err = float(np.max(np.abs(q - q_des)))
@@ -109,7 +108,7 @@ class Execute(Skill):
             return self._stop(f"arm did not settle {SETTLE_TIMEOUT} s after the trajectory")
         return SkillResult.running()
 
-    def _after_touch(self, touch: Any) -> SkillResult:
+    def _after_touch(self, touch: ContactHit) -> SkillResult:
         """A guarded approach met what it was brought to (the lips): once the arm rests
         where it braked, the motion has arrived."""
         arm = self.ctx.arm

@@ -80,7 +80,7 @@ class SimArm:
             guard = ContactGuard(ctrl, bool(traj.allowed), limit_n=reflex.limit_n,
                                  onset_n=reflex.onset_n, rate_n_s=reflex.rate_n_s,
                                  back_off_rad=reflex.back_off_rad, back_off_m=reflex.back_off_m,
-                                 touch_stop=getattr(traj, "touch_stop", None))
+                                 touch_stop=traj.touch_stop)
         self._robot.allowed_contacts = frozenset(traj.allowed)
         self._robot.guard = guard
         self._robot.set_controller(ctrl)
