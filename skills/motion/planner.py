@@ -14,6 +14,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from skills.motion.margin import Margin, margin_at
 from skills.motion.scene import PlanningScene
 
 ou.setLogLevel(ou.LOG_ERROR)
@@ -43,14 +44,15 @@ def seed_ompl(seed: int) -> None:
 def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
                     lower: np.ndarray, upper: np.ndarray, *, allowed: frozenset[str] = frozenset(),
                     budget_s: float = 2.0, attempts: int = 3,
-                    margin: float = 0.0, exact_margin: bool = False) -> PlanResult:
+                    margin: Margin = 0.0, exact_margin: bool = False) -> PlanResult:
     """Plan a joint path from ``start`` to ``goal`` within ``budget_s`` seconds that keeps
-    ``margin`` metres from every obstacle (the allowed ones excepted; all of it with
-    ``exact_margin``, see ``PlanningScene.collisions``)."""
+    ``margin`` metres (or a field of it, see ``skills.motion.margin``) from every obstacle
+    (the allowed ones excepted; all of it with ``exact_margin``, see
+    ``PlanningScene.collisions``)."""
     em = exact_margin
     checks0 = scene.checks
     for name, q in (("start", start), ("goal", goal)):
-        hits = scene.collisions(q, allowed, margin, em)
+        hits = scene.collisions(q, allowed, margin_at(margin, q), em)
         if hits:
             return PlanResult(None, f"{name} configuration is in collision: {hits[0]}", 0, 0, 0)
     if scene.first_collision_on_path(np.array([start, goal]), allowed, margin=margin,
@@ -64,8 +66,11 @@ def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
         bounds.setHigh(i, float(upper[i]))
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
-    setup.setStateValidityChecker(
-        lambda s: scene.is_free(np.array([s[i] for i in range(n)]), allowed, margin, em))
+    def valid(s: ob.State) -> bool:
+        q = np.array([s[i] for i in range(n)])
+        return scene.is_free(q, allowed, margin_at(margin, q), em)
+
+    setup.setStateValidityChecker(valid)
     # a fraction of the space extent (13.4 rad for the Panda): 0.003 checks every ~0.04 rad;
     # coarser lets simplified paths cut corners (facts-measured.md), finer costs seconds.  A
     # larger space (the JACO2's +-2 pi joints) keeps the same ~0.04 rad between checks.

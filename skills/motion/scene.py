@@ -13,6 +13,7 @@ import numpy as np
 import pybullet as p
 
 from adl_exec.geometry import Pose
+from skills.motion.margin import Margin, margin_at
 from skills.robots import RobotDescription, load
 from skills.robots.measure import joint_indices, link_indices
 
@@ -36,6 +37,9 @@ class RobotIndices:
     tcp_link: int
     ignore_pairs: frozenset[tuple[int, int]]    # (low, high) link indices
     link_names: dict[int, str]
+    # links no arm joint moves (the base, a fixed mounting plate): their distance to the
+    # fixed scene is the same in every configuration, so no margin can be asked of them
+    static_links: frozenset[int] = frozenset({-1})
 
     @classmethod
     def of(cls, client: int, body: int, desc: RobotDescription) -> RobotIndices:
@@ -51,7 +55,17 @@ class RobotIndices:
                    (tuple(links[n] for n in g.sensing[0]),
                     tuple(links[n] for n in g.sensing[1])),
                    links[g.hand], links[desc.tool_frame], frozenset(pairs),
-                   {i: n for n, i in links.items()})
+                   {i: n for n, i in links.items()},
+                   _static_links(client, body, {joints[n] for n in desc.arm_joints}))
+
+
+def _static_links(client: int, body: int, arm_joints: set[int]) -> frozenset[int]:
+    """The base and every link attached to it through joints that are not arm joints."""
+    static = {-1}
+    for j in range(p.getNumJoints(body, physicsClientId=client)):   # parents come first
+        if j not in arm_joints and p.getJointInfo(body, j, physicsClientId=client)[16] in static:
+            static.add(j)
+    return frozenset(static)
 
 
 def _is_allowed(name: str, allowed: frozenset[str]) -> bool:
@@ -293,7 +307,8 @@ class PlanningScene:
             return []
         return [Collision(c[3], "the planning scene (inside the margin)", c[4], float(c[8]))
                 for c in p.getClosestPoints(self.robot, compound, margin,
-                                            physicsClientId=self.client) if c[8] < margin]
+                                            physicsClientId=self.client)
+                if c[8] < margin and c[3] not in self.idx.static_links]
 
     def closest(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
                 distance: float = 0.05) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
@@ -307,7 +322,8 @@ class PlanningScene:
         for body, gripper_may_touch in queries:
             for c in p.getClosestPoints(self.robot, body, distance, physicsClientId=self.client):
                 link = c[3]
-                if gripper_may_touch and link in self.idx.gripper_links:
+                if (gripper_may_touch and link in self.idx.gripper_links) \
+                        or link in self.idx.static_links:
                     continue
                 out.append((link, float(c[8]), np.asarray(c[7], float), np.asarray(c[5], float)))
         return out
@@ -317,14 +333,15 @@ class PlanningScene:
         return not self.collisions(q, allowed, margin, exact_margin)
 
     def first_collision_on_path(self, path: np.ndarray, allowed: frozenset[str] = frozenset(),
-                                resolution: float = 0.01, margin: float = 0.0,
+                                resolution: float = 0.01, margin: Margin = 0.0,
                                 exact_margin: bool = False) -> tuple[int, Collision] | None:
-        """Densely re-check a joint path (max joint step ``resolution`` rad between checks)."""
+        """Densely re-check a joint path (max joint step ``resolution`` rad between checks)
+        against ``margin`` (m, or a field of it, see ``skills.motion.margin``)."""
         for i in range(len(path) - 1):
             steps = max(1, int(np.ceil(np.max(np.abs(path[i + 1] - path[i])) / resolution)))
             for s in range(steps + (1 if i == len(path) - 2 else 0)):
                 q = path[i] + (path[i + 1] - path[i]) * (s / steps)
-                hits = self.collisions(q, allowed, margin, exact_margin)
+                hits = self.collisions(q, allowed, margin_at(margin, q), exact_margin)
                 if hits:
                     return i, hits[0]
         return None

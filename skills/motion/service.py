@@ -20,6 +20,7 @@ from adl_exec.skill import SkillContext
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.kinematics import RobotKinematics
+from skills.motion.margin import EscapeMargin, Margin, margin_at, shrink
 from skills.motion.optimizer import PoseTarget, Problem, TrajectoryOptimiser
 from skills.motion.planner import plan_joint_path, seed_ompl
 from skills.motion.scene import PlanningScene
@@ -62,16 +63,23 @@ class MotionService:
         An unconstrained seed is already feasible, so if the optimiser fails or its result does
         not pass the dense collision re-check, the seed path is kept (and the stats say so).
         """
-        margin = FREE_MARGIN
-        if not (self.scene.is_free(start, allowed, margin, True)
-                and self.scene.is_free(goal, allowed, margin, True)):
-            margin = 0.0   # starting (or ending) close to something: plan without the margin
+        ends = tuple(np.asarray(q, float) for q in (start, goal)
+                     if not self.scene.is_free(q, allowed, FREE_MARGIN, True))
+        # an end inside the margin (the hand just let go of something): keep the margin
+        # everywhere but near that end; only if no such path exists, plan without it
+        margin: Margin = EscapeMargin(FREE_MARGIN, ends) if ends else FREE_MARGIN
         res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
                               allowed=allowed, budget_s=self.budget_s, margin=margin,
                               exact_margin=True)
+        if res.path is None and ends:
+            margin = 0.0
+            res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
+                                  allowed=allowed, budget_s=self.budget_s, margin=margin,
+                                  exact_margin=True)
         if res.path is None:
             raise MotionError(f"no collision-free path: {res.reason}")
-        stats: dict = {"seed_waypoints": len(res.path), "margin_m": margin,
+        stats: dict = {"seed_waypoints": len(res.path), "margin_m": FREE_MARGIN if margin else 0.0,
+                       "margin_escapes_ends": len(ends) if margin else 0,
                        "seed_ms": round(res.plan_ms + res.simplify_ms, 1),
                        "collision_checks": res.checks}
         path = res.path
@@ -88,11 +96,11 @@ class MotionService:
             else:
                 stats["optimised"] = False
                 stats["optimiser_note"] = opt.reason if not opt.success else \
-                    f"optimised path comes closer than {margin * 100:.0f} cm; kept the seed"
+                    "optimised path comes closer than the margin; kept the seed"
             stats["optimise_ms"] = round((time.perf_counter() - t0) * 1e3, 1)
         t1 = time.perf_counter()
         traj = self._timed_free(path, allowed, kind="free",
-                                clearance=max(0.0, margin - SPLINE_SLACK))
+                                clearance=shrink(margin, SPLINE_SLACK))
         t2 = time.perf_counter()
         stats.update({"waypoints": len(path), "parameterise_ms": round((t2 - t1) * 1e3, 1),
                       "validate_ms": round((time.perf_counter() - t2) * 1e3, 1),
@@ -162,7 +170,7 @@ class MotionService:
         return self._optimiser
 
     def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str,
-                    clearance: float = 0.0) -> Trajectory:
+                    clearance: Margin = 0.0) -> Trajectory:
         """toppra at the free-motion speed; the spline must keep ``clearance`` (m) too.  If it
         cuts a corner of the checked polyline, the path is densified so the spline hugs it.
 
@@ -186,11 +194,12 @@ class MotionService:
         raise AssertionError("unreachable")
 
     def _check_samples(self, traj: Trajectory, allowed: frozenset[str],
-                       clearance: float = 0.0) -> None:
+                       clearance: Margin = 0.0) -> None:
         """The splined trajectory must stay collision free too (``clearance`` m from what it
         may not touch): every sample (10 ms apart, a few mm of TCP motion) is checked."""
         for k in range(len(traj.q)):
-            hits = self.scene.collisions(traj.q[k], allowed, clearance, clearance > 0.0)
+            m = margin_at(clearance, traj.q[k])
+            hits = self.scene.collisions(traj.q[k], allowed, m, m > 0.0)
             if hits:
                 raise MotionError(f"time-parameterised path collides at t={traj.t[k]:.2f} s: "
                                   f"{hits[0]}")

@@ -15,7 +15,9 @@ from adl_exec.geometry import rotate_pose_about_line, rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.worldmodel import Entry
 from skills.motion.constraints import Constraints
+from skills.motion.displaced_goal import displace_goal
 from skills.motion.service import (
+    FREE_MARGIN,
     MotionError,
     MotionService,
     arc_poses,
@@ -126,7 +128,15 @@ class IsMotionPossible(_MotionSkill):
                                         end_pose=goal.grasp.T)
                 traj = concatenate(free, approach)
             else:
-                traj, _ = motion.plan_free(q0, config_of(goal))
+                # a rest posture that something has moved into (an opened door): stop beside it
+                displaced = displace_goal(motion.scene, config_of(goal), motion.kin.lower,
+                                          motion.kin.upper, FREE_MARGIN, self.ctx.rng)
+                traj, _ = motion.plan_free(q0, config_of(goal) if displaced is None
+                                           else displaced.q)
+                if displaced is not None:
+                    traj.stats["goal_displaced_rad"] = round(displaced.offset_rad, 3)
+                    return SkillResult.success(f"{traj.duration:.2f} s trajectory; {displaced}",
+                                               traj=traj)
         except MotionError as err:
             return SkillResult.failure(str(err))
         return SkillResult.success(f"{traj.duration:.2f} s trajectory", traj=traj)
