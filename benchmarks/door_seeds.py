@@ -16,17 +16,10 @@ import statistics
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from seed_run import run_seed
+from seed_run import parse_seeds, run_seed
 
 ROOT = Path(__file__).resolve().parents[1]
 
-
-def parse_seeds(text: str) -> list[int]:
-    seeds: list[int] = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        seeds.extend(range(int(lo), int(hi or lo) + 1))
-    return seeds
 
 
 SUB_TASKS = (("grasp", "grasp("), ("turn", "turn("), ("pull", "pull("))

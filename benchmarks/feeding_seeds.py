@@ -56,6 +56,8 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from seed_run import parse_seeds
+
 ROOT = Path(__file__).resolve().parents[1]
 TREE = ROOT / "trees" / "self_feeding.yaml"
 WORLD = ROOT / "worlds" / "feeding.yaml"
@@ -94,14 +96,6 @@ DEFINITIONS = {
             "circle over the whole run (carry_max_tilt_deg)",
     "rates": "sub-task rate = successes / attempts; overall rate = successful seeds / seeds",
 }
-
-
-def parse_seeds(text: str) -> list[int]:
-    seeds: list[int] = []
-    for part in text.split(","):
-        lo, _, hi = part.strip().partition("-")
-        seeds.extend(range(int(lo), int(hi or lo) + 1))
-    return seeds
 
 
 # ----------------------------------------------------------------------- the truth (evaluator)

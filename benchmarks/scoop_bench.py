@@ -32,19 +32,13 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+from seed_run import parse_seeds
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 KEEP = ("table", "bowl", "spoon", "food")
 
-
-def parse_seeds(text: str) -> list[int]:
-    out: list[int] = []
-    for part in text.split(","):
-        a, _, b = part.partition("-")
-        out += list(range(int(a), int(b or a) + 1))
-    return out
 
 
 def build(world_path: Path, seed: int) -> SimpleNamespace:

@@ -15,6 +15,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from ``200-249`` or ``1,5,7-9``."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.strip().partition("-")
+        seeds.extend(range(int(lo), int(hi or lo) + 1))
+    return seeds
+
+
 def run_seed(task: str, seed: int, out: Path, world: str | None = None,
              timeout: float = 900.0) -> dict:
     """The run's summary (plus ``exit``), or a crash record."""

@@ -23,7 +23,7 @@ import subprocess
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from seed_run import run_seed
+from seed_run import parse_seeds, run_seed
 
 ROOT = Path(__file__).resolve().parents[1]
 OPEN_FRACTION = 0.75      # of a drawer's travel
@@ -33,13 +33,6 @@ SUBTASKS = (("perceive", ("detect_part",)), ("grasp", ("grasp",)),
             ("open/close", ("openArticulated", "closeArticulated")),
             ("release", ("letGoPart",)), ("home", ("moveTo",)))
 
-
-def parse_seeds(text: str) -> list[int]:
-    seeds: list[int] = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        seeds.extend(range(int(lo), int(hi or lo) + 1))
-    return seeds
 
 
 def collect_one(seed: int, out_root: Path) -> dict:
