@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from adl_exec.geometry import Pose
+from skills.motion.carried import CarriedObstacles
 from skills.motion.service import MotionError, arc_poses, line_poses
 from skills.perception.articulated_types import PartEstimate
 
@@ -51,14 +52,13 @@ def joint_path(motion: Any, q_start: np.ndarray, part: PartEstimate, q_from: flo
     scene = motion.scene
     T0 = motion.kin.fk(q_start)
     poses = hand_poses(part, T0, q_to - q_from)
-    rest = {n: scene.pose_of(n) for n in MOVING if n in scene.obstacles}
+    with CarriedObstacles(scene, MOVING, keep_moved) as rest:
 
-    def carry(i: int) -> None:
-        q_i = q_from + (q_to - q_from) * (i + 1) / len(poses)
-        for name, pose in rest.items():
-            scene.move(name, moved_pose(part, pose, q_from, q_i))
+        def carry(i: int) -> None:
+            q_i = q_from + (q_to - q_from) * (i + 1) / len(poses)
+            for name, pose in rest.items():
+                scene.move(name, moved_pose(part, pose, q_from, q_i))
 
-    try:
         path = motion.cartesian_path(q_start, poses, kind="pull", allowed=HELD,
                                      before_check=carry)
         for i, q in enumerate(path[1:]):   # and keep clear of all else but the part (the arm
@@ -70,11 +70,4 @@ def joint_path(motion: Any, q_start: np.ndarray, part: PartEstimate, q_from: flo
                 link, d = min(near, key=lambda ld: ld[1])
                 raise MotionError(f"pull: robot link {link} {d * 1000:.0f} mm from an obstacle "
                                   f"(< {CLEARANCE_M * 100:.1f} cm) at pose {i + 1}/{len(poses)}")
-    except Exception:
-        keep_moved = False
-        raise
-    finally:
-        if not keep_moved:
-            for name, pose in rest.items():
-                scene.move(name, pose)
     return path, poses[-1]

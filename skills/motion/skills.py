@@ -14,6 +14,7 @@ import numpy as np
 from adl_exec.geometry import rotate_pose_about_line, rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.worldmodel import Entry
+from skills.motion.carried import CarriedObstacles
 from skills.motion.constraints import Constraints
 from skills.motion.displaced_goal import displace_goal
 from skills.motion.service import (
@@ -59,27 +60,20 @@ def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
     """
     hinge, up = np.asarray(door.hinge_point, float), unit(door.hinge_axis)
     scene = motion.scene
-    rest = {n: scene.pose_of(n) for n in scene.obstacles if n == "door" or n.startswith("handle")}
     T0 = motion.kin.fk(q0)
     lever = T0[:3, 3] - hinge
     axis = up if np.cross(up, lever) @ unit(door.normal) > 0 else -up
     poses = arc_poses(T0, hinge, axis, angle)
+    swung = [n for n in scene.obstacles if n == "door" or n.startswith("handle")]
+    with CarriedObstacles(scene, swung, keep_moved) as rest:
 
-    def swing_door(i: int) -> None:
-        for name, pose in rest.items():
-            share = angle * (i + 1) / len(poses)
-            scene.move(name, rotate_pose_about_line(pose, hinge, axis, share))
+        def swing_door(i: int) -> None:
+            for name, pose in rest.items():
+                share = angle * (i + 1) / len(poses)
+                scene.move(name, rotate_pose_about_line(pose, hinge, axis, share))
 
-    try:
         path = motion.cartesian_path(q0, poses, kind="pull", allowed=HANDLE,
                                      before_check=swing_door)
-    except MotionError:
-        keep_moved = False
-        raise
-    finally:
-        if not keep_moved:
-            for name, pose in rest.items():
-                scene.move(name, pose)
     return path, SweptMotion(hinge, axis, angle, T0, poses[-1])
 
 
