@@ -11,6 +11,7 @@ import pytest
 from adl_exec.geometry import rotation_about
 from skills.feeding.bowl import bowl_wall_radius
 from skills.feeding.frames import level_frame, pitched_frame
+from skills.feeding.scene import SceneParams, clear_of_column, torso_zone
 from skills.feeding.scoop import ScoopParams, scoop_order, scoop_spoon_frames
 from skills.feeding.traceback import descent_goal
 from skills.spoon_model import SCOOP_LEN, SCOOP_W, SCOOP_WALL
@@ -152,3 +153,23 @@ def test_food_perception_imports_no_feeding_skill():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_the_torso_prior_is_cut_back_to_the_arms_shoulder_column():
+    mouth = SimpleNamespace(head_centre=np.array([0.0, 0.0, 1.2]), head_radius=0.1,
+                            face_dir=np.array([1.0, 0.0, 0.0]))
+    pose, half = torso_zone(mouth, SceneParams())
+    # far from the arm: unchanged
+    p2, h2 = torso_zone(mouth, SceneParams(), (np.array([0.0, -1.0, 0.7]), 0.08))
+    assert np.allclose(h2, half) and np.allclose(p2.position, pose.position)
+    # an arm base 0.25 m to the user's right (-y), shoulder radius 0.08: the box's right face
+    # moves to 0.17 m from the centre line, its left face stays
+    base = np.array([-0.04, -0.25, 0.7])
+    p3, h3 = torso_zone(mouth, SceneParams(), (base, 0.08))
+    right, left = p3.position[1] - h3[1], p3.position[1] + h3[1]
+    assert right == pytest.approx(-0.25 + 0.08)
+    assert left == pytest.approx(pose.position[1] + half[1])
+    assert h3[0] == half[0] and h3[2] == half[2]
+    # a column covering the box across leaves it as it is
+    T, h = clear_of_column(pose.matrix(), half, pose.position, 1.0)
+    assert np.allclose(h, half)

@@ -56,10 +56,13 @@ def table_height(frame: Frame, bowl_centre: np.ndarray, params: SceneParams = Sc
     return best
 
 
-def torso_zone(mouth: Any, params: SceneParams = SceneParams()) -> tuple[Pose, np.ndarray]:
+def torso_zone(mouth: Any, params: SceneParams = SceneParams(),
+               shoulder: tuple[np.ndarray, float] | None = None) -> tuple[Pose, np.ndarray]:
     """The user's body below the head as a clearance box (pose, half extents in m): a prior on
     a seated adult's torso behind the head's centre, its top below the chin, grown by the
-    user clearance, yawed with the face."""
+    user clearance, yawed with the face.  ``shoulder`` (the arm base's position and the radius
+    its shoulder turns in, m): the user is not where the arm is mounted, so a box that reaches
+    into that column (an arm on the user's own wheelchair, beside the torso) is cut back to it."""
     head = np.asarray(mouth.head_centre, float)
     f = unit(np.array([mouth.face_dir[0], mouth.face_dir[1], 0.0]))
     top = head[2] - float(mouth.head_radius) - params.torso_drop_m
@@ -69,7 +72,28 @@ def torso_zone(mouth: Any, params: SceneParams = SceneParams()) -> tuple[Pose, n
     centre = head - f * params.torso_back_m
     centre[2] = half[2]
     T = level_frame(centre, f)
+    if shoulder is not None:
+        T, half = clear_of_column(T, half, *shoulder)
     return Pose.from_matrix(T), half
+
+
+def clear_of_column(T_world_box: np.ndarray, half: np.ndarray, base: np.ndarray,
+                    radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The level box (pose, half extents) cut across (its y) so it stays out of the vertical
+    column of ``radius`` (m) about ``base``; unchanged when it does not reach the column (or
+    the column covers it all across)."""
+    b = np.linalg.inv(T_world_box) @ np.append(np.asarray(base, float), 1.0)
+    if abs(b[0]) - radius >= half[0] or abs(b[1]) - radius >= half[1]:
+        return T_world_box, half
+    side = 1.0 if b[1] >= 0.0 else -1.0
+    near, far = side * (abs(b[1]) - radius), -side * half[1]
+    if side * (near - far) <= 0.0:      # the column covers the whole box across
+        return T_world_box, half
+    half = half.copy()
+    half[1] = abs(near - far) / 2
+    T = T_world_box.copy()
+    T[:3, 3] = T_world_box[:3, :3] @ np.array([0.0, (near + far) / 2, 0.0]) + T_world_box[:3, 3]
+    return T, half
 
 
 class UpdateFeedingScene(Skill):
@@ -99,9 +123,16 @@ class UpdateFeedingScene(Skill):
         r = float(mouth.head_radius)
         scene.add_sphere("user_zone", np.asarray(mouth.head_centre, float),
                          r + P.user_clearance_m)
-        scene.add_box("user_zone:body", *torso_zone(mouth, P))
+        if self.ctx.arm is None:
+            return SkillResult.failure("the skill context has no arm to place the user beside")
+        q_now = self.ctx.arm.joint_state()[0]
+        shoulder = (scene.base.position, scene.shoulder_radius(q_now))
+        body, half = torso_zone(mouth, P, shoulder)
+        cut = 2 * float(torso_zone(mouth, P)[1][1] - half[1])
+        scene.add_box("user_zone:body", body, half)
         self.world.set("bowl", bowl)
         self.world.set("mouth", mouth)
         self.world.set("table_z", table_z)
+        beside = f"; torso zone cut {cut * 100:.1f} cm short of the arm's shoulder" if cut else ""
         return SkillResult.success(f"table at z={table_z:.3f}, bowl r={bowl.radius:.3f}, user "
-                                   f"zone r={r + P.user_clearance_m:.2f} m")
+                                   f"zone r={r + P.user_clearance_m:.2f} m" + beside)

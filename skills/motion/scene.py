@@ -115,6 +115,13 @@ class PlanningScene:
             p.setCollisionFilterPair(self.robot, self.robot, a, b, 0, physicsClientId=self.client)
         self.set_fingers(desc.gripper.planning_width)
 
+    def set_base(self, base: Pose) -> None:
+        """The robot's base now stands at ``base`` (its mounting's obstacles are the caller's
+        to move)."""
+        self.base = base
+        p.resetBasePositionAndOrientation(self.robot, base.position.tolist(), base.quat.tolist(),
+                                          physicsClientId=self.client)
+
     @property
     def link_names(self) -> dict[int, str]:
         """The robot's link names by pybullet link index."""
@@ -327,6 +334,22 @@ class PlanningScene:
                     continue
                 out.append((link, float(c[8]), np.asarray(c[7], float), np.asarray(c[5], float)))
         return out
+
+    def shoulder_radius(self, q: np.ndarray) -> float:
+        """How far (m, horizontally) from the base's vertical axis the robot's fixed links and
+        the first arm link reach at ``q`` (their bounding boxes): the column the shoulder turns
+        in, where nothing else can be (the user's torso prior is clipped to it)."""
+        self.set_arm(q)
+        links = set(self.idx.static_links) | {self.idx.arm_joints[0]}
+        axis = self.base.position[:2]
+        reach = 0.0
+        for link in links:
+            lo, hi = (np.array(v) for v in p.getAABB(self.robot, link,
+                                                      physicsClientId=self.client))
+            for x in (lo[0], hi[0]):
+                for y in (lo[1], hi[1]):
+                    reach = max(reach, float(np.hypot(x - axis[0], y - axis[1])))
+        return reach
 
     def is_free(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
                 margin: float = 0.0, exact_margin: bool = False) -> bool:
