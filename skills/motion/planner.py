@@ -14,8 +14,8 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from skills.motion.checker import CollisionChecker
 from skills.motion.margin import Margin, margin_at
-from skills.motion.scene import PlanningScene
 
 ou.setLogLevel(ou.LOG_ERROR)
 CHECK_STEP_RAD = 0.0405   # rad: the most joint-space travel between two validity checks
@@ -41,7 +41,7 @@ def seed_ompl(seed: int) -> None:
         _seeded = True
 
 
-def plan_joint_path(scene: PlanningScene, start: np.ndarray, goal: np.ndarray,
+def plan_joint_path(scene: CollisionChecker, start: np.ndarray, goal: np.ndarray,
                     lower: np.ndarray, upper: np.ndarray, *, allowed: frozenset[str] = frozenset(),
                     budget_s: float = 2.0, attempts: int = 3,
                     margin: Margin = 0.0, exact_margin: bool = False) -> PlanResult:
