@@ -2,14 +2,17 @@
 
     python benchmarks/mbm.py [--problems DIR] [--limit N] [--planners ours,ompl,mplib]
                              [--out benchmarks/results/mbm.json] [--budget 5] [--seed 0]
-                             [--finger-joint 0.04] [--setup-mplib]
+                             [--finger-joint 0.04] [--setup-mplib] [--checker pybullet|coal]
 
 Per problem: valid for our Panda model (start and goal inside the joint limits and collision
 free, fingers at ``--finger-joint`` m each), then for each planner: solved, seed-planner time,
 full-pipeline time, joint-space path length and the executed clearance (smallest robot-obstacle
 distance over the timed path, in our planning scene).  Every failure is recorded with its
 reason; nothing a planner raises ends the run.  mplib runs in a venv of its own (numpy < 2):
-``--setup-mplib`` creates it (see benchmarks/mbm_mplib.py).
+``--setup-mplib`` creates it (see benchmarks/mbm_mplib.py).  ``--checker coal``: ours (its
+seed planner) and ompl check collisions with coal through pinocchio (skills/motion/coal_scene.py)
+instead of the pybullet planning scene; validity, the optimiser, ours' re-checks and the
+executed clearance stay with the pybullet scene, so both checkers are scored alike.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ from benchmarks.mbm_planners import (  # noqa: E402
 )
 from benchmarks.mbm_problems import MbmProblem, load_problems  # noqa: E402
 from benchmarks.mbm_stats import summarise, table  # noqa: E402
+from skills.motion.coal_scene import CoalScene  # noqa: E402
 from skills.motion.kinematics import PANDA_URDF, PandaKinematics  # noqa: E402
 from skills.motion.planner import seed_ompl  # noqa: E402
 from skills.motion.scene import PlanningScene  # noqa: E402
@@ -136,11 +140,15 @@ def validity_by_fingers(scene: PlanningScene, kin: PandaKinematics,
 def make_planners(names: list[str], scene: PlanningScene, kin: PandaKinematics,
                   problems: list[MbmProblem], args: argparse.Namespace) -> list[Planner]:
     planners: list[Planner] = []
+    checker = None
+    if args.checker == "coal":
+        checker = CoalScene(ORIGIN)
+        checker.set_fingers(2 * args.finger_joint)
     for n in names:
         if n == "ours":
-            planners.append(OursPlanner(scene, kin, args.budget))
+            planners.append(OursPlanner(scene, kin, args.budget, checker))
         elif n == "ompl":
-            planners.append(OmplPlanner(scene, kin, args.budget))
+            planners.append(OmplPlanner(scene, kin, args.budget, checker))
         else:
             try:
                 py = Path(args.mplib_python) if args.mplib_python else venv_python()
@@ -200,6 +208,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--mplib-python", default=None, help="python of a venv with mplib")
     ap.add_argument("--setup-mplib", action="store_true",
                     help=f"create {DEFAULT_VENV} with mplib (pip) if needed")
+    ap.add_argument("--checker", choices=("pybullet", "coal"), default="pybullet",
+                    help="collision checker of ours' seed planner and of ompl")
     ap.add_argument("--quiet", action="store_true")
     return ap.parse_args(argv)
 
@@ -254,11 +264,18 @@ def write_report(args: argparse.Namespace, argv: list[str] | None, records: list
                  names: list[str], by_fingers: dict, t0: float, partial: bool = False) -> dict:
     """Summarise ``records`` and write the JSON report to ``--out`` (atomically)."""
     report = summarise(records, names)
+    for name in names:
+        us = [o["seed_ms"] * 1e3 / o["collision_checks"] for r in records
+              for o in [r["planners"].get(name, {})]
+              if o.get("ok") and o.get("collision_checks") and o.get("seed_ms")]
+        if us and name in report["planners"]:
+            report["planners"][name]["seed_us_per_check_median"] = round(float(np.median(us)), 1)
     if partial:
         report["partial"] = True
     report["settings"] = {
         "problems_dir": str(args.problems), "limit_per_scenario": args.limit,
         "finger_joint_m": args.finger_joint, "budget_s": args.budget, "seed": args.seed,
+        "checker": args.checker,
         "dt_s": DT, "speed": {"vel_fraction": FREE_SPEED, "acc_fraction": ACC_SCALE},
         "wall_s": round(time.time() - t0, 1), "load_average_1_5_15":
             [round(x, 2) for x in os.getloadavg()], "commit": _commit(),

@@ -17,6 +17,7 @@ import pybullet as p
 
 from adl_exec.geometry import Pose
 from benchmarks.mbm_problems import MbmProblem, Primitive
+from skills.motion.coal_scene import CoalScene
 from skills.motion.kinematics import PandaKinematics
 from skills.motion.planner import plan_joint_path
 from skills.motion.scene import PlanningScene
@@ -41,7 +42,7 @@ def our_kinematics() -> PandaKinematics:
     return PandaKinematics(ORIGIN)
 
 
-def fill_scene(scene: PlanningScene, primitives: list[Primitive]) -> None:
+def fill_scene(scene: PlanningScene | CoalScene, primitives: list[Primitive]) -> None:
     """Replace the obstacles of ``scene`` with the problem's primitives."""
     for name in list(scene.obstacles):
         scene.remove(name)
@@ -96,40 +97,51 @@ def clearance(scene: PlanningScene, q: np.ndarray) -> float:
 
 
 class OursPlanner:
-    """``MotionService.plan_free``: OMPL seed -> optimiser -> toppra."""
+    """``MotionService.plan_free``: OMPL seed -> optimiser -> toppra.  With a ``checker``
+    (a CoalScene) the seed planner checks with it; optimiser and re-checks use ``scene``."""
 
     name = "ours"
 
-    def __init__(self, scene: PlanningScene, kin: PandaKinematics, budget_s: float) -> None:
-        self.scene, self.kin, self.budget_s = scene, kin, budget_s
+    def __init__(self, scene: PlanningScene, kin: PandaKinematics, budget_s: float,
+                 checker: CoalScene | None = None) -> None:
+        self.scene, self.kin, self.budget_s, self.checker = scene, kin, budget_s, checker
 
     def set_scene(self, primitives: list[Primitive]) -> None:
         fill_scene(self.scene, primitives)
+        if self.checker is not None:
+            fill_scene(self.checker, primitives)
 
     def plan(self, q_start: np.ndarray, q_goal: np.ndarray) -> dict:
-        motion = MotionService(self.kin, self.scene, DT, budget_s=self.budget_s)
+        motion = MotionService(self.kin, self.scene, DT, budget_s=self.budget_s,
+                               checker=self.checker)
         t0 = time.perf_counter()
         traj, st = motion.plan_free(q_start, q_goal)
         total = (time.perf_counter() - t0) * 1e3
         return {"ok": True, "reason": "", "seed_ms": float(st.get("seed_ms", 0.0)),
                 "total_ms": total, "q": traj.q, "optimised": st.get("optimised"),
-                "margin_m": st.get("margin_m"), "waypoints": st.get("waypoints")}
+                "margin_m": st.get("margin_m"), "waypoints": st.get("waypoints"),
+                "collision_checks": st.get("collision_checks")}
 
 
 class OmplPlanner:
-    """Plain OMPL RRTConnect + simplify (``plan_joint_path``, no margin) + toppra."""
+    """Plain OMPL RRTConnect + simplify (``plan_joint_path``, no margin) + toppra, checked
+    with ``checker`` (a CoalScene) if given, else with ``scene``."""
 
     name = "ompl"
 
-    def __init__(self, scene: PlanningScene, kin: PandaKinematics, budget_s: float) -> None:
-        self.scene, self.kin, self.budget_s = scene, kin, budget_s
+    def __init__(self, scene: PlanningScene, kin: PandaKinematics, budget_s: float,
+                 checker: CoalScene | None = None) -> None:
+        self.scene, self.kin, self.budget_s, self.checker = scene, kin, budget_s, checker
 
     def set_scene(self, primitives: list[Primitive]) -> None:
         fill_scene(self.scene, primitives)
+        if self.checker is not None:
+            fill_scene(self.checker, primitives)
 
     def plan(self, q_start: np.ndarray, q_goal: np.ndarray) -> dict:
         t0 = time.perf_counter()
-        res = plan_joint_path(self.scene, q_start, q_goal, self.kin.lower, self.kin.upper,
+        checker = self.scene if self.checker is None else self.checker
+        res = plan_joint_path(checker, q_start, q_goal, self.kin.lower, self.kin.upper,
                               budget_s=self.budget_s)
         seed_ms = res.plan_ms + res.simplify_ms
         if res.path is None:
@@ -139,4 +151,4 @@ class OmplPlanner:
                             self.kin.acc_limits * ACC_SCALE, dt=DT)
         return {"ok": True, "reason": "", "seed_ms": seed_ms,
                 "total_ms": (time.perf_counter() - t0) * 1e3, "q": traj.q,
-                "waypoints": len(res.path)}
+                "waypoints": len(res.path), "collision_checks": res.checks}

@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
 from adl_exec.skill import SkillContext
+from skills.motion.checker import CollisionChecker
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.kinematics import RobotKinematics
@@ -49,6 +50,9 @@ class MotionService:
     # contact marks in the scene: obstacle name -> sim time (s) it is forgotten at
     contact_marks: dict[str, float] = field(default_factory=dict)
     contact_mark_count: int = 0
+    # the free-motion seed planner's checker (e.g. a CoalScene holding the same obstacles);
+    # None: the planning scene.  The optimiser and every re-check use the planning scene.
+    checker: CollisionChecker | None = None
     _optimiser: TrajectoryOptimiser | None = None
 
     def close(self) -> None:
@@ -68,12 +72,13 @@ class MotionService:
         # an end inside the margin (the hand just let go of something): keep the margin
         # everywhere but near that end; only if no such path exists, plan without it
         margin: Margin = EscapeMargin(FREE_MARGIN, ends) if ends else FREE_MARGIN
-        res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
+        seeder = self.scene if self.checker is None else self.checker
+        res = plan_joint_path(seeder, start, goal, self.kin.lower, self.kin.upper,
                               allowed=allowed, budget_s=self.budget_s, margin=margin,
                               exact_margin=True)
         if res.path is None and ends:
             margin = 0.0
-            res = plan_joint_path(self.scene, start, goal, self.kin.lower, self.kin.upper,
+            res = plan_joint_path(seeder, start, goal, self.kin.lower, self.kin.upper,
                                   allowed=allowed, budget_s=self.budget_s, margin=margin,
                                   exact_margin=True)
         if res.path is None:
