@@ -15,7 +15,7 @@ rules as ``PlanningScene.collisions``:
   ``OBSTACLE_REPORT_M``); ``exact_margin`` keeps the whole margin
   between every moving link (not ``idx.static_links``) and every obstacle it may not touch.
 
-One broad-phase query (coal's dynamic AABB tree, inflated by each pair's security margin)
+One broad-phase query (AABB tests inflated by each pair's security margin, then coal's GJK)
 answers ``is_free``; ``collisions`` then runs every pair to list the hits (slow: ~1 ms).
 """
 
@@ -193,8 +193,9 @@ class CoalScene:
         self._pair_report[len(rob.self_pairs):] = np.minimum(
             self._pair_report[len(rob.self_pairs):], OBSTACLE_REPORT_M)
         self._pair_margin = np.zeros(len(ends))       # m: each pair's margin right now
-        self._broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
-            rob.model, gm, self.gdata)
+        # all-pairs AABB tests: faster here than the AABB trees, whose update dominated (a
+        # Panda check with 15 obstacles: 38 us naive, 63 us dynamic tree, 46 us SSaP)
+        self._broad = pin.BroadPhaseManager_NaiveCollisionManager(rob.model, gm, self.gdata)
         self._by_allowed.clear()
         self._setting = None
         self._dirty = False
