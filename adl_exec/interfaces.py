@@ -182,6 +182,77 @@ class MountBox:
     half_extents: np.ndarray
 
 
+@dataclass(frozen=True)
+class PlanarPose:
+    """Where a mobile base stands on the floor: the arm base's x, y (world, m) and its yaw
+    about world z (rad)."""
+
+    x: float
+    y: float
+    yaw: float
+
+    def distance(self, other: PlanarPose) -> float:
+        """Planar distance to ``other``, m."""
+        return float(np.hypot(other.x - self.x, other.y - self.y))
+
+
+@dataclass(frozen=True)
+class DriveSpec:
+    """What a mobile base can do and where it may go: its model (``holonomic`` or
+    ``differential``), top speed (m/s), yaw rate (rad/s) and acceleration (m/s^2); where a
+    placement is searched: up to ``search_radius`` m and ``search_yaw`` rad from where it
+    stands, ``samples`` candidate poses, inside ``region`` ((x_lo, x_hi), (y_lo, y_hi)) world
+    m when given; ``clearance`` m it keeps from obstacles."""
+
+    model: str
+    max_speed: float
+    max_yaw_rate: float
+    max_accel: float
+    search_radius: float
+    search_yaw: float
+    samples: int
+    clearance: float
+    region: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+
+class BaseMotion(Protocol):
+    """A drive the base is carrying out (returned by ``Base.drive``)."""
+
+    @property
+    def done(self) -> bool:
+        """The base has reached the path's end and stands still."""
+        ...
+
+    @property
+    def hit(self) -> str | None:
+        """What the base (or the arm on it) touched, if a contact stopped it."""
+        ...
+
+
+@runtime_checkable
+class Base(Protocol):
+    """A mobile base the arm is mounted on (a powered wheelchair): odometry, a path follower
+    at its own speed limits, a brake."""
+
+    @property
+    def spec(self) -> DriveSpec:
+        """Its drive model, limits and placement search region."""
+        ...
+
+    def pose(self) -> PlanarPose:
+        """Where the base stands now (odometry)."""
+        ...
+
+    def drive(self, path: list[PlanarPose], t0: float) -> BaseMotion:
+        """Follow the planar ``path`` (its first pose where the base stands) from time ``t0``
+        (s), within the drive's limits, stopping on any contact."""
+        ...
+
+    def stop(self) -> None:
+        """Brake the base to a standstill where it is."""
+        ...
+
+
 @runtime_checkable
 class RobotModel(Protocol):
     """The arm's kinematics, limits and collision description, built from its URDF by

@@ -25,6 +25,7 @@ def skill_context(backend: Any, world: dict[str, Any], seed: int,
                         gripper=getattr(devices, "gripper", None),
                         camera=getattr(devices, "camera", None),
                         model=getattr(devices, "model", None),
+                        base=getattr(devices, "base", None),
                         params={str(k): dict(v) for k, v in
                                 (world.get("skill_params") or {}).items()},
                         rng=np.random.default_rng(seed), seed=seed, events=events)

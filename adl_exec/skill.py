@@ -16,7 +16,7 @@ from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
-from adl_exec.interfaces import Arm, Clock, Gripper, RGBDCamera, RobotModel
+from adl_exec.interfaces import Arm, Base, Clock, Gripper, RGBDCamera, RobotModel
 from adl_exec.values import VALUE_TYPES as VALUE_TYPES  # value types: adl_exec/values.py
 from adl_exec.values import alternatives as alternatives
 from adl_exec.values import known_type as known_type
@@ -106,9 +106,10 @@ class NoFaults:
 @dataclass
 class SkillContext:
     """Everything a skill may use, and nothing else: the devices (typed Protocols from
-    adl_exec/interfaces.py), the robot model, the clock, the robot-side motion service (the
-    planning scene every motion skill shares), the world model, the run's seed and random
-    generator, and the event sink.  The simulator's truth is not reachable from here.
+    adl_exec/interfaces.py; ``base`` only on a mobile mount), the robot model, the clock, the
+    robot-side motion service (the planning scene every motion skill shares), the world model,
+    the run's seed and random generator, and the event sink.  The simulator's truth is not
+    reachable from here.
 
     ``params`` are per-skill parameter overrides from YAML (skill name -> field -> value).
     ``user_events`` is the inbox of what the user said that is not a control command (e.g.
@@ -121,6 +122,7 @@ class SkillContext:
     gripper: Gripper | None = None
     camera: RGBDCamera | None = None
     model: RobotModel | None = None
+    base: Base | None = None   # the mobile base the arm is on; None: a fixed mount
     motion: Any = None     # skills.motion.service.MotionService, made on first use
     world_model: WorldModel = field(default_factory=WorldModel)
     params: dict[str, dict[str, Any]] = field(default_factory=dict)

@@ -56,6 +56,11 @@ actions:
     checks: [isMotionPossible(traj, p1, p2)]
     run: [execute(traj)]
     effects: [At(gripper, p2), not At(gripper, p1)]
+  driveBase:        # the wheelchair drives to a base pose (isBasePlacementPossible's), arm empty
+    params: [gripper, base]
+    pre: [Empty(gripper)]
+    run: [moveBase(base)]
+    effects: []
   # --- self-feeding (thesis ch. 4, 5.2.2).  `held` is the spoon in the hand (its pose in the
   # hand, estimated at the grasp, rebound by refineHeldSpoon when the camera locates it);
   # `bowl` and `mouth` are what perception reported.  After the scoop the camera finds a view

@@ -140,7 +140,9 @@ def test_door_xml_ticks_in_behaviortree_cpp_in_the_py_trees_order() -> None:
 
 
 def test_door_xml_failing_perception_retries_aborts_and_still_cleans_up() -> None:
-    status, trace = _tick("trees/open_door.yaml", fail={"detect_handle", "abort"})
+    # a fixed mount: the base-placement check fails too, so no drive and no second round
+    status, trace = _tick("trees/open_door.yaml",
+                          fail={"detect_handle", "abort", "isBasePlacementPossible"})
     assert status == bt.NodeStatus.FAILURE
     assert trace.count("detect_handle") == 9            # 3 attempts x 3 perception retries
     assert trace.count("grasp") == 0

@@ -10,6 +10,11 @@
 #   its plane about the perceived hinge) and the planning scene's door and handle are moved to
 #   where it stands, before any motion near it (the way home is planned around the real door);
 # - once the door is open, letting go falls back to a plain retreat home;
+# - on a base that drives (a wheelchair with a drive: section), attempts that failed because
+#   the task is out of reach from where it stands are followed by a base placement search
+#   (isBasePlacementPossible: it fails at once on a fixed mount, and when the task is feasible
+#   from here, i.e. the attempts failed for another reason), a drive there (driveBase) and
+#   three more attempts, with fresh perception;
 # - each phase aborts with its own reason: when the attempts run out, the arm retreats and
 #   the task aborts as "the door could not be opened"; once the door is open, a way home that
 #   fails every retreat aborts as "returning home failed after the door was opened";
@@ -34,26 +39,19 @@ tree:
                 - retry:
                     times: 3
                     name: attempts
-                    child:
-                      sequence:
-                        name: attempt
-                        children:
-                          - include: {file: subtrees/safe_retreat.yaml, name: start safe}
-                          - retry:
-                              times: 3
-                              name: perceive
-                              child: {skill: detect_handle, out: {handle: handle, door: door}}
-                          - skill: updatePlanningScene
-                            in: {door: door, handle: handle}
-                          - action: grasp(handle, gripper, home, pose2, traj1)
-                          - action: turn(handle, gripper, pose2, pose3, traj2, 45)
-                          - action: pull(door, handle, gripper, pose3, pose4, traj3, 25)
-                          - fallback:
-                              name: re-sense the door after the pull
-                              children:
-                                - skill: senseDoor
-                                  out: {door_now: door_now, angle: door_angle}
-                                - wait: 0
+                    child: {include: {file: subtrees/door_attempt.yaml}}
+                - sequence:
+                    name: reposition the base and try again
+                    children:
+                      - skill: isBasePlacementPossible
+                        in: {obj: handle}
+                        out: {base: base}
+                      - include: {file: subtrees/safe_retreat.yaml, name: safe before driving}
+                      - action: driveBase(gripper, base)
+                      - retry:
+                          times: 3
+                          name: attempts after driving
+                          child: {include: {file: subtrees/door_attempt.yaml}}
                 - sequence:
                     name: abort unopened
                     children:

@@ -100,6 +100,15 @@ class RobotKinematics:
             out.append(q)
         return out
 
+    def set_base(self, base: Pose) -> None:
+        """The base now stands at ``base`` (a mobile base drove): the mounting moves with it."""
+        T_new = base.matrix()
+        move = T_new @ self.base_inv
+        self._mount = tuple(MountBox(b.name, move @ b.T_world_box, b.half_extents)
+                            for b in self._mount)
+        self.base = T_new
+        self.base_inv = np.linalg.inv(T_new)
+
     @property
     def T_world_base(self) -> np.ndarray:
         """Where the arm's base is mounted in the world, 4x4."""

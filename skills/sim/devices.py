@@ -17,6 +17,7 @@ import numpy as np
 from adl_exec.interfaces import CameraView, ContactHit, MountBox, ReflexSettings
 from skills.motion.kinematics import RobotKinematics
 from skills.perception.frame import RGBDFrame
+from skills.sim.base_drive import SimBase
 from skills.sim.camera import RGBDCamera
 from skills.sim.robot import ContactGuard, SimRobot, TrackController
 
@@ -160,6 +161,7 @@ class Devices:
     gripper: SimGripper
     camera: SimCamera | None
     model: RobotKinematics
+    base: SimBase | None = None     # a wheelchair that drives (skills/sim/base_drive.py)
 
 
 def make_devices(backend: Any) -> Devices:
@@ -180,4 +182,6 @@ def make_devices(backend: Any) -> Devices:
         own = {"position": cfg.get("position", backend.camera.position),
                "look_at": cfg.get("look_at", backend.camera.look_at)}
         camera = SimCamera(backend.camera, clock, {"default": own, **(cfg.get("views") or {})})
-    return Devices(clock, SimArm(robot), SimGripper(robot), camera, model)
+    drive = getattr(getattr(backend, "_arm", None), "drive", None)
+    return Devices(clock, SimArm(robot), SimGripper(robot), camera, model,
+                   SimBase(drive) if drive is not None else None)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import difflib
 import math
 from pathlib import PurePosixPath
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import AfterValidator, Field, model_validator
@@ -34,10 +34,45 @@ class Pedestal(Section):
     size: vector(3, gt=0.0, le=5.0)                      # m, x y z
 
 
+class DriveRegion(Section):
+    """Where on the floor the base may stand: world x and y intervals, m."""
+
+    x: vector(2)                                         # m, [low, high]
+    y: vector(2)                                         # m, [low, high]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> DriveRegion:
+        bad = [Problem((k,), f"[{v[0]:g}, {v[1]:g}]", "[low, high] with low < high")
+               for k, v in (("x", self.x), ("y", self.y)) if not v[0] < v[1]]
+        if bad:
+            raise problems(bad)
+        return self
+
+
+class Drive(Section):
+    """The wheelchair's drive: a ``holonomic`` base moves along any planar direction, a
+    ``differential`` one turns on the spot and drives along its heading (x).  It moves at most
+    ``max_speed`` m/s, ``max_yaw_rate`` deg/s, accelerating at ``max_accel`` m/s^2.  A base
+    placement is searched among ``samples`` poses up to ``search_radius`` m and
+    ``search_yaw`` deg from where it stands (inside ``region`` if given), ``clearance`` m
+    from every obstacle."""
+
+    model: Literal["holonomic", "differential"]
+    max_speed: float = Field(0.15, gt=0.0, le=1.0)           # m/s
+    max_yaw_rate: float = Field(20.0, gt=0.0, le=90.0)       # deg/s
+    max_accel: float = Field(0.3, gt=0.0, le=2.0)            # m/s^2
+    search_radius: float = Field(0.6, gt=0.0, le=3.0)        # m
+    search_yaw: float = Field(20.0, ge=0.0, le=180.0)        # deg
+    samples: int = Field(48, ge=1, le=500)
+    clearance: float = Field(0.05, ge=0.0, le=0.5)           # m
+    region: DriveRegion | None = None
+
+
 class Wheelchair(Section):
     """A powered wheelchair the arm is fixed to, on the side of its seat: boxes for the seat,
     backrest, wheels and the arm's mounting post (the planner knows them).  ``seat_centre`` is
-    where the seat's centre is in the arm base's frame (x forward, y left), m."""
+    where the seat's centre is in the arm base's frame (x forward, y left), m.  Without a
+    ``drive`` it stands braked (a fixed mount)."""
 
     seat_centre: vector(2)                               # m
     seat_size: vector(2, gt=0.0, le=2.0) = [0.45, 0.45]  # m, x y
@@ -45,6 +80,7 @@ class Wheelchair(Section):
     wheel_diameter: float = Field(0.60, gt=0.1, le=1.5)  # m
     backrest_height: float = Field(0.55, gt=0.0, le=1.5) # m above the seat
     post_size: float = Field(0.10, gt=0.01, le=0.5)      # m, square section under the base
+    drive: Drive | None = None
 
 
 class Mount(Section):
@@ -148,7 +184,8 @@ class RobotEntity:
             boxes.append(("pedestal", self.pedestal, half))
         if section.mount.wheelchair is not None:
             boxes += wheelchair_boxes(section.mount.wheelchair, self.base)
-        self.mount = tuple(_build_box(ctx.client, *b) for b in boxes)
+        built = [_build_box(ctx.client, *b) for b in boxes]
+        self.mount = tuple(box for _, box in built)
         self.named_configs = {k: np.array(v, float) for k, v in section.named_configs.items()}
         name = section.description
         if name.endswith(".urdf") and ctx.world_dir is not None \
@@ -162,12 +199,25 @@ class RobotEntity:
                              f"{self.description.name} has {self.description.dof} arm joints")
         self.robot = SimRobot(ctx.client, self.base, home, ctx.dt,
                               description=self.description)
+        self.drive = None       # skills.sim.base_drive.BaseDrive of a wheelchair that drives
+        chair = section.mount.wheelchair
+        if chair is not None and chair.drive is not None:
+            from skills.sim.base_drive import BaseDrive
+
+            T_base_world = np.linalg.inv(self.base.matrix())
+            self.drive = BaseDrive(ctx.client, self.robot,
+                                   [(body, T_base_world @ box.T_world_box) for body, box in built],
+                                   drive_spec(chair.drive))
 
     def before_step(self, t: float) -> None:
+        if self.drive is not None:
+            self.drive.step(t)
         self.robot.step(t)
 
     def after_step(self, t: float) -> None:
         self.robot.after_step(t)
+        if self.drive is not None:
+            self.drive.after_step(t)
 
     def arm_speed(self) -> float:
         """Fastest joint speed (rad/s) the last step."""
@@ -175,7 +225,10 @@ class RobotEntity:
 
     def measures(self) -> dict[str, Any]:
         _, qd = self.robot.joint_state()
-        return {"arm_speed_at_end_rad_s": round(float(np.max(np.abs(qd))), 4)}
+        out: dict[str, Any] = {"arm_speed_at_end_rad_s": round(float(np.max(np.abs(qd))), 4)}
+        if self.drive is not None:
+            out["base_motion"] = self.drive.measures()
+        return out
 
     def touchable(self) -> frozenset[int]:
         return frozenset()
@@ -206,8 +259,19 @@ def wheelchair_boxes(chair: Wheelchair, base: Any) -> list[tuple[str, Any, np.nd
     return out
 
 
-def _build_box(client: int, name: str, pose: Any, half: np.ndarray) -> Any:
-    """A static box of the mounting in the simulated world; its MountBox for the planner."""
+def drive_spec(drive: Drive) -> Any:
+    """The drive section as the ``Base`` device states it (SI units, rad)."""
+    from adl_exec.interfaces import DriveSpec
+
+    region = None if drive.region is None else (tuple(drive.region.x), tuple(drive.region.y))
+    return DriveSpec(drive.model, drive.max_speed, math.radians(drive.max_yaw_rate),
+                     drive.max_accel, drive.search_radius, math.radians(drive.search_yaw),
+                     drive.samples, drive.clearance, region)
+
+
+def _build_box(client: int, name: str, pose: Any, half: np.ndarray) -> tuple[int, Any]:
+    """A static box of the mounting in the simulated world: its body, and its MountBox for the
+    planner."""
     import pybullet as p
 
     from adl_exec.interfaces import MountBox
@@ -215,9 +279,9 @@ def _build_box(client: int, name: str, pose: Any, half: np.ndarray) -> Any:
     shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half.tolist(), physicsClientId=client)
     visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half.tolist(),
                                  rgbaColor=[0.3, 0.3, 0.35, 1], physicsClientId=client)
-    p.createMultiBody(0, shape, visual, pose.position.tolist(), pose.quat.tolist(),
-                      physicsClientId=client)
-    return MountBox(name, pose.matrix(), half)
+    body = p.createMultiBody(0, shape, visual, pose.position.tolist(), pose.quat.tolist(),
+                             physicsClientId=client)
+    return body, MountBox(name, pose.matrix(), half)
 
 
 def build(section: RobotSection, ctx: Any) -> RobotEntity:
