@@ -206,6 +206,7 @@ def test_move_base_drives_along_a_checked_path_and_the_planner_follows():
     try:
         assert ctx.base is not None
         goal = PlanarPose(0.2, -0.1, math.radians(-5))
+        eye0 = backend.camera.position.copy()
         t0 = backend.time
         res = run_skill(MoveBase, ctx, base=goal)
         assert res.status is Status.SUCCESS, res.reason
@@ -223,6 +224,11 @@ def test_move_base_drives_along_a_checked_path_and_the_planner_follows():
         assert np.allclose(ctx.model.T_world_base[:2, 3], [0.2, -0.1], atol=1e-6)
         assert np.allclose(ctx.motion.scene.pose_of("wheelchair:post").position[:2],
                            [0.2, -0.1], atol=1e-6)
+        # the camera rides on the wheelchair (carries_cameras): moved with it
+        c, s_ = math.cos(goal.yaw), math.sin(goal.yaw)
+        expect = np.array([c * eye0[0] - s_ * eye0[1] + 0.2, s_ * eye0[0] + c * eye0[1] - 0.1,
+                           eye0[2]])
+        assert np.allclose(backend.camera.position, expect, atol=1e-6)
         motion = backend.measures()["base_motion"]
         assert motion["distance_m"] == pytest.approx(dist, abs=1e-3)
         assert motion["end"][:2] == pytest.approx([0.2, -0.1], abs=1e-4)

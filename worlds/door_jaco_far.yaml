@@ -4,7 +4,9 @@
 # the wheelchair there (moveBase) and tries again.  Otherwise as worlds/door_jaco.yaml (same
 # draws: a seed gives the same door, 0.35 m further).  The wheelchair drives: a
 # differential-drive base, slow (0.15 m/s, 20 deg/s), and a placement is searched within
-# 0.6 m and 20 deg of where it stands, keeping 5 cm from the door (and its swing).
+# 0.6 m and 20 deg of where it stands, keeping 5 cm from the door (and its swing).  The head
+# camera rides on the wheelchair (after the drive, the arm on the chair would hide the handle
+# from a camera left standing in the room).
 world: door_jaco_far
 backend: pybullet
 physics:
@@ -28,6 +30,7 @@ entities:
           samples: 48
           clearance: 0.05                # m from every perceived obstacle
           region: {x: [-0.5, 1.0], y: [-1.0, 1.0]}   # where on the floor it may stand
+          carries_cameras: true          # the head camera is on the wheelchair: it moves along
     base: {position: [0.0, 0.0, 0.6], yaw_deg: 0.0}
     named_configs:
       home: [1.57, 3.6, 5.9, 3.14, 2.0, -4.71]   # tucked: the hand up by the shoulder

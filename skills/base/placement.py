@@ -7,7 +7,8 @@ candidate pose.  Candidates are drawn (from the run's random generator) around w
 stands, within the drive's search radius and yaw; those outside the drive's region, those whose
 footprint (the wheelchair's boxes, the arm on it) comes closer than the drive's clearance to the
 planning scene or to the door's swing, and those that put the object beyond the arm's reach are
-dropped; the rest are checked nearest first (planar distance plus turning).  The planning
+dropped, and so are those that do not bring the arm nearer the object (the task is out of
+reach from here); the rest are checked nearest first (planar distance plus turning).  The planning
 model's base is put back where it was before the skill returns.
 
 When the task is already feasible from where the base stands, the check fails: the tree
@@ -40,6 +41,7 @@ class BasePlacementParams:
     max_checks: int = 12           # candidates checked with the task's feasibility, at most
     door_swing_deg: float = 45.0   # deg: the base keeps out of the door's way this far open
     reach_slack_m: float = 0.0     # m beyond the arm's measured reach a target is still tried
+    min_gain_m: float = 0.05       # m nearer the target's point a candidate must bring the arm
 
 
 @dataclass(frozen=True)
@@ -146,17 +148,22 @@ class IsBasePlacementPossible(Skill):
         cands = sample_candidates(here, self.ctx.rng, spec.samples, spec.search_radius,
                                   spec.search_yaw, tuning.yaw_weight_m)
         counts = {"outside the region": 0, "beyond the arm's reach": 0,
+                  "not nearer the target": 0,
                   "too close to an obstacle or the door's swing": 0, "checked": 0}
+        d_here = None if point is None else self._target_distance(motion, point, first_joint)
+        tried: list[dict[str, Any]] = []
         for cand in cands:
             if not _region_ok(cand.pose, spec.region):
                 counts["outside the region"] += 1
                 continue
             place_base(motion, cand.pose)
-            if point is not None:
-                T = motion.kin.T_world_base
-                joint = T[:3, :3] @ first_joint + T[:3, 3]
-                if np.linalg.norm(point - joint) > reach + tuning.reach_slack_m:
+            if point is not None and d_here is not None:
+                d = self._target_distance(motion, point, first_joint)
+                if d > reach + tuning.reach_slack_m:
                     counts["beyond the arm's reach"] += 1
+                    continue
+                if d > d_here - tuning.min_gain_m:   # out of reach from here: come nearer
+                    counts["not nearer the target"] += 1
                     continue
             if footprint_hits(motion, q, spec.clearance, door, tuning.door_swing_deg):
                 counts["too close to an obstacle or the door's swing"] += 1
@@ -165,20 +172,30 @@ class IsBasePlacementPossible(Skill):
                 break
             counts["checked"] += 1
             res = task_feasible(self.ctx, self.world, obj)
+            tried.append({"pose": _fmt(cand.pose), "ok": res.status is Status.SUCCESS,
+                          "reason": res.reason[:160]})
             if res.status is Status.SUCCESS:
                 turn = math.degrees(cand.pose.yaw - here.yaw)
                 out = SkillResult.success(
                     f"base pose {_fmt(cand.pose)}: {here.distance(cand.pose):.3f} m and "
                     f"{turn:+.1f} deg from {_fmt(here)}; candidate {counts['checked']} checked "
                     f"of {len(cands)} sampled ({res.reason})", base=cand.pose)
-                out.info = {"counts": counts, "distance_m": round(here.distance(cand.pose), 4)}
+                out.info = {"counts": counts, "distance_m": round(here.distance(cand.pose), 4),
+                            "tried": tried}
                 return out
         summary = ", ".join(f"{v} {k}" for k, v in counts.items())
         return SkillResult.failure(
             f"no base pose within {spec.search_radius:g} m and "
             f"{math.degrees(spec.search_yaw):g} deg of {_fmt(here)} lets the arm do the task: "
             f"{len(cands)} sampled ({summary}; at most {tuning.max_checks} checked), none "
-            "feasible", counts=counts)
+            "feasible", counts=counts, tried=tried)
+
+    @staticmethod
+    def _target_distance(motion: MotionService, point: np.ndarray,
+                         first_joint: np.ndarray) -> float:
+        """From the arm's first joint, where the planning model's base stands, to ``point``."""
+        T = motion.kin.T_world_base
+        return float(np.linalg.norm(point - (T[:3, :3] @ first_joint + T[:3, 3])))
 
 
 def _fmt(pose: PlanarPose) -> str:

@@ -7,7 +7,8 @@ with it.  Each segment of the path is timed as a trapezoid within the drive's sp
 and acceleration limits.  A differential drive refuses a segment that moves sideways.  After
 every step the moved bodies are checked against everything else in the world (the floor left
 out): a contact stops the base where it is, as its brake would at these speeds.  The robot's
-own kinematics (its TCP pose from the encoders) follows the base.
+own kinematics (its TCP pose from the encoders) follows the base, and so do the cameras the
+drive carries (``carries_cameras``: mounted on the wheelchair).
 """
 
 from __future__ import annotations
@@ -98,11 +99,21 @@ class BaseDrive:
     run: DriveRun | None = None
     start: PlanarPose = field(init=False)
     log: list[dict[str, Any]] = field(default_factory=list)
+    # cameras riding on the base: (camera, eye and look-at point in the base frame)
+    carried: list[tuple[Any, np.ndarray, np.ndarray]] = field(default_factory=list)
     _others: list[int] = field(default_factory=list)
     _travelled: float = 0.0
 
     def __post_init__(self) -> None:
         self.start = self.pose()
+
+    def carry(self, cameras: list[Any]) -> None:
+        """Cameras (skills.sim.camera.RGBDCamera) mounted on the base from now on: they keep
+        their eye and look-at point relative to it."""
+        T_base_world = np.linalg.inv(self.robot.base.matrix())
+        self.carried = [(cam, T_base_world[:3, :3] @ cam.position + T_base_world[:3, 3],
+                         T_base_world[:3, :3] @ cam.look_at + T_base_world[:3, 3])
+                        for cam in cameras]
 
     def pose(self) -> PlanarPose:
         T = self.robot.base.matrix()
@@ -188,6 +199,9 @@ class BaseDrive:
             W = Pose.from_matrix(T @ T_base_box)
             p.resetBasePositionAndOrientation(body, W.position.tolist(), W.quat.tolist(),
                                               physicsClientId=self.client)
+        for cam, eye, at in self.carried:
+            cam.set_pose((T[:3, :3] @ eye + T[:3, 3]).tolist(),
+                         (T[:3, :3] @ at + T[:3, 3]).tolist())
         self.robot.base = base
         self.robot.kin.set_base(base)
 

@@ -55,7 +55,8 @@ class Drive(Section):
     ``max_speed`` m/s, ``max_yaw_rate`` deg/s, accelerating at ``max_accel`` m/s^2.  A base
     placement is searched among ``samples`` poses up to ``search_radius`` m and
     ``search_yaw`` deg from where it stands (inside ``region`` if given), ``clearance`` m
-    from every obstacle."""
+    from every obstacle.  With ``carries_cameras`` the world's cameras are mounted on the
+    wheelchair and move with it."""
 
     model: Literal["holonomic", "differential"]
     max_speed: float = Field(0.15, gt=0.0, le=1.0)           # m/s
@@ -66,6 +67,7 @@ class Drive(Section):
     samples: int = Field(48, ge=1, le=500)
     clearance: float = Field(0.05, ge=0.0, le=0.5)           # m
     region: DriveRegion | None = None
+    carries_cameras: bool = False      # the world's cameras ride on the wheelchair
 
 
 class Wheelchair(Section):
@@ -200,10 +202,12 @@ class RobotEntity:
         self.robot = SimRobot(ctx.client, self.base, home, ctx.dt,
                               description=self.description)
         self.drive = None       # skills.sim.base_drive.BaseDrive of a wheelchair that drives
+        self._entities: dict[str, Any] | None = None
         chair = section.mount.wheelchair
         if chair is not None and chair.drive is not None:
             from skills.sim.base_drive import BaseDrive
 
+            self._entities = ctx.entities if chair.drive.carries_cameras else None
             T_base_world = np.linalg.inv(self.base.matrix())
             self.drive = BaseDrive(ctx.client, self.robot,
                                    [(body, T_base_world @ box.T_world_box) for body, box in built],
@@ -211,6 +215,10 @@ class RobotEntity:
 
     def before_step(self, t: float) -> None:
         if self.drive is not None:
+            if self._entities is not None:   # the cameras are built after the robot
+                self.drive.carry([e.camera for e in self._entities.values()
+                                  if e.kind == "camera"])
+                self._entities = None
             self.drive.step(t)
         self.robot.step(t)
 
