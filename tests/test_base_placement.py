@@ -160,7 +160,15 @@ def test_the_search_finds_the_nearest_pose_within_reach_and_restores_the_planner
     cands = placement.sample_candidates(fake.here, np.random.default_rng(3), 40, 0.6,
                                         math.radians(20), 0.3)
     ok = [c for c in cands if np.hypot(1.0 - c.pose.x, -c.pose.y) <= reach]
-    assert ok and ok[0].pose == pose
+    assert ok, "no sampled candidate is feasible"
+    # ... and the answer is 8 cm nearer the target than it (feasible there too)
+    place = placement.place_base
+    place(ctx.motion, ok[0].pose)
+    _, first = placement.arm_reach(ctx.motion)
+    inner = placement.step_toward(ok[0].pose, ctx.model.T_world_base, first, target.pivot, 0.08)
+    place(ctx.motion, placement.planar_of(before))
+    assert pose == inner
+    assert np.hypot(1.0 - pose.x, -pose.y) < np.hypot(1.0 - ok[0].pose.x, -ok[0].pose.y) - 0.07
     # the planner's base (kinematics and planning scene) is back where it was
     assert np.allclose(ctx.model.T_world_base, before)
     assert np.allclose(ctx.motion.scene.base.matrix(), before)

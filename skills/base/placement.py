@@ -7,9 +7,13 @@ candidate pose.  Candidates are drawn (from the run's random generator) around w
 stands, within the drive's search radius and yaw; those outside the drive's region, those whose
 footprint (the wheelchair's boxes, the arm on it) comes closer than the drive's clearance to the
 planning scene or to the door's swing, and those that put the object beyond the arm's reach are
-dropped, and so are those that do not bring the arm nearer the object (the task is out of
-reach from here); the rest are checked nearest first (planar distance plus turning).  The planning
-model's base is put back where it was before the skill returns.
+dropped, and so are those that do not bring the arm's first joint nearer the object than
+from here and from every candidate found infeasible so far (the task is out of reach there:
+reach is taken to fall with the distance); the rest are checked nearest first (planar distance
+plus turning).  The
+nearest feasible pose is at the edge of the workspace, where a grasp slips in the pull: the
+answer is ``approach_margin_m`` nearer the object than it, when the task is feasible there
+too.  The planning model's base is put back where it was before the skill returns.
 
 When the task is already feasible from where the base stands, the check fails: the tree
 repositions only when the task is out of reach, not when it failed for another reason.
@@ -42,6 +46,9 @@ class BasePlacementParams:
     door_swing_deg: float = 45.0   # deg: the base keeps out of the door's way this far open
     reach_slack_m: float = 0.0     # m beyond the arm's measured reach a target is still tried
     min_gain_m: float = 0.05       # m nearer the target's point a candidate must bring the arm
+    #   than from here, and than from every candidate found infeasible
+    approach_margin_m: float = 0.08   # m further toward the target than the nearest feasible
+    #   pose, when the task is feasible there too: a grasp at the edge of the workspace slips
 
 
 @dataclass(frozen=True)
@@ -87,6 +94,19 @@ def sample_candidates(here: PlanarPose, rng: np.random.Generator, n: int, radius
         pose = PlanarPose(here.x + r * math.cos(a), here.y + r * math.sin(a), here.yaw + dyaw)
         out.append(Candidate(pose, r + yaw_weight * abs(dyaw)))
     return sorted(out, key=lambda c: c.cost)
+
+
+def step_toward(pose: PlanarPose, T_world_base: np.ndarray, first_joint: np.ndarray,
+                point: np.ndarray, margin: float) -> PlanarPose:
+    """``pose`` moved ``margin`` m (heading kept) along the floor toward ``point``, seen from
+    the arm's first joint (``first_joint`` in the base frame; the base standing at
+    ``T_world_base``, which is ``pose``)."""
+    joint = T_world_base[:3, :3] @ first_joint + T_world_base[:3, 3]
+    d = np.asarray(point, float)[:2] - joint[:2]
+    n = float(np.linalg.norm(d))
+    if n < 1e-6:
+        return pose
+    return PlanarPose(pose.x + margin * d[0] / n, pose.y + margin * d[1] / n, pose.yaw)
 
 
 def _region_ok(pose: PlanarPose, region: Any) -> bool:
@@ -151,6 +171,7 @@ class IsBasePlacementPossible(Skill):
                   "not nearer the target": 0,
                   "too close to an obstacle or the door's swing": 0, "checked": 0}
         d_here = None if point is None else self._target_distance(motion, point, first_joint)
+        d_bound = math.inf if d_here is None else d_here   # nearest distance found infeasible
         tried: list[dict[str, Any]] = []
         for cand in cands:
             if not _region_ok(cand.pose, spec.region):
@@ -162,7 +183,7 @@ class IsBasePlacementPossible(Skill):
                 if d > reach + tuning.reach_slack_m:
                     counts["beyond the arm's reach"] += 1
                     continue
-                if d > d_here - tuning.min_gain_m:   # out of reach from here: come nearer
+                if d > d_bound - tuning.min_gain_m:   # out of reach there: come nearer
                     counts["not nearer the target"] += 1
                     continue
             if footprint_hits(motion, q, spec.clearance, door, tuning.door_swing_deg):
@@ -174,13 +195,27 @@ class IsBasePlacementPossible(Skill):
             res = task_feasible(self.ctx, self.world, obj)
             tried.append({"pose": _fmt(cand.pose), "ok": res.status is Status.SUCCESS,
                           "reason": res.reason[:160]})
+            if res.status is not Status.SUCCESS and point is not None:
+                d_bound = min(d_bound, self._target_distance(motion, point, first_joint))
             if res.status is Status.SUCCESS:
-                turn = math.degrees(cand.pose.yaw - here.yaw)
+                best, note = cand.pose, ""
+                if point is not None and tuning.approach_margin_m > 0:
+                    inner = step_toward(cand.pose, motion.kin.T_world_base, first_joint, point,
+                                        tuning.approach_margin_m)
+                    place_base(motion, inner)
+                    if _region_ok(inner, spec.region) and not footprint_hits(
+                            motion, q, spec.clearance, door, tuning.door_swing_deg) and \
+                            task_feasible(self.ctx, self.world, obj).status is Status.SUCCESS:
+                        best = inner
+                        note = f", then {tuning.approach_margin_m:g} m nearer the target"
+                    else:
+                        note = ", not nearer the target (infeasible there)"
+                turn = math.degrees(best.yaw - here.yaw)
                 out = SkillResult.success(
-                    f"base pose {_fmt(cand.pose)}: {here.distance(cand.pose):.3f} m and "
-                    f"{turn:+.1f} deg from {_fmt(here)}; candidate {counts['checked']} checked "
-                    f"of {len(cands)} sampled ({res.reason})", base=cand.pose)
-                out.info = {"counts": counts, "distance_m": round(here.distance(cand.pose), 4),
+                    f"base pose {_fmt(best)}: {here.distance(best):.3f} m and {turn:+.1f} deg "
+                    f"from {_fmt(here)}; the nearest feasible is candidate {counts['checked']} "
+                    f"checked of {len(cands)} sampled ({res.reason}){note}", base=best)
+                out.info = {"counts": counts, "distance_m": round(here.distance(best), 4),
                             "tried": tried}
                 return out
         summary = ", ".join(f"{v} {k}" for k, v in counts.items())
