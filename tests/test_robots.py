@@ -71,6 +71,20 @@ def test_pinocchio_fk_matches_pybullet_link_poses(name):
         p.disconnect(client)
 
 
+
+def test_multi_turn_joints_are_centred_by_whole_turns_and_keep_the_pose():
+    """The JACO2's joints 1, 4 and 6 span two turns: an IK goal is moved to the equivalent
+    angle nearest the centre of each (same pose); the Panda's joints are left alone."""
+    base = Pose(np.array([0.0, 0.0, 0.6]), np.array([0.0, 0.0, 0.0, 1.0]))
+    jaco = RobotKinematics(load("kinova_jaco2"), base)
+    q = np.array([5.9, 2.0, 3.0, 6.1, 2.0, -5.5])
+    c = jaco.centred_turns(q)
+    assert np.allclose(c, [5.9 - 2 * np.pi, 2.0, 3.0, 6.1 - 2 * np.pi, 2.0, -5.5 + 2 * np.pi])
+    assert np.allclose(jaco.fk(c), jaco.fk(q), atol=1e-9)
+    panda = RobotKinematics(load("franka_panda"), base)
+    qp = panda.upper - 0.01
+    assert np.array_equal(panda.centred_turns(qp), qp)
+
 @pytest.mark.parametrize("name", ROBOTS)
 def test_gripper_width_table_inverts_and_the_planning_scene_loads_it(name):
     desc = load(name)

@@ -100,7 +100,7 @@ class IsFeedPossible(Skill):
                 traj.touch_stop = (transport.duration, P.touch_stop_n)
                 worst = check_level(mo, traj, held, P.level_tol_deg)
             except MotionError as err:
-                why = f"yaw {yaw:+.0f} deg: {err}"
+                why += f"{'; ' if why else ''}yaw {yaw:+.0f} deg: {err}"
                 continue
             end = ArmPose(T_at, traj.q[-1])
             return SkillResult.success(
@@ -108,4 +108,4 @@ class IsFeedPossible(Skill):
                 f"handle {yaw:+.0f} deg off the face direction, spoon tilt <= {worst:.1f} deg",
                 traj=traj, end=end)
         return SkillResult.failure(f"no level way to the mouth ({len(P.yaws_deg)} handle "
-                                   f"directions; last: {why})")
+                                   f"directions: {why})")

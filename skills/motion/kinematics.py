@@ -151,6 +151,19 @@ class RobotKinematics:
         """Per joint, the distance (rad) to the nearer limit."""
         return np.minimum(q - self.lower, self.upper - q)
 
+    def centred_turns(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with each multi-turn joint (a range of a full turn or more: the JACO2's
+        joints 1, 4 and 6) moved by whole turns to the equivalent angle nearest its range's
+        centre: the same pose, with a turn of freedom either way for what follows (a goal at
+        6.2 of +-6.28 rad leaves the level spoon transport no room to turn the wrist)."""
+        out = np.array(q, float)
+        span = self.upper - self.lower
+        for j in np.flatnonzero(span >= 2 * np.pi - 1e-6):
+            centre = 0.5 * (self.lower[j] + self.upper[j])
+            out[j] -= 2 * np.pi * np.round((out[j] - centre) / (2 * np.pi))
+            out[j] = float(np.clip(out[j], self.lower[j], self.upper[j]))
+        return out
+
     def within_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
         return bool(np.all(q >= self.lower + margin) and np.all(q <= self.upper - margin))
 

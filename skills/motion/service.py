@@ -22,7 +22,7 @@ from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.kinematics import RobotKinematics
 from skills.motion.margin import EscapeMargin, Margin, margin_at, shrink
-from skills.motion.optimizer import PoseTarget, Problem, TrajectoryOptimiser
+from skills.motion.optimizer import Problem, TrajectoryOptimiser
 from skills.motion.planner import plan_joint_path, seed_ompl
 from skills.motion.scene import PlanningScene
 from skills.motion.timing import parameterise
@@ -91,7 +91,7 @@ class MotionService:
         if optimise and len(res.path) > 2:
             t0 = time.perf_counter()
             prob = Problem(np.asarray(start, float), waypoint_count(res.path), q_goal=goal,
-                           allowed=allowed, safety=self._safety(start, goal, allowed))
+                           allowed=allowed, safety=self.clearance_target(start, goal, allowed))
             opt = self.optimiser().optimise(prob, res.path)
             stats.update(opt.stats())
             if opt.success and self.scene.first_collision_on_path(
@@ -104,7 +104,7 @@ class MotionService:
                     "optimised path comes closer than the margin; kept the seed"
             stats["optimise_ms"] = round((time.perf_counter() - t0) * 1e3, 1)
         t1 = time.perf_counter()
-        traj = self._timed_free(path, allowed, kind="free",
+        traj = self.timed_checked(path, allowed, kind="free",
                                 clearance=shrink(margin, SPLINE_SLACK))
         t2 = time.perf_counter()
         stats.update({"waypoints": len(path), "parameterise_ms": round((t2 - t1) * 1e3, 1),
@@ -116,54 +116,13 @@ class MotionService:
 
     def plan_constrained(self, start: np.ndarray, goal: np.ndarray, constraints: Constraints,
                          allowed: frozenset[str] = frozenset()) -> tuple[Trajectory, dict]:
-        """A motion to the TCP pose ``goal`` (4x4) that keeps the path constraints all along.
+        """A motion to the TCP pose ``goal`` (4x4) that keeps the path constraints all along
+        (skills/motion/constrained.py)."""
+        from skills.motion.constrained import plan_constrained
+        return plan_constrained(self, start, goal, constraints, allowed)
 
-        The OMPL seed (to an IK solution of the goal) ignores the constraints; the optimiser
-        imposes them on every waypoint and the goal pose (with its free axis); then the dense,
-        time-parameterised trajectory is checked against the tolerance, which is hard.
-        """
-        t0 = time.perf_counter()
-        q_goal = self.solve_ik(goal, self.ik_seeds(goal, start, np.random.default_rng(0)),
-                               free_axis=constraints.goal_free_axis, allowed=allowed)
-        if q_goal is None:
-            raise MotionError("constrained goal pose: no collision-free IK solution")
-        res = plan_joint_path(self.scene, start, q_goal, self.kin.lower, self.kin.upper,
-                              allowed=allowed, budget_s=self.budget_s, margin=FREE_MARGIN)
-        seed = res.path if res.path is not None else np.array([start, q_goal])
-        stats: dict = {"seed_ms": round((time.perf_counter() - t0) * 1e3, 1),
-                       "seed_found": res.path is not None}
-        t1 = time.perf_counter()
-        prob = Problem(np.asarray(start, float), max(20, waypoint_count(seed)),
-                       poses=[PoseTarget(goal, free_axis=constraints.goal_free_axis)],
-                       path=constraints.path_constraints(self.kin, start, tighten=0.6),
-                       allowed=allowed, safety=self._safety(start, q_goal, allowed))
-        for _ in range(2):   # a path that cuts a corner between waypoints: twice as many
-            opt = self.optimiser().optimise(prob, seed)
-            bad = self.scene.first_collision_on_path(opt.q, allowed) if opt.success else None
-            if not opt.success or bad is None:
-                break
-            prob.n_waypoints = min(2 * prob.n_waypoints, 60)
-            seed = opt.q
-        stats.update(opt.stats())
-        stats["optimise_ms"] = round((time.perf_counter() - t1) * 1e3, 1)
-        if not opt.success:
-            raise MotionError(f"constrained optimisation failed: {opt.reason}")
-        if bad is not None:
-            raise MotionError(f"optimised path collides at segment {bad[0]}: {bad[1]}")
-        t2 = time.perf_counter()
-        traj = self._timed_free(opt.q, allowed, kind="constrained")
-        worst = constraints.worst_violation(self.kin, traj.q, start)
-        stats.update({"waypoints": len(opt.q), "duration_s": round(traj.duration, 2),
-                      "parameterise_ms": round((time.perf_counter() - t2) * 1e3, 1),
-                      "max_deviation_deg": round(float(np.degrees(worst)), 3)})
-        if worst > constraints.tolerance:
-            raise MotionError(f"the trajectory leaves the constraint by {np.degrees(worst):.2f}"
-                              f" deg > {np.degrees(constraints.tolerance):.1f}")
-        traj.stats.update(stats)
-        traj.end_pose = self.kin.fk(traj.q[-1])
-        return traj, stats
-
-    def _safety(self, start: np.ndarray, goal: np.ndarray, allowed: frozenset[str]) -> float:
+    def clearance_target(self, start: np.ndarray, goal: np.ndarray,
+                         allowed: frozenset[str]) -> float:
         """The optimiser's clearance target: 2 cm, or less where the ends themselves are closer
         (a hinge the goal itself violates would fight the goal constraint)."""
         ends = [sd for q in (start, goal) for _, sd, _, _ in self.scene.closest(q, allowed, 0.03)]
@@ -174,7 +133,7 @@ class MotionService:
             self._optimiser = TrajectoryOptimiser(self.kin, self.scene)
         return self._optimiser
 
-    def _timed_free(self, path: np.ndarray, allowed: frozenset[str], kind: str,
+    def timed_checked(self, path: np.ndarray, allowed: frozenset[str], kind: str,
                     clearance: Margin = 0.0) -> Trajectory:
         """toppra at the free-motion speed; the spline must keep ``clearance`` (m) too.  If it
         cuts a corner of the checked polyline, the path is densified so the spline hugs it.
@@ -229,14 +188,17 @@ class MotionService:
         for k, seed in enumerate(seeds):
             # the least-squares fallback only from the current posture: other seeds are many
             res = self.kin.ik(target, seed, free_axis=free_axis, fallback=k == 0)
-            if not res.success or not self.kin.within_limits(res.q, 0.02):
+            if not res.success:
                 continue
-            if any(np.max(np.abs(res.q - q)) < 0.1 for _, q in found):
+            q_sol = self.kin.centred_turns(res.q)
+            if not self.kin.within_limits(q_sol, 0.02):
                 continue
-            if not self.scene.is_free(res.q, allowed, margin):
+            if any(np.max(np.abs(q_sol - q)) < 0.1 for _, q in found):
                 continue
-            margin_cost = 4.0 * np.sum(np.clip(0.5 - self.kin.limit_margin(res.q), 0, None))
-            found.append((float(np.linalg.norm(res.q - seeds[0]) + margin_cost), res.q))
+            if not self.scene.is_free(q_sol, allowed, margin):
+                continue
+            margin_cost = 4.0 * np.sum(np.clip(0.5 - self.kin.limit_margin(q_sol), 0, None))
+            found.append((float(np.linalg.norm(q_sol - seeds[0]) + margin_cost), q_sol))
             if len(found) >= max_solutions:
                 break
         return [q for _, q in sorted(found, key=lambda cq: cq[0])]
