@@ -202,7 +202,8 @@ class DriveSpec:
     ``differential``), top speed (m/s), yaw rate (rad/s) and acceleration (m/s^2); where a
     placement is searched: up to ``search_radius`` m and ``search_yaw`` rad from where it
     stands, ``samples`` candidate poses, inside ``region`` ((x_lo, x_hi), (y_lo, y_hi)) world
-    m when given; ``clearance`` m it keeps from obstacles."""
+    m when given; ``clearance`` m it keeps from obstacles; ``carries_cameras``: the cameras
+    ride on the base (they keep their pose relative to it)."""
 
     model: str
     max_speed: float
@@ -213,6 +214,7 @@ class DriveSpec:
     samples: int
     clearance: float
     region: tuple[tuple[float, float], tuple[float, float]] | None = None
+    carries_cameras: bool = False
 
 
 class BaseMotion(Protocol):

@@ -291,3 +291,20 @@ def test_the_far_door_is_opened_after_the_wheelchair_drives(tmp_path):
     motion = summary["measures"]["base_motion"]
     assert motion["distance_m"] > 0.1 and motion["time_s"] > 0
     assert summary["measures"]["door_angle_deg"] >= 20
+
+
+def test_the_robot_hiding_the_object_from_the_camera_is_seen():
+    from skills.base.planar import sight_blocked
+    from skills.motion.service import motion_service
+
+    ctx, _ = jaco_context(seed=6)
+    motion = motion_service(ctx)
+    post = ctx.model.mount[-1]             # wheelchair:post, under the arm's base
+    assert post.name == "wheelchair:post"
+    centre = post.T_world_box[:3, 3]
+    eye = centre + np.array([-1.0, 0.0, 0.0])
+    through = centre + np.array([1.0, 0.0, 0.0])       # the post stands in between
+    aside = centre + np.array([1.0, -1.5, 0.0])        # clear of the chair (seat on +y), arm
+    assert sight_blocked(motion, JACO_HOME, eye, [through]) == "wheelchair:post"
+    assert sight_blocked(motion, JACO_HOME, eye, [aside]) is None
+    motion.close()

@@ -4,16 +4,17 @@ The task's own feasibility decides: the grasp strategy registered for the object
 one ``isGraspPossible`` uses; for a door handle it keeps a grasp only if the whole turn, pull,
 return and retreat can be done from it) is run with the planning model's base moved to each
 candidate pose.  Candidates are drawn (from the run's random generator) around where the base
-stands, within the drive's search radius and yaw; those outside the drive's region, those whose
-footprint (the wheelchair's boxes, the arm on it) comes closer than the drive's clearance to the
-planning scene or to the door's swing, and those that put the object beyond the arm's reach are
-dropped, and so are those that do not bring the arm's first joint nearer the object than
-from here and from every candidate found infeasible so far (the task is out of reach there:
-reach is taken to fall with the distance); the rest are checked nearest first (planar distance
-plus turning).  The
-nearest feasible pose is at the edge of the workspace, where a grasp slips in the pull: the
-answer is ``approach_margin_m`` nearer the object than it, when the task is feasible there
-too.  The planning model's base is put back where it was before the skill returns.
+stands, within the drive's search radius and yaw.  Dropped unchecked: those outside the drive's
+region; those whose footprint (the wheelchair's boxes, the arm on it) comes closer than the
+drive's clearance to the planning scene or to the door's swing; those from which the robot
+itself (arm or wheelchair) would hide the object from the camera; those that put the object
+beyond the arm's reach; and those that do not bring the arm's first joint nearer the object
+than from here and than from every candidate found infeasible so far (the task is out of reach
+there: reach is taken to fall with the distance).  The rest are checked nearest first (planar
+distance plus turning).  The nearest feasible pose lies at the edge of the workspace, where a
+grasp slips in the pull: the answer is ``approach_margin_m`` nearer the object than it, when
+the task is feasible there too.  The planning model's base is put back where it was before the
+skill returns.
 
 When the task is already feasible from where the base stands, the check fails: the tree
 repositions only when the task is out of reach, not when it failed for another reason.
@@ -32,7 +33,7 @@ from adl_exec.interfaces import PlanarPose
 from adl_exec.skill import Param, Skill, SkillContext, SkillResult, Status
 from adl_exec.skillparams import params_for
 from adl_exec.worldmodel import WorldView
-from skills.base.planar import footprint_hits, place_base, planar_of
+from skills.base.planar import base_pose, footprint_hits, place_base, planar_of, sight_blocked
 from skills.grasp_strategies import strategies, strategy_for
 from skills.motion.service import MotionService, motion_service
 
@@ -109,6 +110,15 @@ def step_toward(pose: PlanarPose, T_world_base: np.ndarray, first_joint: np.ndar
     return PlanarPose(pose.x + margin * d[0] / n, pose.y + margin * d[1] / n, pose.yaw)
 
 
+def sight_points(obj: Any, point: np.ndarray) -> list[np.ndarray]:
+    """Points of the object the camera must see: its target point, and along a lever's bar."""
+    pts = [point]
+    bar, length = getattr(obj, "bar_dir", None), getattr(obj, "length", None)
+    if bar is not None and length is not None and np.shape(bar) == (3,):
+        pts += [point + np.asarray(bar, float) * float(length) * s for s in (0.5, 0.9)]
+    return pts
+
+
 def _region_ok(pose: PlanarPose, region: Any) -> bool:
     if region is None:
         return True
@@ -169,7 +179,8 @@ class IsBasePlacementPossible(Skill):
                                   spec.search_yaw, tuning.yaw_weight_m)
         counts = {"outside the region": 0, "beyond the arm's reach": 0,
                   "not nearer the target": 0,
-                  "too close to an obstacle or the door's swing": 0, "checked": 0}
+                  "too close to an obstacle or the door's swing": 0,
+                  "the object hidden from the camera": 0, "checked": 0}
         d_here = None if point is None else self._target_distance(motion, point, first_joint)
         d_bound = math.inf if d_here is None else d_here   # nearest distance found infeasible
         tried: list[dict[str, Any]] = []
@@ -189,6 +200,9 @@ class IsBasePlacementPossible(Skill):
             if footprint_hits(motion, q, spec.clearance, door, tuning.door_swing_deg):
                 counts["too close to an obstacle or the door's swing"] += 1
                 continue
+            if self._hidden(motion, q, here, cand.pose, spec.carries_cameras, obj, point):
+                counts["the object hidden from the camera"] += 1
+                continue
             if counts["checked"] >= tuning.max_checks:
                 break
             counts["checked"] += 1
@@ -203,13 +217,18 @@ class IsBasePlacementPossible(Skill):
                     inner = step_toward(cand.pose, motion.kin.T_world_base, first_joint, point,
                                         tuning.approach_margin_m)
                     place_base(motion, inner)
-                    if _region_ok(inner, spec.region) and not footprint_hits(
-                            motion, q, spec.clearance, door, tuning.door_swing_deg) and \
-                            task_feasible(self.ctx, self.world, obj).status is Status.SUCCESS:
+                    why = ("outside the region" if not _region_ok(inner, spec.region) else
+                           "too close to an obstacle" if footprint_hits(
+                               motion, q, spec.clearance, door, tuning.door_swing_deg) else
+                           "the object hidden from the camera" if self._hidden(
+                               motion, q, here, inner, spec.carries_cameras, obj, point) else
+                           "" if task_feasible(self.ctx, self.world, obj).status
+                           is Status.SUCCESS else "the task infeasible")
+                    if not why:
                         best = inner
                         note = f", then {tuning.approach_margin_m:g} m nearer the target"
                     else:
-                        note = ", not nearer the target (infeasible there)"
+                        note = f", not {tuning.approach_margin_m:g} m nearer the target ({why})"
                 turn = math.degrees(best.yaw - here.yaw)
                 out = SkillResult.success(
                     f"base pose {_fmt(best)}: {here.distance(best):.3f} m and {turn:+.1f} deg "
@@ -224,6 +243,20 @@ class IsBasePlacementPossible(Skill):
             f"{math.degrees(spec.search_yaw):g} deg of {_fmt(here)} lets the arm do the task: "
             f"{len(cands)} sampled ({summary}; at most {tuning.max_checks} checked), none "
             "feasible", counts=counts, tried=tried)
+
+    def _hidden(self, motion: MotionService, q: np.ndarray, here: PlanarPose,
+                pose: PlanarPose, carried: bool, obj: Any, point: np.ndarray | None) -> bool:
+        """With the planning model's base at ``pose``: would the robot hide the object from
+        the camera (riding on the base when ``carried``), so perception fails after the drive?"""
+        camera = self.ctx.camera
+        if camera is None or point is None:
+            return False
+        eye = np.asarray(camera.current_view().position, float)
+        if carried:   # the camera keeps its pose relative to the base
+            T_here = base_pose(here, float(motion.kin.T_world_base[2, 3])).matrix()
+            eye_base = np.linalg.inv(T_here) @ np.append(eye, 1.0)
+            eye = (motion.kin.T_world_base @ eye_base)[:3]
+        return sight_blocked(motion, q, eye, sight_points(obj, point)) is not None
 
     @staticmethod
     def _target_distance(motion: MotionService, point: np.ndarray,

@@ -136,3 +136,29 @@ def footprint_hits(motion: MotionService, q: np.ndarray, clearance: float,
             for name, pose in rest.items():
                 scene.move(name, pose)
     return [f"{n} ({d * 1000:.0f} mm)" for n, d in sorted(found.items(), key=lambda nd: nd[1])]
+
+
+def sight_blocked(motion: MotionService, q: np.ndarray, eye: np.ndarray,
+                  points: list[np.ndarray], short_m: float = 0.03) -> str | None:
+    """Whether the robot (the arm at ``q``, its mounting's boxes) stands between the camera's
+    ``eye`` and any of ``points`` (world, m; each ray stops ``short_m`` before its point, so
+    the object itself does not count): what it hides, or None."""
+    scene = motion.scene
+    own = {scene.obstacles[b.name]: b.name for b in motion.kin.mount if b.name in scene.obstacles}
+    scene.set_arm(q)
+    starts, ends = [], []
+    for pt in points:
+        d = np.asarray(pt, float) - eye
+        n = float(np.linalg.norm(d))
+        if n <= short_m:
+            continue
+        starts.append(eye.tolist())
+        ends.append((eye + d * (n - short_m) / n).tolist())
+    if not starts:
+        return None
+    for hit in p.rayTestBatch(starts, ends, physicsClientId=scene.client):
+        if hit[0] == scene.robot:
+            return f"the arm (link {hit[1]})"
+        if hit[0] in own:
+            return own[hit[0]]
+    return None

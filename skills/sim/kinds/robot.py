@@ -274,7 +274,7 @@ def drive_spec(drive: Drive) -> Any:
     region = None if drive.region is None else (tuple(drive.region.x), tuple(drive.region.y))
     return DriveSpec(drive.model, drive.max_speed, math.radians(drive.max_yaw_rate),
                      drive.max_accel, drive.search_radius, math.radians(drive.search_yaw),
-                     drive.samples, drive.clearance, region)
+                     drive.samples, drive.clearance, region, drive.carries_cameras)
 
 
 def _build_box(client: int, name: str, pose: Any, half: np.ndarray) -> tuple[int, Any]:
