@@ -8,6 +8,7 @@ solution (the fingers may touch the handle, nothing else may).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from skills.grasp_strategies import strategies, strategy_for
 from skills.motion.service import (
     MotionError,
     MotionService,
+    OutOfReach,
     arc_poses,
     grasp_postures,
     line_poses,
@@ -33,6 +35,8 @@ TILTS_DEG = (0.0, 35.0, 20.0, 50.0, -20.0)
 LOOKAHEAD_TURN_DEG = 45.0   # a lever needs about this much to unlatch
 LOOKAHEAD_PULL_DEG = 25.0   # and the door this much swing to count as open
 LOOKAHEAD_RETREAT_M = 0.06
+LOOKAHEAD_PHASES = ("turn", "pull", "return", "retreat")
+REACH_SHORTFALL_M = 0.01    # an IK miss by more than this is distance; less, joint limits
 
 
 def handle_grasp_candidates(handle: Any) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -55,14 +59,43 @@ def handle_grasp_candidates(handle: Any) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any,
-                        door: Any | None) -> bool:
-    """Look ahead: from this grasp, can the arm do the whole lever task?
+@dataclass(frozen=True)
+class LookaheadFailure:
+    """Where the look-ahead from one grasp posture stopped: the phase, how much of the whole
+    task it had done (0..1), and the motion error (an OutOfReach carries the shortfall)."""
+
+    phase: str
+    progress: float
+    error: MotionError
+
+    def describe(self) -> str:
+        err = self.error
+        if isinstance(err, OutOfReach) and err.position_error_m >= REACH_SHORTFALL_M:
+            span = {"turn": (LOOKAHEAD_TURN_DEG, "of lever turn"),
+                    "pull": (LOOKAHEAD_PULL_DEG, "of door swing")}.get(self.phase)
+            where = (f" at {span[0] * err.pose / err.poses:.0f} deg {span[1]}" if span
+                     else f" at pose {err.pose}/{err.poses}")
+            return (f"the {self.phase} needs the hand {err.position_error_m:.2f} m beyond "
+                    f"reach{where}")
+        return f"{err} (in reach, but not in a posture the joints allow)" \
+            if isinstance(err, OutOfReach) else str(err)
+
+
+def lever_task_failure(motion: MotionService, q_grasp: np.ndarray, handle: Any,
+                       door: Any | None) -> LookaheadFailure | None:
+    """Look ahead: from this grasp, can the arm do the whole lever task?  None if so.
 
     Turn the lever, swing the door (if the planning scene knows it), turn the lever back and
     back the hand out.  A grasp the arm cannot finish the task from is no grasp for this task.
     """
     held = ALLOWED
+    phase = "turn"
+
+    def failed(err: MotionError) -> LookaheadFailure:
+        done = err.pose / err.poses if isinstance(err, OutOfReach) else 0.0
+        return LookaheadFailure(phase, (LOOKAHEAD_PHASES.index(phase) + done)
+                                / len(LOOKAHEAD_PHASES), err)
+
     try:
         T = motion.kin.fk(q_grasp)
         axis = turn_axis(handle)
@@ -71,19 +104,22 @@ def lever_task_feasible(motion: MotionService, q_grasp: np.ndarray, handle: Any,
                                   allowed=held)[-1]
         turn = SweptMotion(np.asarray(handle.pivot, float), axis, angle)
         pull = None
+        phase = "pull"
         if door is not None:
             path, pull = pull_path(motion, q, door, np.radians(LOOKAHEAD_PULL_DEG),
                                    keep_moved=False)
             q = path[-1]
+        phase = "return"
         pivot, axis_now = returned_handle_line(turn, pull)
         q = motion.cartesian_path(q, arc_poses(motion.kin.fk(q), pivot, axis_now, -angle),
                                   kind="return", allowed=held)[-1]
+        phase = "retreat"
         T = motion.kin.fk(q)
         motion.cartesian_path(q, line_poses(T, retreat_pose(T, LOOKAHEAD_RETREAT_M)),
                               kind="retreat", allowed=held)
-    except MotionError:
-        return False
-    return True
+    except MotionError as err:
+        return failed(err)
+    return None
 
 
 class IsGraspPossible(Skill):
@@ -114,6 +150,31 @@ class IsGraspPossible(Skill):
         return strategy(self.ctx, self.world, obj)
 
 
+def reach_shortfall(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
+                    q_now: np.ndarray, rng: np.random.Generator) -> str:
+    """Why no grasp pose has a posture, as the IK's best miss over the candidates and the usual
+    seeds: the hand short of the pose (m), or at it but turned (deg), or neither (then the
+    postures collide or meet the joint limits)."""
+    best: tuple[float, float, np.ndarray | None] = (np.inf, np.inf, None)
+    for T, _ in candidates:
+        for k, seed in enumerate(motion.ik_seeds(T, q_now, rng)):
+            res = motion.kin.ik(T, seed, fallback=k == 0)
+            miss = (float(res.position_error), float(np.degrees(res.rotation_error)))
+            if miss < best[:2]:
+                best = (*miss, res.q)
+    pos, rot, q = best
+    if pos >= REACH_SHORTFALL_M:
+        return f"the nearest grasp pose is {pos:.2f} m beyond reach"
+    if rot >= 1.0:
+        return f"the grasp poses are in reach, but the hand stays {rot:.0f} deg off them"
+    if q is not None and not motion.kin.within_limits(q, 0.02):
+        joint = int(np.argmin(motion.kin.limit_margin(q)))
+        return f"the grasp poses are in reach only with joint {joint + 1} at its limit"
+    hits = motion.scene.collisions(q, ALLOWED) if q is not None else []
+    return (f"the grasp poses are in reach, but the arm would collide ({hits[0]})" if hits
+            else "the grasp poses are in reach, but no posture with a reachable pre-grasp")
+
+
 def lever_handle_grasp(ctx: SkillContext, world: WorldView, handle: Any) -> SkillResult:
     """A grasp on a lever handle from which the whole lever task can be done."""
     motion = motion_service(ctx)
@@ -124,13 +185,21 @@ def lever_handle_grasp(ctx: SkillContext, world: WorldView, handle: Any) -> Skil
     options = grasp_postures(motion, candidates, q_now, ctx.rng, PRE_GRASP_DISTANCE,
                              allowed=ALLOWED)
     # 2) the first from which the whole task can be done
+    furthest: LookaheadFailure | None = None
     for rank, (_, T, T_pre, q_grasp, q_pre, approach) in enumerate(options, start=1):
-        if lever_task_feasible(motion, q_grasp, handle, world.get("door")):
+        failure = lever_task_failure(motion, q_grasp, handle, world.get("door"))
+        if failure is None:
             grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q_grasp), approach,
                           width=2 * float(handle.radius))
             return SkillResult.success(f"grasp posture {rank} of {len(options)} "
                                        f"({len(candidates)} grasp poses)", grasp=grasp)
+        if furthest is None or failure.progress > furthest.progress:
+            furthest = failure
+    if furthest is not None:
+        why = f"; the furthest got {furthest.progress:.0%} of the way: {furthest.describe()}"
+    else:
+        why = f"; {reach_shortfall(motion, candidates, q_now, ctx.rng)}"
     return SkillResult.failure(
         f"no grasp on the handle at {np.round(handle.pivot, 3).tolist()} lets the arm turn it "
         f"and open the door: {len(options)} reachable postures of {len(candidates)} grasp "
-        f"poses, none feasible for the whole task")
+        f"poses, none feasible for the whole task{why}")

@@ -41,6 +41,18 @@ class MotionError(Exception):
     """A motion request that cannot be met, with the reason."""
 
 
+class OutOfReach(MotionError):
+    """A Cartesian motion's pose ``pose`` of ``poses`` that no joint configuration reaches:
+    the IK's remaining position error (m) says by how much."""
+
+    def __init__(self, kind: str, pose: int, poses: int, position_error_m: float,
+                 rotation_error_deg: float) -> None:
+        super().__init__(f"{kind}: pose {pose}/{poses} is out of reach (IK error "
+                         f"{position_error_m * 1000:.1f} mm, {rotation_error_deg:.1f} deg)")
+        self.kind, self.pose, self.poses = kind, pose, poses
+        self.position_error_m, self.rotation_error_deg = position_error_m, rotation_error_deg
+
+
 @dataclass
 class MotionService:
     kin: RobotKinematics
@@ -221,9 +233,8 @@ class MotionService:
             # tight tolerances: IK residual noise between waypoints makes a wiggly spline
             res = self.kin.ik(T, path[-1], pos_tol=2e-4, rot_tol=2e-3, posture_gain=0.0)
             if not res.success:
-                raise MotionError(f"{kind}: pose {i + 1}/{len(poses)} is out of reach "
-                                  f"(IK error {res.position_error * 1000:.1f} mm, "
-                                  f"{np.degrees(res.rotation_error):.1f} deg)")
+                raise OutOfReach(kind, i + 1, len(poses), float(res.position_error),
+                                 float(np.degrees(res.rotation_error)))
             jump = float(np.max(np.abs(res.q - path[-1])))
             if jump > MAX_JOINT_STEP:
                 raise MotionError(f"{kind}: the arm would jump {jump:.2f} rad between poses "
