@@ -94,6 +94,9 @@ def judge(summary: dict) -> str:
     """'' when the trial succeeded by the measures, else why not."""
     if not summary.get("success"):
         return summary.get("reason") or summary.get("outcome", "failed")
+    if summary.get("outcome") == "unsafe":   # the part may be open: still a failure
+        hits = (summary.get("safety") or {}).get("violations") or []
+        return "unsafe: " + (hits[0] if hits else "a safety violation")
     m = summary.get("measures") or {}
     if not m.get("at_rest", False):
         return "a part is still moving at the end"
