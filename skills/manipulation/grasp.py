@@ -15,6 +15,7 @@ from adl_exec.skill import SkillContext, SkillResult
 from adl_exec.skillparams import params_for
 from adl_exec.worldmodel import WorldView
 from skills.manipulation.paths import HELD, MOVING, goal_q, joint_path
+from skills.motion.carried import CarriedObstacles
 from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
 from skills.motion.skills import retreat_pose
 from skills.motion.values import ArmPose, Grasp
@@ -63,29 +64,27 @@ def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[
     return out
 
 
-def part_task_feasible(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
-                       p: PartGraspParams) -> bool:
-    """From this grasp, can the arm move the part by the look-ahead and back off?"""
+def part_task_failure(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
+                      p: PartGraspParams) -> str | None:
+    """From this grasp, can the arm move the part by the look-ahead and back off?  None if
+    so, else why not."""
     look = goal_q(part, p.lookahead_prismatic_m, p.lookahead_revolute_deg)
     # closed: it is to be opened by the look-ahead; open already (a task that closes it, or
     # an attempt that left it half open): the way back to closed and a little further open
     ends = [part.q + look] if part.q < 0.2 * look else [0.0, part.q + 0.3 * look]
     scene = motion.scene
-    rest = {n: scene.pose_of(n) for n in MOVING if n in scene.obstacles}
     try:
-        for q_to in ends:     # the part stays moved for the retreat's checks, then goes back
-            path, _ = joint_path(motion, q_grasp, part, part.q, q_to, keep_moved=True)
-            T = motion.kin.fk(path[-1])
-            motion.cartesian_path(path[-1], line_poses(T, retreat_pose(T, p.retreat_m)),
-                                  kind="retreat", allowed=HELD)
-            for name, pose in rest.items():
-                scene.move(name, pose)
-    except MotionError:
-        return False
-    finally:
-        for name, pose in rest.items():
-            scene.move(name, pose)
-    return True
+        with CarriedObstacles(scene, MOVING, keep=False) as rest:
+            for q_to in ends:   # the part stays moved for the retreat's checks, then goes back
+                path, _ = joint_path(motion, q_grasp, part, part.q, q_to, keep_moved=True)
+                T = motion.kin.fk(path[-1])
+                motion.cartesian_path(path[-1], line_poses(T, retreat_pose(T, p.retreat_m)),
+                                      kind="retreat", allowed=HELD)
+                for name, pose in rest.items():
+                    scene.move(name, pose)
+    except MotionError as err:
+        return str(err)
+    return None
 
 
 def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -> SkillResult:
@@ -95,9 +94,12 @@ def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -
     q_now, _ = ctx.arm.joint_state()
     candidates = part_grasp_candidates(part, p)
     options = grasp_postures(motion, candidates, q_now, ctx.rng, p.pre_grasp_m, allowed=HELD)
+    first = ""
     for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures],
                                                              start=1):
-        if part_task_feasible(motion, q, part, p):
+        failure = part_task_failure(motion, q, part, p)
+        first = first or (failure or "")
+        if failure is None:
             grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q), approach,
                           width=2 * float(part.handle_radius))
             return SkillResult.success(f"grasp posture {rank} of {len(options)} "
@@ -106,7 +108,7 @@ def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -
         f"no grasp on the {part.handle_kind} at {np.round(part.handle_now()[0], 3).tolist()} "
         f"lets the arm move the part along its {part.joint} joint: the cheapest "
         f"{min(len(options), p.max_postures)} of {len(options)} reachable postures of "
-        f"{len(candidates)} grasp poses")
+        f"{len(candidates)} grasp poses" + (f"; from the cheapest: {first}" if first else ""))
 
 
 part_handle_grasp.tuning = {"isGraspPossible.part": PartGraspParams}  # type: ignore[attr-defined]
