@@ -98,8 +98,15 @@ class MoveBase(Skill):
             self._follow()
 
     def _follow(self) -> PlanarPose:
-        """The planning model's base to where the base stands now."""
+        """The planning model's base to where the base stands now.  A second collision
+        checker the motion service may hold for its free-motion seeds (a coal mirror of the
+        planning scene) was built for the robot at the old base: it is dropped, so the
+        planning scene itself checks from here on."""
         assert self.ctx.base is not None
         end = self.ctx.base.pose()
-        place_base(motion_service(self.ctx), end)
+        motion = motion_service(self.ctx)
+        place_base(motion, end)
+        if getattr(motion, "checker", None) is not None and \
+                end.distance(self.start_pose) + abs(end.yaw - self.start_pose.yaw) > 1e-9:
+            motion.checker = None
         return end
