@@ -109,3 +109,27 @@ def test_a_goal_blocked_beyond_reach_of_the_search_is_not_displaced(scene):
     scene.add_sphere("boulder", kin.fk(HOME)[:3, 3], 0.6)
     assert displace_goal(scene, HOME, kin.lower, kin.upper, MARGIN,
                          np.random.default_rng(0), max_rad=0.1) is None
+
+
+def test_a_cartesian_retreat_keeps_the_arm_clear_of_the_mount(scene):
+    """check_arm_clearance: the arm (not the hand) keeps 1 cm, or what it starts with."""
+    from skills.motion.service import MotionError, MotionService
+    from skills.motion.skills import arm_gap, check_arm_clearance
+
+    kin = PandaKinematics(BASE)
+    motion = MotionService(kin, scene, 1 / 240)
+    q_far = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+    q_low = np.array([0.0, 0.3, 0.0, -2.2, 0.0, 1.9, 0.785])    # the elbow moves forward/down
+    path = np.linspace(q_far, q_low, 30)
+    link, gap_far = arm_gap(motion, q_far, frozenset())
+    assert gap_far > MARGIN, "the arm starts clear of the pedestal"
+    check_arm_clearance(motion, path, frozenset(), "retreat")          # nothing near: fine
+    # an obstacle 4 mm from the arm at the path's end: refused, naming the link
+    elbow = kin.fk(q_low, frame="panda_link4")[:3, 3]
+    sphere_at_gap(scene, "post", q_low, elbow + [0.1, 0.0, -0.2], 0.03, 0.004)
+    link, gap = arm_gap(motion, q_low, frozenset())
+    assert gap == pytest.approx(0.004, abs=1.5e-3) and link not in scene.idx.gripper_links
+    with pytest.raises(MotionError, match=r"retreat: robot link \d+ would pass"):
+        check_arm_clearance(motion, path, frozenset(), "retreat")
+    # starting that near and moving away is allowed: the arm keeps what it starts with
+    check_arm_clearance(motion, path[::-1], frozenset(), "retreat")

@@ -34,6 +34,7 @@ TURN = Entry("turn", "SweptMotion", "the lever turn last planned (the hand is ch
              "it, and the handle is turned back along it)")
 PULL = Entry("pull", "SweptMotion", "the door pull last planned after that turn")
 SERVO_MAX_STEP = 0.5     # rad: longer moves go through the planner
+ARM_CLEARANCE_M = 0.01   # m the arm (not the hand) keeps while backing the hand out
 
 
 def concatenate(first: Trajectory, second: Trajectory) -> Trajectory:
@@ -226,10 +227,35 @@ class IsRetreatPossible(_MotionSkill):
             q0 = self._start_config(inputs["start"])
             T1 = retreat_pose(motion.kin.fk(q0), float(inputs["distance"]))
             traj = motion.straight_line(q0, T1, kind="retreat", allowed=HANDLE)
+            check_arm_clearance(motion, traj.q, HANDLE, "retreat")
         except MotionError as err:
             return SkillResult.failure(str(err))
         return SkillResult.success(f"retreat in {traj.duration:.2f} s", traj=traj,
                                    end=ArmPose(T1, traj.q[-1]))
+
+
+def arm_gap(motion: MotionService, q: np.ndarray, allowed: frozenset[str]
+            ) -> tuple[int, float]:
+    """The arm link (not the hand, nor the first link, which only turns above the mount)
+    nearest to what it may not touch at ``q``, and its distance (m; inf: none within 5 cm)."""
+    idx = motion.scene.idx
+    skip = idx.gripper_links | {idx.arm_joints[0]}
+    near = [(link, d) for link, d, _, _ in motion.scene.closest(q, allowed, 0.05)
+            if link not in skip]
+    return min(near, key=lambda ld: ld[1]) if near else (-1, float("inf"))
+
+
+def check_arm_clearance(motion: MotionService, path: np.ndarray, allowed: frozenset[str],
+                        kind: str) -> None:
+    """A Cartesian motion checked at contact only can graze: backing out of a drawer, the
+    forearm came down onto the pedestal it had 0.3 mm of (drawer seed 149, 553 N).  The arm
+    keeps ARM_CLEARANCE_M (or, starting nearer, no less than it starts with) all along."""
+    need = min(ARM_CLEARANCE_M, arm_gap(motion, path[0], allowed)[1])
+    for k in [*range(0, len(path) - 1, 4), len(path) - 1]:   # every 4th sample and the end
+        link, gap = arm_gap(motion, path[k], allowed)
+        if gap < need - 1e-4:
+            raise MotionError(f"{kind}: robot link {link} would pass {gap * 1000:.1f} mm from "
+                              f"an obstacle (the arm keeps {need * 1000:.0f} mm)")
 
 
 class SetConstraints(Skill):
