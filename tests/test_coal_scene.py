@@ -210,3 +210,53 @@ def test_a_coal_plan_passes_the_pybullet_dense_recheck():
     assert pb.first_collision_on_path(res.path) is None
     assert pb.first_collision_on_path(res.path, margin=0.008, exact_margin=True) is None
     pb.close()
+
+
+def test_a_mirror_follows_the_planning_scene(configs):
+    from skills.motion.coal_sync import mirror
+
+    pb, cs = PlanningScene(BASE), CoalScene(BASE)
+    furnish(pb)
+    T_tcp_part = np.eye(4)
+    T_tcp_part[2, 3] = 0.1
+    pb.attach("spoon:tip", p.GEOM_BOX, [0.01, 0.01, 0.04], T_tcp_part)
+    pb.attach("spoon:handle", p.GEOM_CYLINDER, [0.008, 0.12], np.eye(4))
+    pb.set_fingers(0.01)
+    mirror(cs, pb)
+    assert set(cs.obstacles) == set(pb.obstacles)
+    assert cs.attached["spoon:tip"][1] == pytest.approx([0.01, 0.01, 0.04])
+    assert cs.attached["spoon:handle"][1] == pytest.approx([0.008, 0.12])
+    qs = configs[:300]
+    # pybullet never reports held parts (see above): compare the rest of the hits
+    agree = np.mean([pb.is_free(q) == (not [h for h in cs.collisions(q) if "held" not in h.other])
+                     for q in qs])
+    assert agree >= 0.99
+    # edits: one obstacle moved, one removed, one added, the held parts let go
+    pb.move("ball", Pose(np.array([0.3, 0.3, 1.4]), IDENTITY))
+    pb.remove("door")
+    pb.add_box("shelf", Pose(np.array([0.2, -0.5, 1.0]), IDENTITY), np.array([0.3, 0.1, 0.3]))
+    pb.detach("spoon")
+    pb.set_fingers(0.04)
+    mirror(cs, pb)
+    assert set(cs.obstacles) == set(pb.obstacles) and not cs.attached
+    assert cs.pose_of("ball").position == pytest.approx([0.3, 0.3, 1.4])
+    a = np.array([pb.is_free(q) for q in qs])
+    b = np.array([cs.is_free(q) for q in qs])
+    assert (a == b).mean() >= 0.995
+    pb.close()
+
+
+def test_the_jaco2_is_checked_alike():
+    """Another description (derived URDF, revolute fingers, six joints)."""
+    from skills.robots import load
+
+    jaco = load("kinova_jaco2")
+    pb, cs = PlanningScene(BASE, description=jaco), CoalScene(BASE, description=jaco)
+    furnish(pb)
+    furnish(cs)
+    qs = np.random.default_rng(11).uniform(jaco.lower, jaco.upper, (400, jaco.dof))
+    a = np.array([pb.is_free(q) for q in qs])
+    b = np.array([cs.is_free(q) for q in qs])
+    pb.close()
+    assert 0.1 < a.mean() < 0.95
+    assert (a == b).mean() >= 0.99, f"agreement {(a == b).mean():.4f}"

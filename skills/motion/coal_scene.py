@@ -77,6 +77,8 @@ class CoalScene:
     obstacles: dict[str, ShapeSpec] = field(default_factory=dict)
     # parts held in the hand: name -> (pybullet kind, dims, T_tcp_part)
     attached: dict[str, tuple[int, list[float], np.ndarray]] = field(default_factory=dict)
+    # the PlanningScene shape records this scene last mirrored (skills/motion/coal_sync.py)
+    mirrored: dict[str, ShapeSpec] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.description is None:
@@ -147,6 +149,10 @@ class CoalScene:
                          strict=True):
             if iq >= 0:
                 self._q[iq] = float(v)
+
+    def set_finger_joint(self, iq: int, value: float) -> None:
+        """One finger joint (pinocchio q index ``iq``) at ``value`` (m or rad)."""
+        self._q[iq] = float(value)
 
     def _rebuild(self) -> None:
         """The GeometryModel: robot, obstacles (universe-fixed), held parts (on the TCP), the
