@@ -1,12 +1,15 @@
-"""Collision-checker benchmark: the three ways to check the Panda against the planning scene.
+"""Collision-checker benchmark: the pybullet planning scene vs the coal scene, per check.
 
-    python benchmarks/collision.py [--configs 2000]
+    python benchmarks/collision.py [--configs 1000] [--problems DIR]
 
-(a) pybullet performCollisionDetection + getContactPoints (what the planner uses),
-(b) pybullet getClosestPoints against each obstacle body,
-(c) coal through pinocchio (computeCollisions on the same URDF's collision meshes).
-Prints microseconds per check and how often each agrees with (a) on the same random
-configurations, and writes benchmarks/results/collision.json.
+On the first problem of each MotionBenchMaker scenario (benchmarks/mbm_problems.py), the Panda
+at seeded random configurations within its joint limits is checked by
+``PlanningScene.is_free`` (pybullet: contact pass + getContactPoints, a distance query for the
+exact margin) and ``CoalScene.is_free`` (coal through pinocchio, skills/motion/coal_scene.py),
+with no margin (what plain OMPL plans with) and with the free-motion margin of 1 cm
+(``exact_margin``, what our planner seeds with).  Prints and writes to
+benchmarks/results/collision.json the microseconds per check (median over the scenarios),
+the share of configurations in collision and how often the two agree.
 """
 
 from __future__ import annotations
@@ -23,81 +26,65 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import coal  # noqa: E402
-import pinocchio as pin  # noqa: E402
-
-from adl_exec.geometry import Pose  # noqa: E402
-from skills.motion.kinematics import ARM_JOINTS, PANDA_URDF  # noqa: E402
+from benchmarks.mbm_planners import ORIGIN, fill_scene  # noqa: E402
+from benchmarks.mbm_problems import load_problems  # noqa: E402
+from skills.motion.coal_scene import CoalScene  # noqa: E402
 from skills.motion.scene import PlanningScene  # noqa: E402
+from skills.motion.service import FREE_MARGIN  # noqa: E402
+from skills.robots import load  # noqa: E402
 
-BASE = Pose(np.array([0.0, 0.0, 0.6]), np.array([0.0, 0.0, 0.0, 1.0]))
-BOXES = {"door": ([0.6, 0.0, 1.05], [0.02, 0.4, 1.05]),
-         "table": ([0.5, 0.3, 0.35], [0.2, 0.2, 0.35])}
-
-
-def coal_checker():
-    """pinocchio model + collision geometry of the arm, obstacles added as coal boxes."""
-    full = pin.buildModelFromUrdf(PANDA_URDF)
-    geom = pin.buildGeomFromUrdf(full, PANDA_URDF, pin.COLLISION,
-                                 package_dirs=[os.path.dirname(PANDA_URDF)])
-    lock = [full.getJointId(n) for n in full.names if n not in ARM_JOINTS and n != "universe"]
-    model, geom = pin.buildReducedModel(full, geom, lock, pin.neutral(full))
-    robot_geoms = list(range(len(geom.geometryObjects)))
-    for name, (centre, half) in BOXES.items():
-        placement = pin.SE3(np.eye(3), np.array(centre) - BASE.position)   # base frame
-        obj = pin.GeometryObject(name, 0, 0, placement, coal.Box(*(2 * np.array(half))))
-        gid = geom.addGeometryObject(obj)
-        for r in robot_geoms:
-            geom.addCollisionPair(pin.CollisionPair(r, gid))
-    return model, model.createData(), geom, pin.GeometryData(geom)
+DEFAULT_PROBLEMS = ROOT.parent / "shared" / "benchmarks" / "mbm_panda"
+SETTINGS = {"no_margin": (0.0, False), "margin_1cm_exact": (FREE_MARGIN, True)}
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--configs", type=int, default=2000)
-    args = ap.parse_args()
-    scene = PlanningScene(BASE)
-    for name, (centre, half) in BOXES.items():
-        scene.add_box(name, Pose(np.array(centre), np.array([0, 0, 0, 1.0])), np.array(half))
-    rng = np.random.default_rng(0)
-    lo, hi = scene_limits()
-    qs = rng.uniform(lo, hi, (args.configs, 7))
+def time_checks(scene: PlanningScene | CoalScene, qs: np.ndarray, margin: float,
+                exact: bool) -> tuple[np.ndarray, float]:
+    """Verdicts (free) and microseconds per ``is_free`` call."""
+    scene.is_free(qs[0], frozenset(), margin, exact)         # builds what a first call builds
+    t0 = time.perf_counter()
+    free = np.array([scene.is_free(q, frozenset(), margin, exact) for q in qs])
+    return free, (time.perf_counter() - t0) / len(qs) * 1e6
 
-    def env_only(q: np.ndarray) -> bool:
-        return any(c.other != "robot" for c in scene.collisions(q))
 
-    t = time.perf_counter()
-    a = [env_only(q) for q in qs]
-    us_a = (time.perf_counter() - t) / len(qs) * 1e6
-    t = time.perf_counter()
-    b = [any(sd < 0 for _, sd, _, _ in scene.closest(q, frozenset(), 0.0)) for q in qs]
-    us_b = (time.perf_counter() - t) / len(qs) * 1e6
-    model, data, geom, gdata = coal_checker()
-    t = time.perf_counter()
-    c = [pin.computeCollisions(model, data, geom, gdata, q, True) for q in qs]
-    us_c = (time.perf_counter() - t) / len(qs) * 1e6
-    a, b, c = np.array(a), np.array(b), np.array(c)
-    report = {
-        "configs": len(qs), "in_collision_rate": round(float(a.mean()), 3),
-        "pybullet_contacts_us": round(us_a, 1), "pybullet_closest_us": round(us_b, 1),
-        "coal_pinocchio_us": round(us_c, 1),
-        "closest_agrees_with_contacts": round(float((a == b).mean()), 4),
-        "coal_agrees_with_contacts": round(float((a == c).mean()), 4),
-    }
-    for k, v in report.items():
-        print(f"{k:32s} {v}")
-    out = ROOT / "benchmarks" / "results" / "collision.json"
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--configs", type=int, default=1000)
+    ap.add_argument("--problems", default=str(DEFAULT_PROBLEMS))
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "collision.json"))
+    args = ap.parse_args(argv)
+    problems = load_problems(Path(args.problems), 1)
+    pb, cs = PlanningScene(ORIGIN), CoalScene(ORIGIN)
+    rng, panda = np.random.default_rng(0), load("franka_panda")
+    rows = []
+    for pr in problems:
+        fill_scene(pb, pr.primitives)
+        fill_scene(cs, pr.primitives)
+        qs = rng.uniform(panda.lower, panda.upper, (args.configs, panda.dof))
+        row: dict = {"scenario": pr.scenario, "obstacles": len(pr.primitives)}
+        for key, (margin, exact) in SETTINGS.items():
+            a, us_pb = time_checks(pb, qs, margin, exact)
+            b, us_coal = time_checks(cs, qs, margin, exact)
+            row[key] = {"pybullet_us": round(us_pb, 1), "coal_us": round(us_coal, 1),
+                        "in_collision": round(float(1 - a.mean()), 3),
+                        "agreement": round(float((a == b).mean()), 4)}
+        rows.append(row)
+        print(json.dumps(row))
+    pb.close()
+    summary = {key: {stat: round(float(np.median([r[key][stat] for r in rows])), 4 if
+                                 stat == "agreement" else 1)
+                     for stat in ("pybullet_us", "coal_us", "agreement")}
+               for key in SETTINGS}
+    report = {"configs_per_scenario": args.configs, "median_over_scenarios": summary,
+              "scenarios": rows, "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
+              "command": "python benchmarks/collision.py " + " ".join(
+                  sys.argv[1:] if argv is None else argv)}
+    for key, s in summary.items():
+        print(f"{key:18s} pybullet {s['pybullet_us']:7.1f} us  coal {s['coal_us']:7.1f} us  "
+              f"agreement {s['agreement']:.4f}")
+    out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1))
     return 0
-
-
-def scene_limits() -> tuple[np.ndarray, np.ndarray]:
-    full = pin.buildModelFromUrdf(PANDA_URDF)
-    ids = [full.getJointId(n) for n in ARM_JOINTS]
-    lo = np.array([full.lowerPositionLimit[full.joints[i].idx_q] for i in ids])
-    hi = np.array([full.upperPositionLimit[full.joints[i].idx_q] for i in ids])
-    return lo, hi
 
 
 if __name__ == "__main__":

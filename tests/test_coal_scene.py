@@ -243,6 +243,25 @@ def test_a_mirror_follows_the_planning_scene(configs):
     a = np.array([pb.is_free(q) for q in qs])
     b = np.array([cs.is_free(q) for q in qs])
     assert (a == b).mean() >= 0.995
+    # the base drives 0.3 m and turns (a wheelchair-mounted arm): the mirror follows.  Compared
+    # with a scene loaded at the new base: PlanningScene.set_base puts pybullet's base
+    # inertial frame (5 cm above the Panda's link0 frame) at the pose, so the moved pybullet
+    # robot stands 5 cm low (reported to the scene's owner)
+    new = Pose(BASE.position + [0.0, 0.3, 0.0], np.array([0.0, 0.0, 0.7071068, 0.7071068]))
+    pb.set_base(new)
+    mirror(cs, pb)
+    fresh = PlanningScene(new)
+    for name, (kind, dims, pose) in pb._shapes.items():
+        if kind == p.GEOM_BOX:
+            fresh.add_box(name, pose, np.array(dims))
+        elif kind == p.GEOM_CYLINDER:
+            fresh.add_cylinder(name, pose, dims[0], dims[1])
+        else:
+            fresh.add_sphere(name, pose.position, dims[0])
+    a = np.array([fresh.is_free(q) for q in qs])
+    b = np.array([cs.is_free(q) for q in qs])
+    assert (a == b).mean() >= 0.995
+    fresh.close()
     pb.close()
 
 

@@ -150,6 +150,12 @@ class CoalScene:
             if iq >= 0:
                 self._q[iq] = float(v)
 
+    def set_base(self, base: Pose) -> None:
+        """The robot's base now stands at ``base`` (world; obstacles stay where they are)."""
+        self.base = base
+        self.T_base_world = np.linalg.inv(base.matrix())
+        self._dirty = True
+
     def set_finger_joint(self, iq: int, value: float) -> None:
         """One finger joint (pinocchio q index ``iq``) at ``value`` (m or rad)."""
         self._q[iq] = float(value)

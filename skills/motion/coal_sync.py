@@ -1,4 +1,4 @@
-"""Keep a CoalScene a mirror of a PlanningScene: obstacles, held parts and the finger opening.
+"""Keep a CoalScene a mirror of a PlanningScene: base, obstacles, held parts, finger opening.
 
 The planning scene is what perception and the skills edit (obstacles added, moved, removed,
 objects attached to the hand, the fingers set); ``mirror`` brings the coal scene to the same
@@ -27,7 +27,10 @@ def _held_shape(scene: PlanningScene, body: int) -> tuple[int, list[float]]:
 
 
 def mirror(coal: CoalScene, scene: PlanningScene) -> CoalScene:
-    """``coal`` brought to ``scene``'s obstacles, held parts and finger joints; returned."""
+    """``coal`` brought to ``scene``'s base pose, obstacles, held parts and finger joints;
+    returned."""
+    if not np.allclose(coal.base.matrix(), scene.base.matrix(), atol=1e-9):
+        coal.set_base(scene.base)              # the base drove: every placement changes
     seen = coal.mirrored
     shapes = scene._shapes                     # noqa: SLF001 - read only, the scene's record
     for name in [n for n in coal.obstacles if n not in shapes]:
