@@ -65,7 +65,12 @@ def test_contact_on_the_way_home_after_release_ends_safe(tmp_path):
     assert s["outcome"] in ("recovered", "safe_stop"), (s["outcome"], s.get("unsafe_reason"))
     assert s["safety"]["violations"] == []
     assert s["safety"]["env_peak_force_n"] < 30.0          # nothing but the obstacle was hit
-    assert s["safety"]["obstacle_peak_force_n"] < 300.0    # braked within a few physics steps
+    # the first step's impact is as hard as the speed the unknown obstacle is met at (245 N on
+    # link 5 with the old margin-less way home, 379 N on link 6 with the 1 cm margin's path;
+    # the fault campaigns' worst was 471 N); what the reflex controls is what follows: braked
+    # and backed off within two physics steps (4.2 ms each)
+    assert s["safety"]["obstacle_peak_force_n"] < 500.0
+    assert s["safety"]["obstacle_press_s"] <= 2 / 240 + 1e-6
     assert s["measures"]["door_angle_deg"] >= 20.0
     hits = [c for c in _skill_calls(tmp_path, 3, "execute") if c["status"] == "failure"]
     assert hits and "unexpected contact" in hits[0]["reason"]
