@@ -17,7 +17,8 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
 from adl_exec.skill import SkillContext
-from skills.motion.checker import CollisionChecker
+from skills.motion.coal_scene import CoalScene
+from skills.motion.coal_sync import mirror
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.kinematics import RobotKinematics
@@ -34,6 +35,12 @@ ACC_SCALE = 0.25
 AFTER_CONTACT_SPEED = 0.4  # share of FREE_SPEED while a contact mark is in the scene
 FREE_MARGIN = 0.01       # m: free motions keep this far from everything they may not touch
 SPLINE_SLACK = 0.003     # m: how far the timed spline may cut into the margin its polyline kept
+# the free-motion seed planner's collision checker in the tasks (motion_service): "coal"
+# (skills/motion/coal_scene.py, a mirror of the planning scene, 3-5x cheaper per check) or
+# "pybullet" (the planning scene itself).  Door seed 100 succeeds with either (19.15 s); with
+# "coal", test_door_safety's injected obstacle on seed 3's way home is met at 354 N (limit
+# 300 N; a different seed path), so the default stays "pybullet" until that is looked at
+FREE_SEED_CHECKER = "pybullet"
 MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 
@@ -62,9 +69,9 @@ class MotionService:
     # contact marks in the scene: obstacle name -> sim time (s) it is forgotten at
     contact_marks: dict[str, float] = field(default_factory=dict)
     contact_mark_count: int = 0
-    # the free-motion seed planner's checker (e.g. a CoalScene holding the same obstacles);
-    # None: the planning scene.  The optimiser and every re-check use the planning scene.
-    checker: CollisionChecker | None = None
+    # the free-motion seed planner's checker, mirrored from the planning scene before each
+    # plan; None: the planning scene.  The optimiser and every re-check use the planning scene.
+    checker: CoalScene | None = None
     _optimiser: TrajectoryOptimiser | None = None
 
     def close(self) -> None:
@@ -84,7 +91,7 @@ class MotionService:
         # an end inside the margin (the hand just let go of something): keep the margin
         # everywhere but near that end; only if no such path exists, plan without it
         margin: Margin = EscapeMargin(FREE_MARGIN, ends) if ends else FREE_MARGIN
-        seeder = self.scene if self.checker is None else self.checker
+        seeder = self.scene if self.checker is None else mirror(self.checker, self.scene)
         res = plan_joint_path(seeder, start, goal, self.kin.lower, self.kin.upper,
                               allowed=allowed, budget_s=self.budget_s, margin=margin,
                               exact_margin=True)
@@ -364,6 +371,8 @@ def motion_service(ctx: SkillContext) -> MotionService:
                           np.asarray(box.half_extents, float) - np.array([0, 0, 0.004]))
         scene.add_box("floor", Pose(np.array([0, 0, -0.05]), np.array([0, 0, 0, 1.0])),
                       np.array([3.0, 3.0, 0.05]))
-        ctx.motion = MotionService(model, scene, ctx.clock.dt)
+        checker = CoalScene(scene.base, scene.description) \
+            if FREE_SEED_CHECKER == "coal" else None
+        ctx.motion = MotionService(model, scene, ctx.clock.dt, checker=checker)
     forget_stale_marks(ctx.motion, ctx.time)
     return ctx.motion
