@@ -1,10 +1,11 @@
-# Open the bottom drawer of the chest (worlds/drawer.yaml): a new task of the family written
+# Open the bottom drawer of the chest (worlds/drawer_tall.yaml: the chest of worlds/drawer.yaml on a
+# 30 cm stand, in reach of the arm): a new task of the family written
 # as this tree alone -- trees/open_drawer.yaml with `select: 'bottom'` for detect_part.
 task: open_bottom_drawer
 description: Open the bottom drawer of a chest toward the robot by 30 cm.
 triggers: ["open the bottom drawer", "open bottom drawer", "open the lower drawer"]
 domain: ../domains/adl.yaml
-world: ../worlds/drawer.yaml
+world: ../worlds/drawer_tall.yaml
 init: [Empty(gripper), At(gripper, home)]
 tree:
   cleanup:
