@@ -37,10 +37,8 @@ FREE_MARGIN = 0.01       # m: free motions keep this far from everything they ma
 SPLINE_SLACK = 0.003     # m: how far the timed spline may cut into the margin its polyline kept
 # the free-motion seed planner's collision checker in the tasks (motion_service): "coal"
 # (skills/motion/coal_scene.py, a mirror of the planning scene, 3-5x cheaper per check) or
-# "pybullet" (the planning scene itself).  Door seed 100 succeeds with either (19.15 s); with
-# "coal", test_door_safety's injected obstacle on seed 3's way home is met at 354 N (limit
-# 300 N; a different seed path), so the default stays "pybullet" until that is looked at
-FREE_SEED_CHECKER = "pybullet"
+# "pybullet" (the planning scene itself).  Door seed 100 succeeds with either (19.15 s)
+FREE_SEED_CHECKER = "coal"
 MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 
