@@ -171,3 +171,24 @@ def test_robot_entity_errors_are_positioned(tmp_path, capsys, old, new, message)
     assert main(["validate", str(bad)]) == 2
     err = capsys.readouterr().err
     assert re.search(message, err, re.M), err
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_moving_the_planning_base_keeps_the_link_frame_on_the_pose(name):
+    """PlanningScene.set_base puts the URDF's base link frame (not its inertial frame, where
+    pybullet's reset puts it) on the pose: re-setting the loaded pose moves no link."""
+    base = Pose(np.array([0.1, -0.2, 0.6]), np.array([0.0, 0.0, 0.0, 1.0]))
+    scene = PlanningScene(base, description=load(name))
+    try:
+        def links() -> np.ndarray:
+            return np.array([p.getLinkState(scene.robot, i, physicsClientId=scene.client)[4]
+                             for i in range(p.getNumJoints(scene.robot,
+                                                           physicsClientId=scene.client))])
+        before = links()
+        scene.set_base(base)
+        assert np.allclose(links(), before, atol=1e-6)
+        moved = Pose(base.position + np.array([0.3, 0.0, 0.0]), base.quat)
+        scene.set_base(moved)
+        assert np.allclose(links() - before, [0.3, 0.0, 0.0], atol=1e-6)
+    finally:
+        scene.close()

@@ -15,7 +15,7 @@ import pybullet as p
 from adl_exec.geometry import Pose
 from skills.motion.margin import Margin, margin_at
 from skills.robots import RobotDescription, load
-from skills.robots.measure import joint_indices, link_indices
+from skills.robots.measure import joint_indices, link_indices, place_base
 
 # The Panda's indices in pybullet_data's panda.urdf (kept for callers that know they hold a
 # Panda); a scene reads its own robot's from the description (PlanningScene.arm_joints, ...).
@@ -119,8 +119,7 @@ class PlanningScene:
         """The robot's base now stands at ``base`` (its mounting's obstacles are the caller's
         to move)."""
         self.base = base
-        p.resetBasePositionAndOrientation(self.robot, base.position.tolist(), base.quat.tolist(),
-                                          physicsClientId=self.client)
+        place_base(self.client, self.robot, base.position.tolist(), base.quat.tolist())
 
     @property
     def link_names(self) -> dict[int, str]:

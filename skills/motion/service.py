@@ -37,8 +37,11 @@ FREE_MARGIN = 0.01       # m: free motions keep this far from everything they ma
 SPLINE_SLACK = 0.003     # m: how far the timed spline may cut into the margin its polyline kept
 # the free-motion seed planner's collision checker in the tasks (motion_service): "coal"
 # (skills/motion/coal_scene.py, a mirror of the planning scene, 3-5x cheaper per check) or
-# "pybullet" (the planning scene itself).  Door seed 100 succeeds with either (19.15 s)
-FREE_SEED_CHECKER = "coal"
+# "pybullet" (the planning scene itself).  Door seed 100 succeeds with either (19.15 s).  The
+# tasks stay on "pybullet" until their sweeps are re-run with coal: coal also checks held
+# parts against obstacles, which the pybullet scene's contact pass misses (two mass-0 bodies),
+# so feeding plans may change (the feeding sweeps here were measured with "pybullet")
+FREE_SEED_CHECKER = "pybullet"
 MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
 
 

@@ -148,3 +148,13 @@ def reach(urdf: str, arm_joints: Sequence[str], tool_frame: str, lower: np.ndarr
         d = data.oMf[tool].translation - data.oMi[first].translation
         best = max(best, float(np.linalg.norm(d)))
     return best
+
+
+def place_base(client: int, body: int, position: Sequence[float], quat: Sequence[float]) -> None:
+    """Put ``body``'s base LINK frame at (position, quat xyzw).  pybullet's
+    resetBasePositionAndOrientation places the base's inertial frame, which loadURDF puts at
+    the link's <inertial> origin: without composing it, a moved robot stands that far off
+    (the Panda 5 cm low)."""
+    local_pos, local_orn = p.getDynamicsInfo(body, -1, physicsClientId=client)[3:5]
+    pos, orn = p.multiplyTransforms(list(position), list(quat), local_pos, local_orn)
+    p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=client)

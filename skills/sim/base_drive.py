@@ -22,6 +22,7 @@ import pybullet as p
 
 from adl_exec.geometry import Pose
 from adl_exec.interfaces import DriveSpec, PlanarPose
+from skills.robots.measure import place_base
 
 SIDEWAYS_LIMIT = 1e-3    # m: a differential segment may drift this much off its heading
 YAW_ACCEL_TIME = 0.5     # s to reach the yaw rate (the angular acceleration it implies)
@@ -193,8 +194,7 @@ class BaseDrive:
         base = Pose(np.array([pose.x, pose.y, height]),
                     np.array([0.0, 0.0, math.sin(half), math.cos(half)]))
         T = base.matrix()
-        p.resetBasePositionAndOrientation(self.robot.body, base.position.tolist(),
-                                          base.quat.tolist(), physicsClientId=self.client)
+        place_base(self.client, self.robot.body, base.position.tolist(), base.quat.tolist())
         for body, T_base_box in self.boxes:
             W = Pose.from_matrix(T @ T_base_box)
             p.resetBasePositionAndOrientation(body, W.position.tolist(), W.quat.tolist(),
