@@ -13,6 +13,7 @@ predicates:
   Known: {params: [obj]}     # perception (or a skill) bound a value to it; for the planner
   Opened: {params: [part], sensor: partOpened}   # an articulated part, seen opened
   Closed: {params: [part], sensor: partClosed}   # seen back at its closed face
+  BaseAt: {params: [base]}   # the mobile base stands at this planar pose (moveBase)
 actions:
   grasp:
     params: [obj, gripper, p1, p2, traj]
@@ -60,7 +61,7 @@ actions:
     params: [gripper, base]
     pre: [Empty(gripper)]
     run: [moveBase(base)]
-    effects: []
+    effects: [BaseAt(base)]
   # --- self-feeding (thesis ch. 4, 5.2.2).  `held` is the spoon in the hand (its pose in the
   # hand, estimated at the grasp, rebound by refineHeldSpoon when the camera locates it);
   # `bowl` and `mouth` are what perception reported.  After the scoop the camera finds a view
