@@ -72,8 +72,10 @@ def spoon_grasp(ctx: Any, spoon: Any, world: Any = None) -> SkillResult:
     q_now, _ = ctx.arm.joint_state()
     S = spoon_frame_from_handle(spoon.end, spoon.axis)
     cands = spoon_grasp_candidates(spoon, P)
+    # the wrist's multi-turn joints centred: the level transport to the mouth turns them
     options = grasp_postures(mo, cands, q_now, ctx.rng, P.pre_grasp_m,
-                             max_solutions=P.max_solutions, width=2 * float(spoon.radius))
+                             max_solutions=P.max_solutions, width=2 * float(spoon.radius),
+                             centre_turns=True)
     why = "no reachable posture"
     for rank, (_, T, T_pre, q, q_pre, a) in enumerate(options, start=1):
         held = HeldObject("spoon", np.linalg.inv(T) @ S)

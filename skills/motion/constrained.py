@@ -37,7 +37,8 @@ def plan_constrained(motion: MotionService, start: np.ndarray, goal: np.ndarray,
 
     t0 = time.perf_counter()
     q_goal = motion.solve_ik(goal, motion.ik_seeds(goal, start, np.random.default_rng(0)),
-                             free_axis=constraints.goal_free_axis, allowed=allowed)
+                             free_axis=constraints.goal_free_axis, allowed=allowed,
+                             centre_turns=True)
     if q_goal is None:
         raise MotionError("constrained goal pose: no collision-free IK solution")
     res = plan_joint_path(motion.scene, start, q_goal, motion.kin.lower, motion.kin.upper,

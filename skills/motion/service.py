@@ -200,35 +200,49 @@ class MotionService:
 
     def ik_solutions(self, target: np.ndarray, seeds: list[np.ndarray], *,
                      allowed: frozenset[str] = frozenset(), margin: float = 0.0,
-                     max_solutions: int = 3,
-                     free_axis: np.ndarray | None = None) -> list[np.ndarray]:
+                     max_solutions: int = 3, free_axis: np.ndarray | None = None,
+                     centre_turns: bool = False) -> list[np.ndarray]:
         """Distinct collision-free IK solutions, best first: near the first seed (the current
-        posture) and well inside the joint ranges."""
+        posture) and well inside the joint ranges.  ``centre_turns``: multi-turn joints always
+        at the turn nearest their range's centre (a turn of freedom either way for a long
+        constrained motion that follows, e.g. the level spoon transport); otherwise the
+        cheaper of the IK's turn and the centred one."""
         found: list[tuple[float, np.ndarray]] = []
         for k, seed in enumerate(seeds):
             # the least-squares fallback only from the current posture: other seeds are many
             res = self.kin.ik(target, seed, free_axis=free_axis, fallback=k == 0)
             if not res.success:
                 continue
-            q_sol = self.kin.centred_turns(res.q)
-            if not self.kin.within_limits(q_sol, 0.02):
+            # a multi-turn joint's solution, and the same pose with it turned to its range's
+            # centre: the cheaper of the two (near the current posture, clear of the limits)
+            centred = self.kin.centred_turns(res.q)
+            options = [(self._ik_cost(q, seeds[0]), q) for q in
+                       ([centred] if centre_turns else _distinct(res.q, centred))
+                       if self.kin.within_limits(q, 0.02)]
+            if not options:
                 continue
+            cost, q_sol = min(options, key=lambda cq: cq[0])
             if any(np.max(np.abs(q_sol - q)) < 0.1 for _, q in found):
                 continue
             if not self.scene.is_free(q_sol, allowed, margin):
                 continue
-            margin_cost = 4.0 * np.sum(np.clip(0.5 - self.kin.limit_margin(q_sol), 0, None))
-            found.append((float(np.linalg.norm(q_sol - seeds[0]) + margin_cost), q_sol))
+            found.append((cost, q_sol))
             if len(found) >= max_solutions:
                 break
         return [q for _, q in sorted(found, key=lambda cq: cq[0])]
 
+    def _ik_cost(self, q: np.ndarray, q_ref: np.ndarray) -> float:
+        """Distance (rad) from the reference posture plus a penalty within 0.5 rad of a limit."""
+        return float(np.linalg.norm(q - q_ref)) + 4.0 * float(
+            np.sum(np.clip(0.5 - self.kin.limit_margin(q), 0, None)))
+
     def solve_ik(self, target: np.ndarray, seeds: list[np.ndarray], *,
                  allowed: frozenset[str] = frozenset(), margin: float = 0.0,
-                 free_axis: np.ndarray | None = None) -> np.ndarray | None:
+                 free_axis: np.ndarray | None = None,
+                 centre_turns: bool = False) -> np.ndarray | None:
         """The best collision-free IK solution, or None."""
         sols = self.ik_solutions(target, seeds, allowed=allowed, margin=margin, max_solutions=1,
-                                 free_axis=free_axis)
+                                 free_axis=free_axis, centre_turns=centre_turns)
         return sols[0] if sols else None
 
     # --- Cartesian motion -------------------------------------------------------------------
@@ -289,10 +303,14 @@ class MotionService:
         return self.cartesian(q0, poses, kind=kind, allowed=allowed, before_check=before_check)
 
 
+def _distinct(q: np.ndarray, other: np.ndarray) -> list[np.ndarray]:
+    return [q] if np.allclose(q, other) else [q, other]
+
+
 def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
                    q_now: np.ndarray, rng: np.random.Generator, pre_distance: float, *,
                    allowed: frozenset[str] = frozenset(), max_solutions: int = 3,
-                   width: float | None = None,
+                   width: float | None = None, centre_turns: bool = False,
                    ) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                    np.ndarray]]:
     """Every reachable posture for the (grasp pose, approach) ``candidates`` with a reachable
@@ -310,7 +328,7 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
         T_pre = T.copy()
         T_pre[:3, 3] -= approach * pre_distance
         for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng), allowed=allowed,
-                                     max_solutions=max_solutions):
+                                     max_solutions=max_solutions, centre_turns=centre_turns):
             q_pre = motion.solve_ik(T_pre, [q], margin=0.01)
             if q_pre is None or np.max(np.abs(q_pre - q)) > 1.0:
                 continue
