@@ -30,6 +30,7 @@ import pybullet as p
 
 from adl_exec.geometry import Pose
 from skills.motion.coal_robot import BULLET_BREAKING_FACTOR, CoalRobot, coal_robot
+from skills.motion.dense import dense_configurations
 from skills.motion.margin import Margin, margin_at
 from skills.motion.scene import Collision, _is_allowed
 from skills.robots import RobotDescription, load
@@ -303,12 +304,9 @@ class CoalScene:
                                 exact_margin: bool = False) -> tuple[int, Collision] | None:
         """Densely re-check a joint path (max joint step ``resolution`` rad between checks)
         against ``margin`` (m, or a field of it, see ``skills.motion.margin``)."""
-        for i in range(len(path) - 1):
-            steps = max(1, int(np.ceil(np.max(np.abs(path[i + 1] - path[i])) / resolution)))
-            for s in range(steps + (1 if i == len(path) - 2 else 0)):
-                q = path[i] + (path[i + 1] - path[i]) * (s / steps)
-                m = margin_at(margin, q)
-                if not self.is_free(q, allowed, m, exact_margin):
-                    hits = self.collisions(q, allowed, m, exact_margin)
-                    return i, hits[0] if hits else Collision(-2, "(broad phase only)", -1, 0.0)
+        for i, q in dense_configurations(path, resolution):
+            m = margin_at(margin, q)
+            if not self.is_free(q, allowed, m, exact_margin):
+                hits = self.collisions(q, allowed, m, exact_margin)
+                return i, hits[0] if hits else Collision(-2, "(broad phase only)", -1, 0.0)
         return None

@@ -13,6 +13,7 @@ import numpy as np
 import pybullet as p
 
 from adl_exec.geometry import Pose
+from skills.motion.dense import dense_configurations
 from skills.motion.margin import Margin, margin_at
 from skills.robots import RobotDescription, load
 from skills.robots.measure import joint_indices, link_indices, place_base
@@ -359,11 +360,8 @@ class PlanningScene:
                                 exact_margin: bool = False) -> tuple[int, Collision] | None:
         """Densely re-check a joint path (max joint step ``resolution`` rad between checks)
         against ``margin`` (m, or a field of it, see ``skills.motion.margin``)."""
-        for i in range(len(path) - 1):
-            steps = max(1, int(np.ceil(np.max(np.abs(path[i + 1] - path[i])) / resolution)))
-            for s in range(steps + (1 if i == len(path) - 2 else 0)):
-                q = path[i] + (path[i + 1] - path[i]) * (s / steps)
-                hits = self.collisions(q, allowed, margin_at(margin, q), exact_margin)
-                if hits:
-                    return i, hits[0]
+        for i, q in dense_configurations(path, resolution):
+            hits = self.collisions(q, allowed, margin_at(margin, q), exact_margin)
+            if hits:
+                return i, hits[0]
         return None
