@@ -90,13 +90,14 @@ class MotionService:
         ends = tuple(np.asarray(q, float) for q in (start, goal)
                      if not self.scene.is_free(q, allowed, FREE_MARGIN, True))
         # an end inside the margin (the hand just let go of something): keep the margin
-        # everywhere but near that end; only if no such path exists, plan without it
+        # everywhere but near that end; only if no path keeps it (an end inside it, or a
+        # narrow passage: JACO2 door seed 115's way home), plan without it
         margin: Margin = EscapeMargin(FREE_MARGIN, ends) if ends else FREE_MARGIN
         seeder = self.scene if self.checker is None else mirror(self.checker, self.scene)
         res = plan_joint_path(seeder, start, goal, self.kin.lower, self.kin.upper,
                               allowed=allowed, budget_s=self.budget_s, margin=margin,
                               exact_margin=True)
-        if res.path is None and ends:
+        if res.path is None:
             margin = 0.0
             res = plan_joint_path(seeder, start, goal, self.kin.lower, self.kin.upper,
                                   allowed=allowed, budget_s=self.budget_s, margin=margin,
