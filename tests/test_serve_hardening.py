@@ -108,7 +108,10 @@ def test_malformed_bytes_and_abrupt_disconnects_do_not_end_the_server(listen):
     c.close()
     for _ in range(20):                      # half a line, then gone
         c = Client(address, family)
-        c.send(b"open the do")
+        try:
+            c.send(b"open the do")
+        except (BrokenPipeError, ConnectionResetError):
+            pass   # over the connection limit, the server closed it first: refused is fine
         c.sock.close()
     # the server lives on; the gone connections' handler threads free their slots soon after
     # (on a loaded machine a status asked at once may still be refused as over the limit)
