@@ -160,15 +160,16 @@ def test_margins_static_links_and_obstacle_edits():
         scene.close()
 
 
-def test_a_held_part_is_checked_against_obstacles_not_the_robot():
-    """Coal only: PlanningScene's held parts and obstacles are both mass-0 pybullet bodies,
-    whose pairs Bullet's contact pass skips, so it reports no held-part contact at all (its
-    getClosestPoints does see the overlap) -- reported to the scene's owner."""
+@pytest.mark.parametrize("kind", ["pybullet", "coal"])
+def test_a_held_part_is_checked_against_obstacles_not_the_robot(kind):
+    """Both scenes: a held part hitting an obstacle is a collision (pybullet's scene asks a
+    distance query, since its contact pass skips pairs of two static bodies), the robot
+    holding it is not, and an allowed pair names the part or its object."""
     kin = PandaKinematics(BASE)
     T_tcp_part = np.eye(4)
     T_tcp_part[2, 3] = 0.10                                   # 10 cm beyond the tool frame
     tip = kin.fk(HOME) @ T_tcp_part
-    scene = CoalScene(BASE)
+    scene = CoalScene(BASE) if kind == "coal" else PlanningScene(BASE)
     scene.attach("spoon:tip", p.GEOM_BOX, [0.01, 0.01, 0.04], T_tcp_part)
     assert scene.is_free(HOME)                                # it overlaps the fingers: fine
     scene.add_sphere("bowl", tip[:3, 3] + tip[:3, 2] * 0.05, 0.02)
@@ -178,8 +179,17 @@ def test_a_held_part_is_checked_against_obstacles_not_the_robot():
     assert scene.is_free(HOME, frozenset({"spoon~bowl"}))
     assert scene.is_free(HOME, frozenset({"spoon:tip~bowl"}))
     assert not scene.is_free(HOME, frozenset({"spoon~cup"}))
-    scene.detach("spoon")
+    scene.move("bowl", Pose(tip[:3, 3] + tip[:3, 2] * 0.0605, IDENTITY))  # 0.5 mm clear
     assert scene.is_free(HOME)
+    if kind == "pybullet":          # coal's reach for a pair follows its shapes' discretisation
+        assert not scene.is_free(HOME, margin=0.01)           # within the 1 mm contact reach
+    scene.move("bowl", Pose(tip[:3, 3] + tip[:3, 2] * 0.065, IDENTITY))   # 5 mm clear
+    assert scene.is_free(HOME, margin=0.01) and scene.is_free(HOME, margin=0.01,
+                                                              exact_margin=True)
+    scene.detach("spoon")
+    scene.move("bowl", Pose(tip[:3, 3] + tip[:3, 2] * 0.05, IDENTITY))
+    assert scene.is_free(HOME)
+    scene.close()
 
 
 def test_fingers_follow_the_planning_width():
@@ -227,10 +237,11 @@ def test_a_mirror_follows_the_planning_scene(configs):
     assert cs.attached["spoon:tip"][1] == pytest.approx([0.01, 0.01, 0.04])
     assert cs.attached["spoon:handle"][1] == pytest.approx([0.008, 0.12])
     qs = configs[:300]
-    # pybullet never reports held parts (see above): compare the rest of the hits
-    agree = np.mean([pb.is_free(q) == (not [h for h in cs.collisions(q) if "held" not in h.other])
-                     for q in qs])
+    agree = np.mean([pb.is_free(q) == cs.is_free(q) for q in qs])
     assert agree >= 0.99
+    held = [q for q in qs if any("held" in h.other for h in cs.collisions(q))]
+    seen = [any("held" in h.other for h in pb.collisions(q)) for q in held]
+    assert len(held) >= 10 and np.mean(seen) >= 0.95    # a few touch at 0.0 mm in coal
     # edits: one obstacle moved, one removed, one added, the held parts let go
     pb.move("ball", Pose(np.array([0.3, 0.3, 1.4]), IDENTITY))
     pb.remove("door")

@@ -24,6 +24,9 @@ ARM_JOINT_INDICES = tuple(range(7))
 FINGER_JOINT_INDICES = (9, 10)
 GRIPPER_LINKS = frozenset({8, 9, 10, 11})   # panda_hand, fingers, grasp target
 TCP_LINK = 11                                # panda_grasptarget: the TCP frame
+# m: how near a held part may come to an obstacle before it counts as touching it (the reach
+# of the contact pass for robot links; free motions keep their whole margin on robot links)
+HELD_REPORT_M = 0.001
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,14 @@ def _static_links(client: int, body: int, arm_joints: set[int]) -> frozenset[int
         if j not in arm_joints and p.getJointInfo(body, j, physicsClientId=client)[16] in static:
             static.add(j)
     return frozenset(static)
+
+
+def _part_may_touch(part: str, name: str, allowed: frozenset[str]) -> bool:
+    """Whether the held ``part`` (``spoon:tip``) may touch obstacle ``name``: an allowed pair
+    names the part or its object, and the obstacle or its base name (``bowl:rim`` -> ``bowl``)."""
+    obj, base = part.split(":", 1)[0], name.split(":", 1)[0]
+    return bool({f"{part}~{name}", f"{obj}~{name}", f"{part}~{base}", f"{obj}~{base}"}
+                & allowed)
 
 
 def _is_allowed(name: str, allowed: frozenset[str]) -> bool:
@@ -197,21 +208,26 @@ class PlanningScene:
             p.resetBasePositionAndOrientation(body, W.position.tolist(), W.quat.tolist(),
                                               physicsClientId=self.client)
 
-    def _attached_hits(self, names: dict[int, str], allowed: frozenset[str],
-                       margin: float) -> list[Collision]:
+    def _attached_hits(self, allowed: frozenset[str], margin: float) -> list[Collision]:
+        """Obstacles a held part is nearer than ``margin`` (m, at most 1 mm: the contact
+        pass's reach, as for robot links) to, unless allowed.  A distance query: the parts and
+        the obstacles are both static bodies, whose pairs pybullet's contact pass skips."""
         found = []
+        reach = min(margin, HELD_REPORT_M)
         for part, (body, _) in self.attached.items():
-            obj = part.split(":", 1)[0]
-            for c in p.getContactPoints(bodyA=body, physicsClientId=self.client):
-                other = names.get(c[2])
-                if other is None or c[8] > margin:
-                    continue
-                base = other.split(":", 1)[0]
-                if {f"{part}~{other}", f"{obj}~{other}", f"{part}~{base}",
-                        f"{obj}~{base}"} & allowed:
-                    continue
-                found.append(Collision(-1, f"{other} (touched by the held {part})", c[4],
-                                       float(c[8])))
+            blocked = frozenset(n for n in self.obstacles
+                                if not _part_may_touch(part, n, allowed))
+            compound = self._compound(blocked)
+            if compound is None or not p.getClosestPoints(body, compound, reach,
+                                                          physicsClientId=self.client):
+                continue
+            for name in sorted(blocked):     # a hit: name the obstacles it is with
+                for c in p.getClosestPoints(body, self.obstacles[name], reach,
+                                            physicsClientId=self.client):
+                    if c[8] <= reach:
+                        found.append(Collision(-1, f"{name} (touched by the held {part})", -1,
+                                               float(c[8])))
+                        break
         return found
 
     def move(self, name: str, pose: Pose) -> None:
@@ -287,7 +303,7 @@ class PlanningScene:
         self._place_attached()
         p.performCollisionDetection(physicsClientId=self.client)
         names = {body: name for name, body in self.obstacles.items()}
-        found: list[Collision] = self._attached_hits(names, allowed, margin)
+        found: list[Collision] = self._attached_hits(allowed, margin)
         for c in p.getContactPoints(bodyA=self.robot, physicsClientId=self.client):
             body_b, link_a, link_b, dist = c[2], c[3], c[4], c[8]
             if dist > margin:
