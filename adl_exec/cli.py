@@ -44,8 +44,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="output directory (default: runs/<task>-<time>-seed<N>)")
     run.add_argument("--json", action="store_true", help="print the summary JSON last")
     run.add_argument("--trees", help="folder of task trees")
-    run.add_argument("--sim-limit", type=float, default=300.0, help="task sim-time limit, s")
-    run.add_argument("--wall-limit", type=float, default=600.0, help="task wall-time limit, s")
+    run.add_argument("--sim-limit", type=float, default=None,
+                     help="task sim-time limit, s (default: the world's limits.sim_s, 300)")
+    run.add_argument("--wall-limit", type=float, default=None,
+                     help="task wall-time limit, s (default: the world's limits.wall_s, 600)")
     run.add_argument("--faults", help="fault file (YAML) to inject, see faults/")
     run.add_argument("--fault", action="append", default=[], metavar="SPEC",
                      help="a fault, e.g. 'perception.nothing_found@call=1' (repeatable)")

@@ -182,11 +182,20 @@ def _with_last_failed_action(reason: str, actions: list[dict[str, Any]]) -> str:
     return f"{reason}; last failed action: {failed[-1]['name']}: {failed[-1]['reason']}"
 
 
+def world_limits(world: dict[str, Any], sim_limit: float | None,
+                 wall_limit: float | None) -> tuple[float, float]:
+    """The run's sim- and wall-time limits (s): the caller's, else the world's ``limits:``."""
+    from adl_exec.worlds.sections import Limits
+    limits = Limits.model_validate(world.get("limits") or {})
+    return (limits.sim_s if sim_limit is None else sim_limit,
+            limits.wall_s if wall_limit is None else wall_limit)
+
+
 def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: int = 0,
              out_dir: str | Path | None = None, gui: bool = False,
              console: ConsoleReporter | None = None, registry: SkillRegistry | None = None,
              backend_factory: Callable[..., Any] | None = None, tick_period: float = 0.02,
-             sim_limit: float = 300.0, wall_limit: float = 600.0,
+             sim_limit: float | None = None, wall_limit: float | None = None,
              runs_root: str | Path = "runs", faults: list[Fault] | None = None,
              controls: Controls | None = None, skill_deadline_s: float = 60.0,
              tick_deadline_s: float = 10.0, stall_s: float = 120.0,
@@ -200,6 +209,8 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     ``stall_s`` wall seconds is a hang (with ``hard_exit_on_stall`` the process then exits
     after writing the summary, as a command-line run must not hang forever).
 
+    ``sim_limit`` / ``wall_limit`` (s) default to the world's ``limits:`` section.
+
     Raises SpecErrors when the files do not validate, LookupError for an unknown backend.
     """
     console = console or ConsoleReporter()
@@ -208,6 +219,7 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     spec = load_task(tree_path, registry, world_path, overrides=params)
     assert spec.world is not None and spec.world_path is not None
     factory = backend_factory or load_backend_factory(spec.world.backend)
+    sim_limit, wall_limit = world_limits(spec.world.data, sim_limit, wall_limit)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     stem = f"{spec.task}-{stamp}-seed{seed}"
     out = Path(out_dir) if out_dir else unique_dir(Path(runs_root), stem)

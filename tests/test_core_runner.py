@@ -58,6 +58,19 @@ def test_failure_reason_and_sim_limit(fixtures, registry, backend, tmp_path, qui
     assert script.halts == ["execute"] and backend.brakes >= 1
 
 
+def test_the_world_sets_the_time_limits(fixtures, registry, backend, tmp_path, quiet, script):
+    """A world's ``limits:`` bound the run unless the caller gives its own."""
+    world = tmp_path / "world.yaml"
+    world.write_text((fixtures / "world.yaml").read_text()
+                     + "limits: {sim_s: 0.3, wall_s: 50}\n")
+    script.ticks["execute"] = 10**6
+    s = go(fixtures, registry, backend, tmp_path, quiet, world_path=world)
+    assert s["reason"] == "task exceeded its sim-time limit of 0.3 s"
+    assert 0.3 <= s["sim_s"] < 0.5
+    assert runner.world_limits({"limits": {"sim_s": 900}}, None, 20.0) == (900.0, 20.0)
+    assert runner.world_limits({}, None, None) == (300.0, 600.0)
+
+
 def test_skill_exception_does_not_crash(fixtures, registry, backend, tmp_path, quiet, script):
     script.raises["detect_handle"] = ValueError("camera unplugged")
     s = go(fixtures, registry, backend, tmp_path, quiet)

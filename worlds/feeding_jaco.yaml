@@ -11,6 +11,9 @@ physics:
   gravity: -9.81
   solver_iterations: 20   # bullet's default 50 costs 6 ms a step with a bowl of food
   settle_s: 1.5           # the food and the spoon come to rest before anything looks
+limits:                   # the JACO2's joints are slow (0.6-0.8 rad/s): three bites take
+  sim_s: 900              # 240-300 s of sim time here (60 s on the Panda), a longer meal more
+  wall_s: 1800
 entities:
   - kind: robot
     name: arm

@@ -30,6 +30,14 @@ class Physics(Section):
     settle_s: float = Field(0.0, ge=0.0, le=30.0)   # s stepped once every entity is built
 
 
+class Limits(Section):
+    """How long a task in this world may take before it safe-stops (a slow arm's meal takes
+    longer than a fast one's); ``adl-exec run --sim-limit/--wall-limit`` override them."""
+
+    sim_s: float = Field(300.0, gt=0.0, le=86_400.0)     # s of simulated time
+    wall_s: float = Field(600.0, gt=0.0, le=86_400.0)    # s of wall-clock time
+
+
 class Placement(Section):
     """Where an entity stands: position (m, world frame; each coordinate may be randomised)
     and rotation about world z (deg)."""

@@ -1,5 +1,5 @@
-"""The whole world file: ``world:``, ``backend:``, ``physics:`` and ``entities:``, a list of
-sections each validated by its own kind (adl_exec/worlds/kinds.py).
+"""The whole world file: ``world:``, ``backend:``, ``physics:``, ``limits:`` and ``entities:``,
+a list of sections each validated by its own kind (adl_exec/worlds/kinds.py).
 
 Rules across entities: names are unique, there is exactly one ``robot`` (the backend's arm),
 at most one ``camera``, and an entity names only entities listed before it (they are built in
@@ -16,7 +16,7 @@ from adl_exec.errors import SpecError, did_you_mean
 from adl_exec.worlds.fields import DottedIdent, Ident, Name, Section, short
 from adl_exec.worlds.kinds import kind_problems, world_kinds
 from adl_exec.worlds.report import Translator
-from adl_exec.worlds.sections import Physics
+from adl_exec.worlds.sections import Limits, Physics
 from adl_exec.yamlpos import Doc
 
 MAX_ENTITIES = 200
@@ -37,6 +37,7 @@ class World(Section):
     backend: Name
     description: str = ""
     physics: Physics
+    limits: Limits = Limits()
     entities: list[dict[str, Any]] = Field(min_length=1, max_length=MAX_ENTITIES)
     # per-skill tuning overrides, checked against each skill's parameter dataclass when the
     # skill builds them (adl_exec/skillparams.py)
