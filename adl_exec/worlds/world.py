@@ -37,7 +37,7 @@ class World(Section):
     backend: Name
     description: str = ""
     physics: Physics
-    limits: Limits = Field(default_factory=Limits)
+    limits: Limits | None = None   # absent: 300 s sim, 600 s wall (Limits)
     entities: list[dict[str, Any]] = Field(min_length=1, max_length=MAX_ENTITIES)
     # per-skill tuning overrides, checked against each skill's parameter dataclass when the
     # skill builds them (adl_exec/skillparams.py)
