@@ -15,6 +15,9 @@ from skills.motion.values import HeldObject, start_config
 
 IN_BOWL = frozenset({"spoon~bowl"})
 CLEAR: frozenset[str] = frozenset()  # nothing may touch: the planning bowl is hollow
+# the drag through the food: the scoop slides on the bowl's floor and up its wall (the planning
+# scene's box around the curved scoop grazes them); its handle and the hand may not touch it
+SCOOPING = frozenset({"spoon:tip~bowl"})
 AT_MOUTH = frozenset({"spoon:tip~user_zone"})
 
 

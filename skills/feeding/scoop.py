@@ -24,7 +24,7 @@ from skills.feeding.bowl import (
     bowl_wall_radius,
     clear_handle,
 )
-from skills.feeding.common import CLEAR, IN_BOWL, motion, start_q
+from skills.feeding.common import IN_BOWL, SCOOPING, motion, start_q
 from skills.feeding.frames import level_frame, pitched_frame, spoon_poses, tcp_for
 from skills.motion.service import MotionError, MotionService
 from skills.motion.values import ArmPose, HeldObject
@@ -155,7 +155,7 @@ def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject, bowl: An
     first = motion.cartesian_path(q0, [tcp_for(S, held) for S in unstick], kind="scoop",
                                   allowed=IN_BOWL)
     rest = motion.cartesian_path(first[-1], [tcp_for(S, held) for S in scoop], kind="scoop",
-                                 allowed=CLEAR)
+                                 allowed=SCOOPING)
     return np.vstack([first, rest[1:]])
 
 
