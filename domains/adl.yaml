@@ -14,6 +14,7 @@ predicates:
   Opened: {params: [part], sensor: partOpened}   # an articulated part, seen opened
   Closed: {params: [part], sensor: partClosed}   # seen back at its closed face
   BaseAt: {params: [base]}   # the mobile base stands at this planar pose (moveBase)
+  Placed: {params: [obj, surface], sensor: objectPlaced}   # seen standing on the surface
 actions:
   grasp:
     params: [obj, gripper, p1, p2, traj]
@@ -149,3 +150,32 @@ actions:
     defaults: {distance: 0.08}
     run: [openGripper(gripper), execute(traj)]
     effects: [not In(part, gripper), Empty(gripper), At(gripper, p2), not At(gripper, p1)]
+  # --- pick-and-place of free objects (issue 16).  `obj` is what detect_free_object
+  # perceived (an upright cylinder and the surface under it), `surface` what detect_surface
+  # did (its top rectangle; the spot is its centre).  pick's check plans the whole pick (free
+  # motion, approach, lift); the pads must feel the object before it is lifted (graspHeld),
+  # then it joins the planning scene (holdPicked).  place's check plans the motion above the
+  # spot with the object in the hand, the lowering and the retreat after letting go; the
+  # effect is sensed: the object seen upright on the surface, the hand empty.
+  perceiveObject:
+    params: [obj, surface, select, where]
+    run: [detect_free_object(obj, select), detect_surface(surface, where),
+          updatePickScene(obj, surface)]
+    effects: [Known(obj), Known(surface)]
+  pick:
+    params: [obj, gripper, p1, grasp, p2, traj, lift]
+    pre: [Empty(gripper), At(gripper, p1)]
+    checks: [isPickPossible(grasp, traj, lift, p2, obj, p1)]
+    run: [openGripper(gripper), execute(traj), closeGripper(gripper), graspHeld(obj, gripper),
+          holdPicked(grasp, obj), execute(lift)]
+    verify: [In(obj, gripper)]
+    effects: [In(obj, gripper), not Empty(gripper), At(gripper, p2), not At(gripper, p1)]
+  place:
+    params: [obj, surface, gripper, p1, p2, traj, lower, retreat]
+    pre: [In(obj, gripper), At(gripper, p1)]
+    checks: [isPlacePossible(traj, lower, retreat, p2, obj, surface, p1)]
+    run: [execute(traj), execute(lower), openGripper(gripper), releasePlaced(obj),
+          execute(retreat)]
+    verify: [Placed(obj, surface)]
+    effects: [Placed(obj, surface), not In(obj, gripper), Empty(gripper), At(gripper, p2),
+              not At(gripper, p1)]

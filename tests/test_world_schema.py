@@ -143,10 +143,13 @@ MINIMAL = {   # a valid section of each kind, with the entities it names listed 
             " mouth_height: 1.15}",
     "distractor": "{kind: distractor, name: d, table: t, bowl: b, spoon: s}",
     "bite_scorer": "{kind: bite_scorer, name: sc, bowl: b, spoon: s, food: f, user: u2}",
+    "placeable": "{kind: placeable, name: m, radius: 0.03, height: 0.1,"
+                 " pose: {position: [0.6, 0, 0.5]}}",
 }
 NUMERIC = {"robot": None, "camera": "width", "primitive": "mass", "urdf": "scale",
            "articulated": "body_mass", "table": "height", "bowl": "x", "spoon": "azimuth_deg",
-           "food": "radius", "user": "head_x", "distractor": "length", "bite_scorer": None}
+           "food": "radius", "user": "head_x", "distractor": "length", "bite_scorer": None,
+           "placeable": "mass"}
 
 
 DEPS = {"bowl": ["table"], "spoon": ["table", "bowl"], "food": ["table", "bowl"],

@@ -1,0 +1,253 @@
+"""Free objects on surfaces from one depth frame: the horizontal surfaces in front of the robot
+(a table top, a shelf) and the upright cylinders standing on them (a mug, a bottle, a can) --
+generic, no per-task code, nothing read from a simulator.
+
+1. horizontal RANSAC planes in the region ahead of the robot (cloud.ransac_planes); a plane's
+   surface is its points that face up, rasterised on a 1 cm grid, the largest connected patch
+   and its minimum-area rectangle (OpenCV);
+2. the points above a surface (over its rectangle, 6 mm to 35 cm above it, not on the sides of
+   a higher surface standing on it), clustered (open3d DBSCAN);
+3. a cluster is an upright cylinder when its top is flat: the centre from a least-squares
+   circle fit (scipy) of its side points started at its top cap's centroid, the radius from
+   that fit, the height from its top to the surface.  A cluster too wide or too ragged for a
+   cylinder is left out.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import cv2
+import numpy as np
+import open3d as o3d
+from scipy.optimize import least_squares
+
+from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
+from skills.perception.cloud import organized_normals, ransac_planes
+from skills.perception.frame import Frame, depth_to_points
+from skills.perception.free_object_types import CylinderEstimate, SurfaceEstimate
+
+SURFACE_SELECT = ("highest", "lowest", "largest", "empty")
+OBJECT_SELECT = ("nearest", "largest", "any")
+
+
+@dataclass(frozen=True)
+class FreeObjectParams:
+    """detect_free_object's and detect_surface's tuning (``skill_params``)."""
+
+    roi_ahead: tuple[float, float] = (0.25, 1.4)     # m ahead of the robot's base
+    roi_half_width: float = 0.9                      # m either side
+    min_height: float = 0.05                         # m above the floor
+    plane_threshold: float = 0.006                   # m
+    n_planes: int = 4
+    grid_m: float = 0.01                             # surface raster, m
+    min_surface_m2: float = 0.01                     # smaller patches are not surfaces
+    above: tuple[float, float] = (0.006, 0.35)       # m above a surface: an object's points
+    side_clearance_m: float = 0.015                  # off a higher surface's rectangle
+    cluster_eps_m: float = 0.012
+    min_points: int = 60
+    max_radius_m: float = 0.08
+    max_rms_m: float = 0.004                         # of the circle fit
+    seed: int = 0
+
+
+def _roi(P: np.ndarray, base: np.ndarray, p: FreeObjectParams) -> np.ndarray:
+    rel = P - base
+    with np.errstate(invalid="ignore"):
+        return ((rel[..., 0] >= p.roi_ahead[0]) & (rel[..., 0] <= p.roi_ahead[1])
+                & (np.abs(rel[..., 1]) <= p.roi_half_width) & (P[..., 2] >= p.min_height))
+
+
+def _surface(xy: np.ndarray, z: float, p: FreeObjectParams) -> SurfaceEstimate | None:
+    """The largest connected patch of ``xy`` on a ``grid_m`` raster, as a rectangle."""
+    lo = xy.min(axis=0) - p.grid_m
+    ij = np.floor((xy - lo) / p.grid_m).astype(int)
+    grid = np.zeros(ij.max(axis=0) + 2, np.uint8)
+    grid[ij[:, 0], ij[:, 1]] = 1
+    grid = cv2.morphologyEx(grid, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(grid, connectivity=4)
+    if n < 2:
+        return None
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    cells = np.argwhere(lab == best).astype(np.float32)
+    if len(cells) * p.grid_m ** 2 < p.min_surface_m2:
+        return None
+    (ci, cj), (wi, wj), angle = cv2.minAreaRect(cells)
+    a = np.radians(angle)
+    u = np.array([np.cos(a), np.sin(a), 0.0])     # the rectangle's first side, grid (i, j)
+    centre = lo + (np.array([ci, cj]) + 0.5) * p.grid_m
+    return SurfaceEstimate(np.array([centre[0], centre[1], z]), u,
+                           (0.5 * (wi + 1) * p.grid_m, 0.5 * (wj + 1) * p.grid_m),
+                           int(len(xy)))
+
+
+def detect_surfaces(frame: Frame, base: np.ndarray, p: FreeObjectParams = FreeObjectParams()
+                    ) -> list[SurfaceEstimate]:
+    """Every horizontal surface ahead of the robot, lowest first."""
+    P = depth_to_points(frame)
+    roi = _roi(P, base, p)
+    normals = organized_normals(P.astype(np.float32))
+    with np.errstate(invalid="ignore"):
+        up = roi & (np.abs(normals[..., 2]) > 0.9)
+    pts = P[up]
+    if len(pts) < 200:
+        return []
+    sub = pts[:: max(1, len(pts) // 30000)]
+    found: list[SurfaceEstimate] = []
+    for c, n, _ in ransac_planes(sub, 0.01, p.plane_threshold, n_planes=p.n_planes,
+                                 min_inliers=60, seed=p.seed, iterations=300):
+        if abs(n[2]) < 0.97:
+            continue
+        near = np.abs(pts[:, 2] - c[2]) < 2 * p.plane_threshold
+        z = float(np.median(pts[near, 2]))
+        on = pts[np.abs(pts[:, 2] - z) < p.plane_threshold]
+        if any(abs(s.z - z) < 0.02 for s in found):
+            continue
+        s = _surface(on[:, :2], z, p)
+        if s is not None:
+            found.append(s)
+    return sorted(found, key=lambda s: s.z)
+
+
+def _circle(xy: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Least-squares circle through (N, 2) points from a centre guess: (centre, r, rms)."""
+    r0 = float(np.median(np.linalg.norm(xy - guess, axis=1)))
+    res = least_squares(lambda v: np.linalg.norm(xy - v[:2], axis=1) - v[2],
+                        np.array([guess[0], guess[1], r0]), loss="soft_l1", f_scale=0.002)
+    centre, r = res.x[:2], float(abs(res.x[2]))
+    rms = float(np.sqrt(np.mean((np.linalg.norm(xy - centre, axis=1) - r) ** 2)))
+    return centre, r, rms
+
+
+def _cylinder(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams
+              ) -> CylinderEstimate | str:
+    top = float(np.percentile(pts[:, 2], 99))
+    cap = pts[pts[:, 2] > top - 0.006]
+    side = pts[(pts[:, 2] < top - 0.012) & (pts[:, 2] > s.z + 0.01)]
+    at = f"at {np.round(np.median(pts, axis=0), 3).tolist()}, {(top - s.z) * 100:.0f} cm tall"
+    if len(cap) < 10 or len(side) < 20:
+        return f"{len(cap)} top and {len(side)} side points {at}: no flat-topped object"
+    centre, r, rms = _circle(side[:, :2], np.median(cap[:, :2], axis=0))
+    if r > p.max_radius_m or rms > p.max_rms_m:
+        return (f"no upright cylinder {at} (radius {r * 1000:.0f} mm, fit rms "
+                f"{rms * 1000:.1f} mm)")
+    return CylinderEstimate(np.array([centre[0], centre[1], s.z]), r, top - s.z, s, rms,
+                            int(len(pts)))
+
+
+def detect_cylinders(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstimate],
+                     p: FreeObjectParams = FreeObjectParams()
+                     ) -> tuple[list[CylinderEstimate], list[str]]:
+    """The upright cylinders standing on the surfaces, and why the other clusters are not."""
+    P = depth_to_points(frame)
+    roi = _roi(P, base, p)
+    pts = P[roi]
+    found: list[CylinderEstimate] = []
+    rejected: list[str] = []
+    for k, s in enumerate(surfaces):
+        higher = surfaces[k + 1:]
+        with np.errstate(invalid="ignore"):
+            m = (s.contains(pts[:, :2]) & (pts[:, 2] > s.z + p.above[0])
+                 & (pts[:, 2] < s.z + p.above[1]))
+        for h in higher:      # the sides of a surface standing on this one
+            m &= ~(h.contains(pts[:, :2], -p.side_clearance_m) & (pts[:, 2] < h.z + 0.01))
+        cand = pts[m]
+        if len(cand) < p.min_points:
+            continue
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cand))
+        labels = np.asarray(cloud.cluster_dbscan(eps=p.cluster_eps_m, min_points=10))
+        for lab in range(labels.max() + 1 if len(labels) else 0):
+            c = cand[labels == lab]
+            if len(c) < p.min_points:
+                continue
+            out = _cylinder(c, s, p)
+            if isinstance(out, str):
+                rejected.append(out)
+            else:
+                found.append(out)
+    return found, rejected
+
+
+def select_object(objs: list[CylinderEstimate], select: str, base: np.ndarray
+                  ) -> CylinderEstimate:
+    if select == "nearest":
+        return min(objs, key=lambda o: float(np.linalg.norm(o.centre - base)))
+    if select == "largest":
+        return max(objs, key=lambda o: o.radius ** 2 * o.height)
+    return max(objs, key=lambda o: o.n_points)
+
+
+def select_surface(surfaces: list[SurfaceEstimate], select: str,
+                   objs: list[CylinderEstimate]) -> SurfaceEstimate:
+    """highest / lowest / largest, or ``empty``: the largest with no object on it."""
+    if select == "highest":
+        return max(surfaces, key=lambda s: s.z)
+    if select == "lowest":
+        return min(surfaces, key=lambda s: s.z)
+    if select == "empty":
+        bare = [s for s in surfaces if not any(o.support is s for o in objs)]
+        surfaces = bare or surfaces
+    return max(surfaces, key=lambda s: s.half[0] * s.half[1])
+
+
+class _FreeObjectSkill(Skill):
+    tuning: ClassVar[type] = FreeObjectParams
+
+    def perceive(self) -> tuple[list[SurfaceEstimate], list[CylinderEstimate], list[str],
+                                np.ndarray, float]:
+        p = params_for(FreeObjectParams, self.ctx, "detect_free_object")
+        frame = self.ctx.camera.capture()
+        base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
+        t0 = time.perf_counter()
+        surfaces = detect_surfaces(frame, base, p)
+        objs, rejected = detect_cylinders(frame, base, surfaces, p)
+        return surfaces, objs, rejected, base, round(time.perf_counter() - t0, 4)
+
+
+class DetectFreeObject(_FreeObjectSkill):
+    name = "detect_free_object"
+    description = ("Detect an upright cylinder (mug, bottle, can) standing on a surface in "
+                   "depth: its base centre, radius, height and the surface under it.")
+    params = (Param("obj", "CylinderEstimate", "out", "the object and its support"),
+              Param("select", "str", "in", "which object: nearest, largest, any"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        select = str(inputs["select"])
+        if select not in OBJECT_SELECT:
+            return SkillResult.failure(f"select {select!r}: expected one of {OBJECT_SELECT}")
+        surfaces, objs, rejected, base, dt = self.perceive()
+        if not surfaces:
+            return SkillResult.failure("no horizontal surface in view", detect_s=dt)
+        if not objs:
+            why = f" ({'; '.join(rejected[:3])})" if rejected else ""
+            return SkillResult.failure(f"no upright object on the {len(surfaces)} surfaces "
+                                       f"in view{why}", detect_s=dt)
+        obj = select_object(objs, select, base)
+        res = SkillResult.success(f"a {obj.radius * 200:.1f} cm wide, {obj.height * 100:.1f} cm "
+                                  f"tall object at {np.round(obj.base, 3).tolist()} "
+                                  f"({len(objs)} seen)", obj=obj)
+        res.info = {"detect_s": dt, "obj": obj.to_log(), "seen": len(objs)}
+        return res
+
+
+class DetectSurface(_FreeObjectSkill):
+    name = "detect_surface"
+    description = "Detect a horizontal surface to put something on (a shelf, a table spot)."
+    params = (Param("surface", "SurfaceEstimate", "out", "the surface's top rectangle"),
+              Param("select", "str", "in", "which: highest, lowest, largest, empty"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        select = str(inputs["select"])
+        if select not in SURFACE_SELECT:
+            return SkillResult.failure(f"select {select!r}: expected one of {SURFACE_SELECT}")
+        surfaces, objs, _, _, dt = self.perceive()
+        if not surfaces:
+            return SkillResult.failure("no horizontal surface in view", detect_s=dt)
+        s = select_surface(surfaces, select, objs)
+        res = SkillResult.success(f"a {2 * s.half[0]:.2f} x {2 * s.half[1]:.2f} m surface at "
+                                  f"{s.z:.3f} m ({len(surfaces)} seen)", surface=s)
+        res.info = {"detect_s": dt, "surface": s.to_log(), "seen": len(surfaces)}
+        return res

@@ -1,0 +1,132 @@
+"""isPickPossible: a side grasp of an upright cylinder at mid height, and the whole pick
+planned before the arm moves -- the free motion to the pre-grasp, the straight approach and
+the lift off the support.  A grasp the arm cannot lift the object from is no grasp.
+
+Candidates: the hand approaches horizontally (or pitched down a little) toward the axis,
+from the robot's side of the object and turned up to 60 deg either way about it; the
+fingers close across the object (the finger axis horizontal).  The TCP sits on the axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from adl_exec.geometry import rotation_about, unit
+from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
+from skills.grasp import reach_shortfall
+from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
+from skills.motion.skills import concatenate
+from skills.motion.values import ArmPose, Grasp, start_config
+from skills.perception.free_object_types import CylinderEstimate
+from skills.pick.scene import TOUCH_OBJECT
+
+UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class PickParams:
+    """isPickPossible's tuning (``skill_params: {isPickPossible: {...}}``)."""
+
+    pre_grasp_m: float = 0.10                        # m back along the approach
+    grasp_height: float = 0.55                       # share of the object's height
+    min_grasp_z_m: float = 0.035                     # m above the support, at least
+    turns_deg: tuple[float, ...] = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0)
+    pitches_deg: tuple[float, ...] = (10.0, 0.0, 25.0)   # approach pitched down
+    lift_m: float = 0.08                             # m straight up after the grasp
+    finger_margin_m: float = 0.008                   # the open hand this much wider
+    max_postures: int = 12
+
+
+def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams
+                    ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(grasp pose 4x4, approach) candidates, the straightest from the robot first."""
+    z = obj.base[2] + float(np.clip(p.grasp_height * obj.height, p.min_grasp_z_m,
+                                    max(obj.height - 0.015, p.min_grasp_z_m)))
+    point = np.array([obj.base[0], obj.base[1], z])
+    ahead = point - base
+    ahead[2] = 0.0
+    a0 = unit(ahead)
+    out = []
+    for turn in p.turns_deg:
+        a_flat = rotation_about(UP, np.radians(turn)) @ a0
+        y0 = unit(np.cross(UP, a_flat))             # the fingers close along y
+        for pitch in p.pitches_deg:
+            a = rotation_about(y0, np.radians(pitch)) @ a_flat    # positive pitch: down
+            if a[2] > 0:
+                a = rotation_about(y0, -np.radians(pitch)) @ a_flat
+            for y in (y0, -y0):
+                T = np.eye(4)
+                T[:3, :3] = np.column_stack([np.cross(y, a), y, a])
+                T[:3, 3] = point
+                out.append((T, a))
+    return out
+
+
+def lift_poses(T: np.ndarray, lift_m: float) -> list[np.ndarray]:
+    T1 = T.copy()
+    T1[:3, 3] += UP * lift_m
+    return line_poses(T, T1)
+
+
+class IsPickPossible(Skill):
+    name = "isPickPossible"
+    description = ("Plan a side grasp of an upright object at mid height and the whole pick: "
+                   "free motion to the pre-grasp, approach, lift.")
+    params = (Param("grasp", "Grasp", "out", "the grasp, with joint solutions"),
+              Param("traj", "Trajectory", "out", "from the start to the grasp"),
+              Param("lift", "Trajectory", "out", "the lift off the support after closing"),
+              Param("end", "Pose", "out", "the arm pose after the lift"),
+              Param("obj", "CylinderEstimate", "in", "the object to pick"),
+              Param("start", "Any", "in", "where the arm starts"))
+    tuning: ClassVar[type] = PickParams
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        p = params_for(PickParams, self.ctx, self.name)
+        obj: CylinderEstimate = inputs["obj"]
+        motion = motion_service(self.ctx)
+        q_now, _ = self.ctx.arm.joint_state()
+        q0 = start_config(inputs.get("start"), q_now)
+        width = 2 * obj.radius
+        if width + p.finger_margin_m > self.ctx.gripper.max_width:
+            return SkillResult.failure(
+                f"the object is {width * 100:.1f} cm across: the hand opens "
+                f"{self.ctx.gripper.max_width * 100:.1f} cm (needs {p.finger_margin_m * 1000:.0f}"
+                f" mm to spare)")
+        base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
+        candidates = pick_candidates(obj, base, p)
+        options = grasp_postures(motion, candidates, q0, self.ctx.rng, p.pre_grasp_m,
+                                 allowed=TOUCH_OBJECT)
+        if not options:
+            return SkillResult.failure(
+                f"no grasp on the object at {np.round(obj.base, 3).tolist()} is reachable: "
+                f"{reach_shortfall(motion, candidates, q0, self.ctx.rng)} ({len(candidates)} "
+                f"grasp poses)")
+        first = ""
+        for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures], 1):
+            try:
+                up = motion.cartesian_path(q, lift_poses(T, p.lift_m), kind="lift",
+                                           allowed=TOUCH_OBJECT)
+                back = motion.cartesian_path(q, line_poses(T, T_pre), kind="approach",
+                                             allowed=TOUCH_OBJECT)
+                free, _ = motion.plan_free(q0, back[-1])
+            except MotionError as err:
+                first = first or str(err)
+                continue
+            reach = concatenate(free, motion.timed(back[::-1], kind="approach",
+                                                   allowed=TOUCH_OBJECT, end_pose=T))
+            lift = motion.timed(up, kind="lift", allowed=TOUCH_OBJECT)
+            grasp = Grasp("object", ArmPose(T_pre, q_pre), ArmPose(T, q), approach, width=width)
+            res = SkillResult.success(
+                f"grasp posture {rank} of {len(options)} ({len(candidates)} grasp poses), "
+                f"{reach.duration:.1f} s to the grasp", grasp=grasp, traj=reach, lift=lift,
+                end=ArmPose(lift.end_pose, up[-1]))
+            res.info = {"grasp": grasp.to_log(), "posture": rank}
+            return res
+        return SkillResult.failure(
+            f"no grasp on the object at {np.round(obj.base, 3).tolist()} can be reached and "
+            f"lifted: the cheapest {min(len(options), p.max_postures)} of {len(options)} "
+            f"reachable postures failed; from the cheapest: {first}")

@@ -1,0 +1,79 @@
+"""A perceived table top in the planning scene: each support surface a box from its top down
+to the floor (``support:<role>``), the free object a cylinder (``pick:object``) and, once
+grasped, the object attached to the hand (``held:object``).
+
+Obstacle names carry what may touch them: the gripper may touch ``pick`` (the object it
+grasps or lets go of); the held object may touch ``support`` while it is set down
+(``held~support`` in an allowed set)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pybullet as p  # the planning scene's shape kinds
+
+from adl_exec.geometry import Pose
+from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.worldmodel import Entry
+from skills.motion.contact_marks import forget_stale_marks
+from skills.motion.service import motion_service
+from skills.motion.values import HeldObject
+from skills.perception.free_object_types import CylinderEstimate, SurfaceEstimate
+
+OBJECT = "pick:object"
+HELD_NAME = "held:object"
+TOUCH_OBJECT = frozenset({"pick"})                    # the gripper on the object
+SET_DOWN = frozenset({"pick", "held~support"})        # ... and the held object on a support
+CLEARANCE = 0.003          # m the boxes keep below the perceived tops (perception noise)
+HELD = Entry("held_object", "HeldObject", "the picked object and its pose in the hand")
+
+
+def add_surface(motion: Any, name: str, s: SurfaceEstimate) -> None:
+    """A box under the surface's top rectangle, down to the floor."""
+    u = s.u / np.linalg.norm(s.u)
+    R = np.column_stack([u, np.cross([0.0, 0.0, 1.0], u), [0.0, 0.0, 1.0]])
+    top = s.z - CLEARANCE
+    centre = np.array([s.centre[0], s.centre[1], top / 2])
+    motion.scene.add_box(f"support:{name}", Pose.from_rotation(centre, R),
+                         np.array([s.half[0], s.half[1], top / 2]))
+
+
+def add_object(motion: Any, obj: CylinderEstimate, base: np.ndarray | None = None) -> None:
+    """The object as a cylinder standing at ``base`` (default: where it was seen)."""
+    b = np.asarray(obj.base if base is None else base, float)
+    centre = b + np.array([0.0, 0.0, obj.height / 2 + 0.002])
+    motion.scene.add_cylinder(OBJECT, Pose(centre, np.array([0, 0, 0, 1.0])),
+                              obj.radius + 0.002, obj.height)
+
+
+def attach_object(motion: Any, obj: CylinderEstimate, T_tcp_obj: np.ndarray) -> None:
+    """The object joins the robot in the planning scene (its frame: the base centre, z up)."""
+    T = np.asarray(T_tcp_obj, float).copy()
+    T[:3, 3] = T[:3, 3] + T[:3, 2] * (obj.height / 2 + 0.002)   # the cylinder's middle
+    motion.scene.attach(HELD_NAME, p.GEOM_CYLINDER, [obj.radius + 0.002, obj.height], T)
+
+
+class UpdatePickScene(Skill):
+    name = "updatePickScene"
+    description = ("Put a perceived object, the surface it stands on and the surface it is "
+                   "to go to in the planning scene.")
+    params = (Param("obj", "CylinderEstimate", "in", "the object and its support"),
+              Param("surface", "SurfaceEstimate", "in", "the target surface"))
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        motion = motion_service(self.ctx)
+        obj, target = inputs["obj"], inputs["surface"]
+        add_surface(motion, "below", obj.support)
+        add_surface(motion, "target", target)
+        if HELD_NAME not in motion.scene.attached:
+            add_object(motion, obj)
+        forget_stale_marks(motion, float("inf"))    # a fresh look starts a new attempt
+        return SkillResult.success(f"scene: the object on a {obj.support.z:.2f} m surface, "
+                                   f"the target surface at {target.z:.2f} m")
+
+
+def held_now(held: HeldObject | None) -> HeldObject:
+    if held is None:
+        raise LookupError("no object is held (holdPicked has not run)")
+    return held
