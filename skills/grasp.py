@@ -17,6 +17,7 @@ from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillContext, SkillResult
 from adl_exec.worldmodel import WorldView
 from skills.grasp_strategies import strategies, strategy_for
+from skills.motion.errors import JointLimitReached
 from skills.motion.service import (
     MotionError,
     MotionService,
@@ -92,7 +93,8 @@ def lever_task_failure(motion: MotionService, q_grasp: np.ndarray, handle: Any,
     phase = "turn"
 
     def failed(err: MotionError) -> LookaheadFailure:
-        done = err.pose / err.poses if isinstance(err, OutOfReach) else 0.0
+        done = (err.pose / err.poses if isinstance(err, OutOfReach | JointLimitReached)
+                else 0.0)
         return LookaheadFailure(phase, (LOOKAHEAD_PHASES.index(phase) + done)
                                 / len(LOOKAHEAD_PHASES), err)
 
@@ -101,7 +103,7 @@ def lever_task_failure(motion: MotionService, q_grasp: np.ndarray, handle: Any,
         axis = turn_axis(handle)
         angle = np.radians(LOOKAHEAD_TURN_DEG)
         q = motion.cartesian_path(q_grasp, arc_poses(T, handle.pivot, axis, angle), kind="turn",
-                                  allowed=held)[-1]
+                                  allowed=held, avoid_limits=True)[-1]
         turn = SweptMotion(np.asarray(handle.pivot, float), axis, angle)
         pull = None
         phase = "pull"
@@ -112,7 +114,7 @@ def lever_task_failure(motion: MotionService, q_grasp: np.ndarray, handle: Any,
         phase = "return"
         pivot, axis_now = returned_handle_line(turn, pull)
         q = motion.cartesian_path(q, arc_poses(motion.kin.fk(q), pivot, axis_now, -angle),
-                                  kind="return", allowed=held)[-1]
+                                  kind="return", allowed=held, avoid_limits=True)[-1]
         phase = "retreat"
         T = motion.kin.fk(q)
         motion.cartesian_path(q, line_poses(T, retreat_pose(T, LOOKAHEAD_RETREAT_M)),

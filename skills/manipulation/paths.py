@@ -60,7 +60,7 @@ def joint_path(motion: Any, q_start: np.ndarray, part: PartEstimate, q_from: flo
                 scene.move(name, moved_pose(part, pose, q_from, q_i))
 
         path = motion.cartesian_path(q_start, poses, kind="pull", allowed=HELD,
-                                     before_check=carry)
+                                     before_check=carry, avoid_limits=True)
         for i, q in enumerate(path[1:]):   # and keep clear of all else but the part (the arm
             carry(i)                       # is stiff: a plan that shaves the pedestal hits it)
             near = [(link, d) for link, d, _, _ in scene.closest(q, HELD | {"part:face"},

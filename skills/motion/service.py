@@ -17,10 +17,12 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from adl_exec.geometry import Pose, angle_between_rotations, rotate_pose_about_line
 from adl_exec.skill import SkillContext
+from skills.motion.cartesian import follow_poses
 from skills.motion.coal_scene import CoalScene
 from skills.motion.coal_sync import mirror
 from skills.motion.constraints import Constraints
 from skills.motion.contact_marks import forget_stale_marks
+from skills.motion.errors import JointLimitReached, MotionError, OutOfReach
 from skills.motion.kinematics import RobotKinematics
 from skills.motion.margin import EscapeMargin, Margin, margin_at, shrink
 from skills.motion.optimizer import Problem, TrajectoryOptimiser
@@ -42,23 +44,6 @@ SPLINE_SLACK = 0.003     # m: how far the timed spline may cut into the margin i
 # parts against obstacles, which the pybullet scene's contact pass misses (two mass-0 bodies),
 # so feeding plans may change (the feeding sweeps here were measured with "pybullet")
 FREE_SEED_CHECKER = "pybullet"
-MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
-
-
-class MotionError(Exception):
-    """A motion request that cannot be met, with the reason."""
-
-
-class OutOfReach(MotionError):
-    """A Cartesian motion's pose ``pose`` of ``poses`` that no joint configuration reaches:
-    the IK's remaining position error (m) says by how much."""
-
-    def __init__(self, kind: str, pose: int, poses: int, position_error_m: float,
-                 rotation_error_deg: float) -> None:
-        super().__init__(f"{kind}: pose {pose}/{poses} is out of reach (IK error "
-                         f"{position_error_m * 1000:.1f} mm, {rotation_error_deg:.1f} deg)")
-        self.kind, self.pose, self.poses = kind, pose, poses
-        self.position_error_m, self.rotation_error_deg = position_error_m, rotation_error_deg
 
 
 @dataclass
@@ -249,30 +234,28 @@ class MotionService:
     # --- Cartesian motion -------------------------------------------------------------------
     def cartesian_path(self, q0: np.ndarray, poses: list[np.ndarray], *, kind: str,
                        allowed: frozenset[str],
-                       before_check: Callable[[int], None] | None = None) -> np.ndarray:
-        """Joint path following TCP poses by IK seeded along the way; collision checked."""
-        path = [np.asarray(q0, float)]
-        for i, T in enumerate(poses):
-            # tight tolerances: IK residual noise between waypoints makes a wiggly spline
-            res = self.kin.ik(T, path[-1], pos_tol=2e-4, rot_tol=2e-3, posture_gain=0.0)
-            if not res.success:
-                raise OutOfReach(kind, i + 1, len(poses), float(res.position_error),
-                                 float(np.degrees(res.rotation_error)))
-            jump = float(np.max(np.abs(res.q - path[-1])))
-            if jump > MAX_JOINT_STEP:
-                raise MotionError(f"{kind}: the arm would jump {jump:.2f} rad between poses "
-                                  f"{i} and {i + 1} (near a singularity)")
-            if not self.kin.within_limits(res.q, 0.01):
-                joint = int(np.argmin(self.kin.limit_margin(res.q)))
-                raise MotionError(f"{kind}: pose {i + 1}/{len(poses)} puts joint {joint + 1} at "
-                                  f"its limit ({res.q[joint]:.2f} rad)")
-            if before_check is not None:
-                before_check(i)
-            hits = self.scene.collisions(res.q, allowed)
-            if hits:
-                raise MotionError(f"{kind}: collision at pose {i + 1}/{len(poses)}: {hits[0]}")
-            path.append(res.q)
-        return np.array(path)
+                       before_check: Callable[[int], None] | None = None,
+                       avoid_limits: bool = False) -> np.ndarray:
+        """Joint path following TCP poses by IK seeded along the way; collision checked.
+
+        With ``avoid_limits``, a path that meets a joint limit or loses reach is followed
+        again using the arm's self-motion to keep its joints from their limits
+        (skills/motion/cartesian.py); the error of the attempt that got further is raised."""
+        def hit(q: np.ndarray) -> object:
+            hits = self.scene.collisions(q, allowed)
+            return hits[0] if hits else None
+
+        try:
+            return follow_poses(self.kin, hit, q0, poses, kind=kind, before_check=before_check)
+        except (OutOfReach, JointLimitReached) as plain:
+            if not avoid_limits:
+                raise
+            try:
+                return follow_poses(self.kin, hit, q0, poses, kind=kind,
+                                    before_check=before_check, self_motion=True)
+            except MotionError as err:
+                further = getattr(err, "pose", 0) > plain.pose
+                raise (err if further else plain) from None
 
     def timed(self, path: np.ndarray, *, kind: str, allowed: frozenset[str],
               end_pose: np.ndarray | None = None, speed: float = CARTESIAN_SPEED) -> Trajectory:
@@ -286,9 +269,9 @@ class MotionService:
 
     def cartesian(self, q0: np.ndarray, poses: list[np.ndarray], *, kind: str,
                   allowed: frozenset[str], before_check: Callable[[int], None] | None = None,
-                  speed: float = CARTESIAN_SPEED) -> Trajectory:
+                  speed: float = CARTESIAN_SPEED, avoid_limits: bool = False) -> Trajectory:
         path = self.cartesian_path(q0, poses, kind=kind, allowed=allowed,
-                                   before_check=before_check)
+                                   before_check=before_check, avoid_limits=avoid_limits)
         return self.timed(path, kind=kind, allowed=allowed, end_pose=poses[-1], speed=speed)
 
     def straight_line(self, q0: np.ndarray, T_goal: np.ndarray, *, kind: str,
@@ -298,10 +281,12 @@ class MotionService:
 
     def arc(self, q0: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float, *,
             kind: str, allowed: frozenset[str],
-            before_check: Callable[[int], None] | None = None) -> Trajectory:
+            before_check: Callable[[int], None] | None = None,
+            avoid_limits: bool = False) -> Trajectory:
         """Rotate the TCP about the line through ``point`` along ``axis`` by ``angle`` rad."""
         poses = arc_poses(self.kin.fk(q0), point, axis, angle)
-        return self.cartesian(q0, poses, kind=kind, allowed=allowed, before_check=before_check)
+        return self.cartesian(q0, poses, kind=kind, allowed=allowed, before_check=before_check,
+                              avoid_limits=avoid_limits)
 
 
 def _distinct(q: np.ndarray, other: np.ndarray) -> list[np.ndarray]:

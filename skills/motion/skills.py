@@ -74,7 +74,7 @@ def pull_path(motion: MotionService, q0: np.ndarray, door: Any, angle: float, *,
                 scene.move(name, rotate_pose_about_line(pose, hinge, axis, share))
 
         path = motion.cartesian_path(q0, poses, kind="pull", allowed=HANDLE,
-                                     before_check=swing_door)
+                                     before_check=swing_door, avoid_limits=True)
     return path, SweptMotion(hinge, axis, angle, T0, poses[-1])
 
 
@@ -154,7 +154,7 @@ class IsTurnPossible(_MotionSkill):
         try:
             q0 = self._start_config(inputs["start"])
             traj = motion.arc(q0, np.asarray(handle.pivot), axis, angle, kind="turn",
-                              allowed=HANDLE)
+                              allowed=HANDLE, avoid_limits=True)
         except MotionError as err:
             return SkillResult.failure(str(err))
         self.world.set("turn", SweptMotion(np.asarray(handle.pivot, float), axis, angle,
@@ -206,7 +206,8 @@ class IsReturnHandlePossible(_MotionSkill):
         pivot, axis = returned_handle_line(turn, self.world.get("pull"))
         try:
             q0 = self._start_config(inputs["start"])
-            traj = motion.arc(q0, pivot, axis, -turn.angle, kind="return", allowed=HANDLE)
+            traj = motion.arc(q0, pivot, axis, -turn.angle, kind="return", allowed=HANDLE,
+                              avoid_limits=True)
         except MotionError as err:
             return SkillResult.failure(str(err))
         return SkillResult.success(f"handle back in {traj.duration:.2f} s", traj=traj,

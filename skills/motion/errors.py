@@ -1,0 +1,30 @@
+"""Why a motion request cannot be met: exceptions that carry where along the motion it failed."""
+
+from __future__ import annotations
+
+
+class MotionError(Exception):
+    """A motion request that cannot be met, with the reason."""
+
+
+class OutOfReach(MotionError):
+    """A Cartesian motion's pose ``pose`` of ``poses`` that no joint configuration reaches:
+    the IK's remaining position error (m) says by how much."""
+
+    def __init__(self, kind: str, pose: int, poses: int, position_error_m: float,
+                 rotation_error_deg: float) -> None:
+        super().__init__(f"{kind}: pose {pose}/{poses} is out of reach (IK error "
+                         f"{position_error_m * 1000:.1f} mm, {rotation_error_deg:.1f} deg)")
+        self.kind, self.pose, self.poses = kind, pose, poses
+        self.position_error_m, self.rotation_error_deg = position_error_m, rotation_error_deg
+
+
+class JointLimitReached(MotionError):
+    """A Cartesian motion's pose ``pose`` of ``poses`` puts joint ``joint`` (0-based) at
+    ``value`` rad, within the safety band of its limit."""
+
+    def __init__(self, kind: str, pose: int, poses: int, joint: int, value: float) -> None:
+        super().__init__(f"{kind}: pose {pose}/{poses} puts joint {joint + 1} at its limit "
+                         f"({value:.2f} rad)")
+        self.kind, self.pose, self.poses = kind, pose, poses
+        self.joint, self.value = joint, value
