@@ -40,9 +40,8 @@ SPLINE_SLACK = 0.003     # m: how far the timed spline may cut into the margin i
 # the free-motion seed planner's collision checker in the tasks (motion_service): "coal"
 # (skills/motion/coal_scene.py, a mirror of the planning scene, 3-5x cheaper per check) or
 # "pybullet" (the planning scene itself).  Door seed 100 succeeds with either (19.15 s).  The
-# tasks stay on "pybullet" until their sweeps are re-run with coal: coal also checks held
-# parts against obstacles, which the pybullet scene's contact pass misses (two mass-0 bodies),
-# so feeding plans may change (the feeding sweeps here were measured with "pybullet")
+# tasks stay on "pybullet" until their sweeps are re-run with coal (both check held parts
+# against obstacles now; every sweep here was measured with "pybullet")
 FREE_SEED_CHECKER = "pybullet"
 
 
