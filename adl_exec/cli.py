@@ -38,6 +38,9 @@ def _parser() -> argparse.ArgumentParser:
                      help='plan for these atoms instead of running the hand-written tree, e.g. '
                      '"DoorOpen(door)" (repeatable)')
     run.add_argument("--replans", type=int, default=3, help="with --goal: replans allowed")
+    run.add_argument("--plan", metavar="PLAN", help="run a primitive plan instead of a task: "
+                     "\"['grasp(mug)', 'move_to(shelf)', 'release()']\" or a JSON file holding "
+                     "one (domains/primitives.yaml lists the primitives)")
     run.add_argument("--world", help="world file (default: the tree's world)")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--gui", action="store_true")
@@ -227,6 +230,8 @@ def _param(text: str) -> tuple[str, str]:
 
 
 def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    if args.plan is not None:
+        return _run_plan(args, registry)
     tasks = discover_tasks(args.trees or default_trees_dir())
     if args.goal and not args.text:       # plan from a goal: the task of --world
         from adl_exec.planning.commands import task_for_world
@@ -244,6 +249,21 @@ def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
             with active_roots(default_roots([tree, entry.path, args.world, args.faults], allow)):
                 return _run(args, registry, tree)
         return _run(args, registry, entry.path)
+
+
+def _run_plan(args: argparse.Namespace, registry: SkillRegistry) -> int:
+    """``run --plan``: a primitive plan, checked whole, run as a generated tree."""
+    from adl_exec.primitives.commands import primitive_plan_tree
+    if args.text or args.goal:
+        print("error: --plan runs a primitive plan instead of a task: give no command text "
+              "or --goal with it", file=sys.stderr)
+        return 2
+    allow = list(args.allow)
+    plan_file = [args.plan] if Path(args.plan).is_file() else []
+    with active_roots(default_roots([*plan_file, args.world, args.faults], allow)):
+        tree = primitive_plan_tree(args.plan, args.world)
+    with active_roots(default_roots([tree, *plan_file, args.world, args.faults], allow)):
+        return _run(args, registry, tree)
 
 
 def _run(args: argparse.Namespace, registry: SkillRegistry, tree: Path) -> int:
