@@ -7,7 +7,9 @@ the evaluator's measures -- the same scoring for every task of the family, no ta
 run succeeded and the measures say so: for a tree that opens (``openArticulated``) the most
 opened part is out >= 75 % of its travel (prismatic) or >= 60 deg (revolute); for one that
 closes (``closeArticulated``) every part is within 2 cm / 3 deg of closed; in both, every part
-is at rest at the end.  Prints a line per seed, the per-sub-task table (perceive, grasp,
+is at rest at the end; for a tree that places an object (the measures' ``target_error_m``) the
+object is within 3 cm of its target, upright within 10 deg, released and nothing is knocked
+over.  Prints a line per seed, the per-sub-task table (perceive, grasp,
 open/close, release, home: attempts and successes), the success rate, the median sim and wall
 time and the failure reasons; writes them to ``--results`` (default
 benchmarks/results/tasks_<task>.json).  A trial that crashes, times out or prints no summary
@@ -29,8 +31,10 @@ ROOT = Path(__file__).resolve().parents[1]
 OPEN_FRACTION = 0.75      # of a drawer's travel
 OPEN_DEG = 60.0           # a hinged door
 CLOSED_M, CLOSED_DEG = 0.02, 3.0
-SUBTASKS = (("perceive", ("detect_part",)), ("grasp", ("grasp",)),
-            ("open/close", ("openArticulated", "closeArticulated")),
+PLACED_M, UPRIGHT_DEG = 0.03, 10.0   # a placed object: off its target, tilted
+PERCEPTION = ("detect_part", "detect_free_object", "detect_surface")
+SUBTASKS = (("perceive", PERCEPTION), ("grasp", ("grasp", "pick")),
+            ("open/close", ("openArticulated", "closeArticulated")), ("place", ("place",)),
             ("release", ("letGoPart",)), ("home", ("moveTo",)))
 
 
@@ -67,7 +71,7 @@ def subtask_counts(summary: dict, events: Path) -> dict[str, list[int]]:
     try:
         for line in events.read_text().splitlines():
             e = json.loads(line)
-            if e.get("kind") == "skill_call" and e.get("skill") == "detect_part":
+            if e.get("kind") == "skill_call" and e.get("skill") in PERCEPTION:
                 calls.append(("detect_part", e.get("status") == "success"))
     except (OSError, ValueError):
         pass
@@ -98,6 +102,8 @@ def judge(summary: dict) -> str:
         hits = (summary.get("safety") or {}).get("violations") or []
         return "unsafe: " + (hits[0] if hits else "a safety violation")
     m = summary.get("measures") or {}
+    if "target_error_m" in m:
+        return placed_failure(m)
     if not m.get("at_rest", False):
         return "a part is still moving at the end"
     names = [a.get("name", "").split("(")[0] for a in summary.get("actions") or []]
@@ -115,6 +121,21 @@ def judge(summary: dict) -> str:
     if kind == "revolute" and value < OPEN_DEG:
         return f"{name} open {value:.1f} deg (< {OPEN_DEG:.0f})"
     return ""
+
+
+def placed_failure(m: dict) -> str:
+    """'' when the placed object's measures say it was put down well, else why not."""
+    bad = []
+    if float(m["target_error_m"]) > PLACED_M:
+        bad.append(f"{float(m['target_error_m']) * 100:.1f} cm off its target "
+                   f"(> {PLACED_M * 100:.0f})")
+    if float(m.get("tilt_deg", 90.0)) > UPRIGHT_DEG:
+        bad.append(f"tilted {float(m.get('tilt_deg', 90.0)):.1f} deg (> {UPRIGHT_DEG:.0f})")
+    if not m.get("released", False):
+        bad.append("not released")
+    if m.get("knocked_over"):
+        bad.append(f"knocked over: {', '.join(m['knocked_over'])}")
+    return "; ".join(bad)
 
 
 def commit() -> str:
@@ -156,7 +177,10 @@ def main() -> int:
             m = res.get("measures") or {}
             print(f"[{i:3d}/{len(seeds)}] seed {res['seed']:4d} "
                   f"{'ok  ' if not res['failure'] else 'FAIL'} {res.get('outcome', '?'):9s} "
-                  f"travel {json.dumps(m.get('travel_fraction', {}))}  sim "
+                  + (f"off target {m['target_error_m'] * 1000:5.1f} mm  tilt "
+                     f"{m.get('tilt_deg', 0):4.1f} deg  " if "target_error_m" in m else
+                     f"travel {json.dumps(m.get('travel_fraction', {}))}  ")
+                  + f"sim "
                   f"{res.get('sim_s', 0):5.1f} s  wall {res.get('wall_s', 0):5.1f} s  "
                   f"{res['failure'][:110]}", flush=True)
             results.append(res)

@@ -75,13 +75,17 @@ def _surface(xy: np.ndarray, z: float, p: FreeObjectParams) -> SurfaceEstimate |
     cells = np.argwhere(lab == best).astype(np.float32)
     if len(cells) * p.grid_m ** 2 < p.min_surface_m2:
         return None
-    (ci, cj), (wi, wj), angle = cv2.minAreaRect(cells)
+    _, _, angle = cv2.minAreaRect(cells)
     a = np.radians(angle)
-    u = np.array([np.cos(a), np.sin(a), 0.0])     # the rectangle's first side, grid (i, j)
-    centre = lo + (np.array([ci, cj]) + 0.5) * p.grid_m
-    return SurfaceEstimate(np.array([centre[0], centre[1], z]), u,
-                           (0.5 * (wi + 1) * p.grid_m, 0.5 * (wj + 1) * p.grid_m),
-                           int(len(xy)))
+    u = np.array([np.cos(a), np.sin(a)])          # the rectangle's first side, grid (i, j)
+    v = np.array([-u[1], u[0]])
+    # the sides from the patch's own points (not the raster's cells): 0.5/99.5 percentiles
+    mine = xy[lab[ij[:, 0], ij[:, 1]] == best]
+    (a_lo, a_hi), (b_lo, b_hi) = (np.percentile(mine @ d, [0.5, 99.5]) for d in (u, v))
+    centre = 0.5 * (a_lo + a_hi) * u + 0.5 * (b_lo + b_hi) * v
+    return SurfaceEstimate(np.array([centre[0], centre[1], z]), np.append(u, 0.0),
+                           (float(0.5 * (a_hi - a_lo)), float(0.5 * (b_hi - b_lo))),
+                           int(len(mine)))
 
 
 def detect_surfaces(frame: Frame, base: np.ndarray, p: FreeObjectParams = FreeObjectParams()

@@ -32,13 +32,16 @@ class PickParams:
     """isPickPossible's tuning (``skill_params: {isPickPossible: {...}}``)."""
 
     pre_grasp_m: float = 0.10                        # m back along the approach
-    grasp_height: float = 0.55                       # share of the object's height
+    grasp_height: float = 0.5                        # share of the object's height: at its
+    #   centre of mass (a uniform object), where gravity does not turn it in the fingers
     min_grasp_z_m: float = 0.035                     # m above the support, at least
-    turns_deg: tuple[float, ...] = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0)
-    pitches_deg: tuple[float, ...] = (10.0, 0.0, 25.0)   # approach pitched down
-    lift_m: float = 0.08                             # m straight up after the grasp
+    turns_deg: tuple[float, ...] = (0.0, 25.0, -25.0, 50.0, -50.0)
+    pitches_deg: tuple[float, ...] = (0.0, 15.0)     # approach pitched down
+    lift_m: float = 0.12                             # m straight up after the grasp
     finger_margin_m: float = 0.008                   # the open hand this much wider
     max_postures: int = 12
+    far_m: float = 0.03                              # the straight grasps this far beyond
+    #   reach: the object is out of reach (no search over the other candidates)
 
 
 def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams
@@ -64,6 +67,16 @@ def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams
                 T[:3, 3] = point
                 out.append((T, a))
     return out
+
+
+def nearest_miss(motion: Any, candidates: list[tuple[np.ndarray, np.ndarray]],
+                 q_now: np.ndarray, rng: np.random.Generator) -> float:
+    """The IK's smallest position error (m) over the candidates and the usual seeds."""
+    best = np.inf
+    for T, _ in candidates:
+        for k, seed in enumerate(motion.ik_seeds(T, q_now, rng)):
+            best = min(best, float(motion.kin.ik(T, seed, fallback=k == 0).position_error))
+    return best
 
 
 def lift_poses(T: np.ndarray, lift_m: float) -> list[np.ndarray]:
@@ -98,13 +111,18 @@ class IsPickPossible(Skill):
                 f" mm to spare)")
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
         candidates = pick_candidates(obj, base, p)
-        options = grasp_postures(motion, candidates, q0, self.ctx.rng, p.pre_grasp_m,
-                                 allowed=TOUCH_OBJECT)
+        # the straightest grasps first: when even they are well beyond reach, so is the rest
+        # (and the search over every candidate and IK seed would take long to say so)
+        miss = nearest_miss(motion, candidates[:len(p.pitches_deg) * 2], q0, self.ctx.rng)
+        far = miss >= p.far_m
+        options = [] if far else grasp_postures(motion, candidates, q0, self.ctx.rng,
+                                                p.pre_grasp_m, allowed=TOUCH_OBJECT)
         if not options:
+            why = (f"the nearest grasp pose is {miss:.2f} m beyond reach" if far
+                   else reach_shortfall(motion, candidates, q0, self.ctx.rng))
             return SkillResult.failure(
                 f"no grasp on the object at {np.round(obj.base, 3).tolist()} is reachable: "
-                f"{reach_shortfall(motion, candidates, q0, self.ctx.rng)} ({len(candidates)} "
-                f"grasp poses)")
+                f"{why} ({len(candidates)} grasp poses)", reach_miss_m=round(miss, 3))
         first = ""
         for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures], 1):
             try:

@@ -36,10 +36,14 @@ class PlaceParams:
     """isPlacePossible's tuning (``skill_params: {isPlacePossible: {...}}``)."""
 
     above_m: float = 0.08            # the hand comes down from this far above
-    release_gap_m: float = 0.006     # the object's base this far above the surface, let go
+    release_gap_m: float = 0.001     # m: the base set down this far above the surface (let go
+    #   higher, it drops and may lean on a finger)
     retreat_m: float = 0.10          # straight back along the approach after letting go
     turns_deg: tuple[float, ...] = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 80.0, -80.0)
     max_tries: int = 6               # turns that get as far as a free-motion plan
+    carry_speed: float = 0.25        # share of the joint velocity limits with the object (the
+    #   free-motion accelerations halved too): a side grasp on flat pads lets a cylinder pivot
+    #   about the finger axis when the hand swings it (24 deg at the free-motion speed)
 
 
 def place_tcp(T_tcp_obj: np.ndarray, spot: np.ndarray, turn: float) -> np.ndarray:
@@ -104,11 +108,13 @@ class IsPlacePossible(Skill):
                 if tries >= p.max_tries:
                     break
                 continue
+            carry = motion.timed(np.vstack([free.q[::5], free.q[-1:]]), kind="carry",
+                                 allowed=TOUCH_OBJECT, speed=p.carry_speed)
             lower = motion.timed(down, kind="lower", allowed=SET_DOWN, end_pose=T_place)
             retreat = motion.timed(back, kind="retreat", allowed=TOUCH_OBJECT)
             res = SkillResult.success(
                 f"place at {np.round(spot, 3).tolist()} turned {np.degrees(turn):.0f} deg: "
-                f"{free.duration:.1f} s there", traj=free, lower=lower, retreat=retreat,
+                f"{carry.duration:.1f} s there", traj=carry, lower=lower, retreat=retreat,
                 end=ArmPose(retreat.end_pose, back[-1]))
             res.info = {"spot": np.round(spot, 4).tolist(), "turn_deg": round(
                 float(np.degrees(turn)), 1)}

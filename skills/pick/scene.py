@@ -25,6 +25,7 @@ OBJECT = "pick:object"
 HELD_NAME = "held:object"
 TOUCH_OBJECT = frozenset({"pick"})                    # the gripper on the object
 SET_DOWN = frozenset({"pick", "held~support"})        # ... and the held object on a support
+HELD_PAD_M = 0.01          # m the held object's shape is padded by in the planning scene
 CLEARANCE = 0.003          # m the boxes keep below the perceived tops (perception noise)
 HELD = Entry("held_object", "HeldObject", "the picked object and its pose in the hand")
 
@@ -48,10 +49,13 @@ def add_object(motion: Any, obj: CylinderEstimate, base: np.ndarray | None = Non
 
 
 def attach_object(motion: Any, obj: CylinderEstimate, T_tcp_obj: np.ndarray) -> None:
-    """The object joins the robot in the planning scene (its frame: the base centre, z up)."""
+    """The object joins the robot in the planning scene (its frame: the base centre, z up),
+    HELD_PAD_M larger all round: the scene keeps only ~1 mm off a held part, and the
+    estimate of where the hand holds it is a few mm off."""
     T = np.asarray(T_tcp_obj, float).copy()
-    T[:3, 3] = T[:3, 3] + T[:3, 2] * (obj.height / 2 + 0.002)   # the cylinder's middle
-    motion.scene.attach(HELD_NAME, p.GEOM_CYLINDER, [obj.radius + 0.002, obj.height], T)
+    T[:3, 3] = T[:3, 3] + T[:3, 2] * (obj.height / 2)          # the cylinder's middle
+    motion.scene.attach(HELD_NAME, p.GEOM_CYLINDER,
+                        [obj.radius + HELD_PAD_M, obj.height + 2 * HELD_PAD_M], T)
 
 
 class UpdatePickScene(Skill):

@@ -1,6 +1,7 @@
 """Kind ``placeable``: a free upright cylinder to pick and place (a mug, a bottle, a can) with
-a seeded radius and height, and -- when it names a ``target_on`` entity -- the evaluator's
-placement measures: where it ended up against a spot on that entity's top.
+a seeded radius and height and the soft-finger grip model of skills/sim/kinds/grip.py, and --
+when it names a ``target_on`` entity -- the evaluator's placement measures: where it ended up
+against a spot on that entity's top.
 
 Measures (evaluator only, never seen by skills): ``<name>_position_m`` and ``<name>_tilt_deg``
 for every placeable; for the one with a target also ``target_error_m`` (m, its base centre to
@@ -73,6 +74,12 @@ class Placeable(Entity):
         self.section = section
         robots = ctx.of_kind("robot")
         self.robot_body = robots[0].robot.body if robots else None
+        from skills.sim.kinds.grip import SoftGrip
+
+        # the pads' friction patch on the held object (as on the spoon's handle): pybullet's
+        # few point contacts of flat pads on a cylinder let it pivot about the finger axis
+        # as the hand moves (24-32 deg measured in a 1 s carry); rubber pads do not
+        self.grip = SoftGrip(ctx.client, robots[0].robot, self.body, -1) if robots else None
         self.others = list(ctx.of_kind("placeable"))
         self.target: np.ndarray | None = None
         if section.target_on is not None:
@@ -84,6 +91,10 @@ class Placeable(Entity):
             self.target = np.array([(lo_xyz[0] + hi_xyz[0]) / 2 + section.target_at[0],
                                     (lo_xyz[1] + hi_xyz[1]) / 2 + section.target_at[1],
                                     hi_xyz[2]])
+
+    def after_step(self, t: float) -> None:
+        if self.grip is not None:
+            self.grip.step()
 
     def base_centre(self) -> np.ndarray:
         """The centre of the cylinder's bottom face, world m."""

@@ -1,0 +1,116 @@
+"""Pick-and-place, "put the mug on the shelf" (issue 16): free-object perception on rendered
+depth frames against the world's truth (which only the test reads), the domain and tree
+validating, one seeded run end to end (the evaluator's measures: on target, upright,
+released, nothing knocked over) and a mug out of reach, which fails safe with the reason."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from sim_helpers import ROOT, entity, make_backend, run_skill
+
+from adl_exec.cli import main as cli_main
+from skills.perception.free_object import detect_cylinders, detect_surfaces, select_surface
+from skills.pick.grasp import IsPickPossible
+from skills.pick.scene import UpdatePickScene
+
+CENTRE_MM = 2.0        # the mug's base centre, horizontally
+RADIUS_MM = 2.0
+HEIGHT_MM = 6.0        # its top is noisy depth at a depth edge
+SPOT_MM = 10.0         # the shelf top's centre (the place spot)
+
+
+def shelf_world() -> dict:
+    return yaml.safe_load((ROOT / "worlds" / "shelf.yaml").read_text())
+
+
+def perceive(seed: int, world: dict | None = None):
+    backend, ctx = make_backend(seed, world or shelf_world())
+    backend.advance(0.3)
+    frame = ctx.camera.capture()
+    base = ctx.model.T_world_base[:3, 3]
+    surfaces = detect_surfaces(frame, base)
+    objs, rejected = detect_cylinders(frame, base, surfaces)
+    return backend, ctx, surfaces, objs, rejected
+
+
+@pytest.mark.parametrize("seed", [0, 5, 11])
+def test_the_mug_and_the_shelf_are_found_in_depth(seed):
+    backend, _, surfaces, objs, rejected = perceive(seed)
+    try:
+        mug = backend.entities["mug"]
+        assert len(surfaces) == 2, [s.to_log() for s in surfaces]   # table and shelf tops
+        assert len(objs) == 1, (objs, rejected)
+        o = objs[0]
+        truth = mug.base_centre()
+        assert np.linalg.norm(o.base[:2] - truth[:2]) * 1000 < CENTRE_MM, (o.base, truth)
+        assert abs(o.radius - mug.radius) * 1000 < RADIUS_MM, (o.radius, mug.radius)
+        assert abs(o.height - mug.height) * 1000 < HEIGHT_MM, (o.height, mug.height)
+        assert abs(o.support.z - truth[2]) < 0.005          # it stands on the table
+        shelf = select_surface(surfaces, "highest", objs)
+        assert np.linalg.norm(shelf.centre - mug.target) * 1000 < SPOT_MM, (shelf, mug.target)
+    finally:
+        backend.close()
+
+
+def test_the_domain_tree_and_world_validate(capsys):
+    files = [ROOT / "domains" / "adl.yaml", ROOT / "trees" / "put_mug_on_shelf.yaml",
+             ROOT / "worlds" / "shelf.yaml"]
+    assert cli_main(["validate", *map(str, files)]) == 0, capsys.readouterr()
+
+
+def run(command: str, seed: int, tmp_path, *extra: str) -> dict:
+    out = tmp_path / f"seed{seed}"
+    cmd = [sys.executable, "-m", "adl_exec.cli", "run", command, "--seed", str(seed),
+           "--out", str(out), "--quiet", "--json", *extra]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert (out / "summary.json").exists(), f"{' '.join(cmd)}\n{proc.stderr[-2000:]}"
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_the_mug_goes_on_the_shelf_upright(tmp_path):
+    s = run("put the mug on the shelf", 1, tmp_path)
+    assert s["success"], s["reason"]
+    m = s["measures"]
+    assert m["target_error_m"] <= 0.03 and m["tilt_deg"] <= 10.0, m
+    assert m["released"] is True and m["knocked_over"] == [] and m["placed"] is True, m
+    names = [a["name"].split("(")[0] for a in s["actions"]]
+    assert names == ["pick", "place", "moveTo"], names
+    assert s["safety"]["violations"] == []
+
+
+def far_mug_world() -> dict:
+    world = shelf_world()
+    entity(world, "mug")["pose"] = {"position": [0.94, -0.2, 0.55]}   # 0.96 m from the base
+    return world
+
+
+def test_a_mug_out_of_reach_is_no_grasp_and_says_why():
+    backend, ctx, surfaces, objs, _ = perceive(3, far_mug_world())
+    try:
+        assert len(objs) == 1
+        shelf = select_surface(surfaces, "highest", objs)
+        run_skill(UpdatePickScene, ctx, obj=objs[0], surface=shelf)
+        res = run_skill(IsPickPossible, ctx, obj=objs[0], start=None)
+        assert res.status.name == "FAILURE"
+        assert "beyond reach" in res.reason, res.reason
+    finally:
+        backend.close()
+
+
+def test_the_task_with_the_mug_out_of_reach_fails_safe(tmp_path):
+    world = tmp_path / "far.yaml"
+    world.write_text(yaml.safe_dump(far_mug_world()))
+    s = run("put the mug on the shelf", 3, tmp_path, "--world", str(world),
+            "--allow", str(tmp_path))
+    assert not s["success"]
+    assert "the mug could not be picked up" in s["reason"], s["reason"]
+    assert "beyond reach" in json.dumps(s["actions"]), s["actions"]
+    m = s["measures"]
+    assert m["mug_tilt_deg"] < 2.0 and m["released"] is True, m      # never touched
+    assert s["safety"]["violations"] == []
