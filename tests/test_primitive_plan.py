@@ -106,3 +106,14 @@ def test_the_command_line_exits_2_with_the_position(tmp_path, capsys):
     assert "Traceback" not in err
     code = cli.main(["run", "open the door", "--plan", "['release()']"])
     assert code == 2
+
+
+@pytest.mark.slow
+def test_the_plan_puts_the_mug_on_the_shelf(tmp_path):
+    """End to end in pybullet (about 30 s): the primitive plan, shelf world seed 1."""
+    from adl_exec.runner import run_task
+    tree = primitive_plan_tree("['grasp(mug)', 'move_to(shelf)', 'release()']", None)
+    s = run_task(tree, seed=1, out_dir=tmp_path / "run", registry=SkillRegistry())
+    assert s["success"], s["reason"]
+    m = s["measures"]
+    assert m["released"] and m["target_error_m"] <= 0.03 and m["tilt_deg"] <= 10
