@@ -26,6 +26,9 @@ HELD_NAME = "held:object"
 TOUCH_OBJECT = frozenset({"pick"})                    # the gripper on the object
 SET_DOWN = frozenset({"pick", "held~support"})        # ... and the held object on a support
 HELD_PAD_M = 0.01          # m the held object's shape is padded by in the planning scene
+SUPPORT_PAD_M = 0.015      # m added to a surface's perceived half sizes: the rectangle
+#   comes out a few mm small (its far edges lose pixels) and a few deg turned (seed 100: the
+#   forearm met the shelf's corner at 166 N)
 CLEARANCE = 0.003          # m the boxes keep below the perceived tops (perception noise)
 HELD = Entry("held_object", "HeldObject", "the picked object and its pose in the hand")
 
@@ -37,7 +40,8 @@ def add_surface(motion: Any, name: str, s: SurfaceEstimate) -> None:
     top = s.z - CLEARANCE
     centre = np.array([s.centre[0], s.centre[1], top / 2])
     motion.scene.add_box(f"support:{name}", Pose.from_rotation(centre, R),
-                         np.array([s.half[0], s.half[1], top / 2]))
+                         np.array([s.half[0] + SUPPORT_PAD_M, s.half[1] + SUPPORT_PAD_M,
+                                   top / 2]))
 
 
 def add_object(motion: Any, obj: CylinderEstimate, base: np.ndarray | None = None) -> None:
