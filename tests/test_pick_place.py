@@ -1,7 +1,8 @@
 """Pick-and-place, "put the mug on the shelf" (issue 16): free-object perception on rendered
 depth frames against the world's truth (which only the test reads), the domain and tree
 validating, one seeded run end to end (the evaluator's measures: on target, upright,
-released, nothing knocked over) and a mug out of reach, which fails safe with the reason."""
+released, nothing knocked over -- the bottle beside it stands) and a mug out of reach, which
+fails safe with the reason."""
 
 from __future__ import annotations
 
@@ -15,7 +16,12 @@ import yaml
 from sim_helpers import ROOT, entity, make_backend, run_skill
 
 from adl_exec.cli import main as cli_main
-from skills.perception.free_object import detect_cylinders, detect_surfaces, select_surface
+from skills.perception.free_object import (
+    detect_cylinders,
+    detect_surfaces,
+    select_object,
+    select_surface,
+)
 from skills.pick.grasp import IsPickPossible
 from skills.pick.scene import UpdatePickScene
 
@@ -43,15 +49,18 @@ def perceive(seed: int, world: dict | None = None):
 def test_the_mug_and_the_shelf_are_found_in_depth(seed):
     backend, _, surfaces, objs, rejected = perceive(seed)
     try:
-        mug = backend.entities["mug"]
+        mug, bottle = backend.entities["mug"], backend.entities["bottle"]
         assert len(surfaces) == 2, [s.to_log() for s in surfaces]   # table and shelf tops
-        assert len(objs) == 1, (objs, rejected)
-        o = objs[0]
-        truth = mug.base_centre()
-        assert np.linalg.norm(o.base[:2] - truth[:2]) * 1000 < CENTRE_MM, (o.base, truth)
-        assert abs(o.radius - mug.radius) * 1000 < RADIUS_MM, (o.radius, mug.radius)
-        assert abs(o.height - mug.height) * 1000 < HEIGHT_MM, (o.height, mug.height)
-        assert abs(o.support.z - truth[2]) < 0.005          # it stands on the table
+        assert len(objs) == 2, (objs, rejected)
+        picked = select_object(objs, "nearest", backend.base.position)
+        assert picked is min(objs, key=lambda c: np.linalg.norm(c.base - mug.base_centre()))
+        other = next(c for c in objs if c is not picked)
+        for o, truth in ((picked, mug), (other, bottle)):
+            base = truth.base_centre()
+            assert np.linalg.norm(o.base[:2] - base[:2]) * 1000 < CENTRE_MM, (o.base, base)
+            assert abs(o.radius - truth.radius) * 1000 < RADIUS_MM, (o.radius, truth.radius)
+            assert abs(o.height - truth.height) * 1000 < HEIGHT_MM, (o.height, truth.height)
+            assert abs(o.support.z - base[2]) < 0.005          # it stands on the table
         shelf = select_surface(surfaces, "highest", objs)
         assert np.linalg.norm(shelf.centre - mug.target) * 1000 < SPOT_MM, (shelf, mug.target)
     finally:
@@ -85,7 +94,9 @@ def test_the_mug_goes_on_the_shelf_upright(tmp_path):
 
 
 def far_mug_world() -> dict:
+    """The mug at the table's far edge, and no bottle (nearer the robot, it would be picked)."""
     world = shelf_world()
+    world["entities"].remove(entity(world, "bottle"))
     entity(world, "mug")["pose"] = {"position": [0.94, -0.2, 0.55]}   # 0.96 m from the base
     return world
 

@@ -1,7 +1,8 @@
 # "Put the mug on the shelf": a Panda on its pedestal, a table in front of it, a shelf block
-# standing on the table's left half and a mug (an upright cylinder, the `placeable` kind) on
-# its right half.  The seed draws the mug's radius, height and place, and the shelf's place
-# and height.  The mug's target (evaluator only) is the centre of the shelf's top; skills
+# standing on the table's left half, a mug (an upright cylinder, the `placeable` kind) on
+# its right half and a bottle behind it (the tree picks the object nearest the robot).  The
+# seed draws the mug's and the bottle's radius, height and place, and the shelf's place and
+# height.  The mug's target (evaluator only) is the centre of the shelf's top; skills
 # never see it: they find the mug and the shelf's top surface in the depth image.
 world: shelf
 backend: pybullet
@@ -25,6 +26,15 @@ entities:
       position: [{nominal: 0.62, range: 0.03}, {nominal: 0.27, range: 0.03},
                  {nominal: 0.64, range: 0.02}]   # top 0.72-0.76 m (it sinks into the table)
       yaw_deg: {nominal: 0.0, range: 8.0}
+  - kind: placeable
+    name: bottle                               # stands behind the mug, nearer the shelf: the
+    radius: {nominal: 0.026, range: 0.003}     # arm must not knock it over (the mug's
+    height: {nominal: 0.20, range: 0.02}       # knocked_over measure watches it)
+    colour: [0.2, 0.6, 0.3, 1.0]
+    mass: 0.4
+    pose:
+      position: [{nominal: 0.76, range: 0.03}, {nominal: -0.04, range: 0.04}, 0.55]
+    settle_s: 0.2
   - kind: placeable
     name: mug
     radius: {nominal: 0.030, range: 0.004}     # m: 5.2-6.8 cm across (the hand opens 8 cm)

@@ -2,7 +2,8 @@
 to the floor (``support:<role>``), the free object a cylinder (``pick:object``) and, once
 grasped, the object attached to the hand (``held:object``).
 
-Obstacle names carry what may touch them: the gripper may touch ``pick`` (the object it
+The other upright objects in view are cylinders too (``other:k``).  Obstacle names carry
+what may touch them: the gripper may touch ``pick`` (the object it
 grasps or lets go of); the held object may touch ``support`` while it is set down
 (``held~support`` in an allowed set)."""
 
@@ -15,6 +16,7 @@ import pybullet as p  # the planning scene's shape kinds
 
 from adl_exec.geometry import Pose
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
 from adl_exec.worldmodel import Entry
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.service import motion_service
@@ -62,10 +64,21 @@ def attach_object(motion: Any, obj: CylinderEstimate, T_tcp_obj: np.ndarray) -> 
                         [obj.radius + HELD_PAD_M, obj.height + 2 * HELD_PAD_M], T)
 
 
+def add_others(motion: Any, others: list[CylinderEstimate]) -> int:
+    """The other objects seen (``other:k``), replacing those of an earlier look."""
+    for name in [n for n in motion.scene.obstacles if n.startswith("other:")]:
+        motion.scene.remove(name)
+    for k, o in enumerate(others):
+        centre = np.asarray(o.base, float) + np.array([0.0, 0.0, o.height / 2 + 0.002])
+        motion.scene.add_cylinder(f"other:{k}", Pose(centre, np.array([0, 0, 0, 1.0])),
+                                  o.radius + 0.005, o.height + 0.004)
+    return len(others)
+
+
 class UpdatePickScene(Skill):
     name = "updatePickScene"
-    description = ("Put a perceived object, the surface it stands on and the surface it is "
-                   "to go to in the planning scene.")
+    description = ("Put a perceived object, the surface it stands on, the surface it is to go "
+                   "to and the other objects in view (a fresh look) in the planning scene.")
     params = (Param("obj", "CylinderEstimate", "in", "the object and its support"),
               Param("surface", "SurfaceEstimate", "in", "the target surface"))
 
@@ -76,9 +89,25 @@ class UpdatePickScene(Skill):
         add_surface(motion, "target", target)
         if HELD_NAME not in motion.scene.attached:
             add_object(motion, obj)
+        n = add_others(motion, self.others(obj))
         forget_stale_marks(motion, float("inf"))    # a fresh look starts a new attempt
         return SkillResult.success(f"scene: the object on a {obj.support.z:.2f} m surface, "
-                                   f"the target surface at {target.z:.2f} m")
+                                   f"the target surface at {target.z:.2f} m, {n} other "
+                                   f"objects")
+
+    def others(self, obj: CylinderEstimate) -> list[CylinderEstimate]:
+        """Every upright object in a fresh frame but ``obj`` (its base 3 cm off)."""
+        from skills.perception.free_object import (
+            FreeObjectParams,
+            detect_cylinders,
+            detect_surfaces,
+        )
+
+        p = params_for(FreeObjectParams, self.ctx, "detect_free_object")
+        frame = self.ctx.camera.capture()
+        base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
+        found, _ = detect_cylinders(frame, base, detect_surfaces(frame, base, p), p)
+        return [o for o in found if np.linalg.norm(o.base - obj.base) > 0.03]
 
 
 def held_now(held: HeldObject | None) -> HeldObject:
