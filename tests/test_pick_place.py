@@ -24,6 +24,7 @@ from skills.perception.free_object import (
 )
 from skills.pick.grasp import IsPickPossible
 from skills.pick.scene import UpdatePickScene
+from skills.pick.sensing import ObjectPlaced
 
 CENTRE_MM = 2.0        # the mug's base centre, horizontally
 RADIUS_MM = 2.0
@@ -91,6 +92,32 @@ def test_the_mug_goes_on_the_shelf_upright(tmp_path):
     names = [a["name"].split("(")[0] for a in s["actions"]]
     assert names == ["pick", "place", "moveTo"], names
     assert s["safety"]["violations"] == []
+
+
+def test_a_grasp_the_pads_do_not_feel_is_no_pick_and_the_mug_is_grasped_again(tmp_path):
+    s = run("put the mug on the shelf", 2, tmp_path, "--fault",
+            "execution.gripper_no_close@call=1")           # the first close does nothing
+    assert s["success"], s["reason"]
+    first, *rest = s["actions"]
+    assert first["status"] == "failure" and "graspHeld" in first["reason"], first
+    assert "no grip force on the pads" in first["reason"], first
+    assert [a["name"].split("(")[0] for a in rest] == ["pick", "place", "moveTo"], rest
+    assert s["measures"]["placed"] is True, s["measures"]
+
+
+def test_the_placed_sensor_sees_a_mug_still_on_the_table_as_not_placed():
+    backend, ctx, surfaces, objs, _ = perceive(4)
+    try:
+        mug = select_object(objs, "nearest", backend.base.position)
+        shelf = select_surface(surfaces, "highest", objs)
+        res = run_skill(ObjectPlaced, ctx, obj=mug, surface=shelf)
+        assert res.status.name == "FAILURE"
+        assert "no upright object of its size seen on the surface" in res.reason, res.reason
+        table = select_surface(surfaces, "lowest", objs)    # on the table, but off its centre
+        res = run_skill(ObjectPlaced, ctx, obj=mug, surface=table)
+        assert res.status.name == "FAILURE" and "from the spot" in res.reason, res.reason
+    finally:
+        backend.close()
 
 
 def far_mug_world() -> dict:

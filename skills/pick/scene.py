@@ -1,11 +1,11 @@
 """A perceived table top in the planning scene: each support surface a box from its top down
-to the floor (``support:<role>``), the free object a cylinder (``pick:object``) and, once
+to the floor (``support:<role>``), the free object a cylinder (``handle:object``) and, once
 grasped, the object attached to the hand (``held:object``).
 
 The other upright objects in view are cylinders too (``other:k``).  Obstacle names carry
-what may touch them: the gripper may touch ``pick`` (the object it
-grasps or lets go of); the held object may touch ``support`` while it is set down
-(``held~support`` in an allowed set)."""
+what may touch them: the gripper may touch ``handle`` (the object it grasps or lets go of);
+the held object may touch ``support`` while it is set down (``held~support`` in an allowed
+set)."""
 
 from __future__ import annotations
 
@@ -23,10 +23,13 @@ from skills.motion.service import motion_service
 from skills.motion.values import HeldObject
 from skills.perception.free_object_types import CylinderEstimate, SurfaceEstimate
 
-OBJECT = "pick:object"
+# the object to grasp is named as a handle is: the gripper may touch ``handle`` obstacles in
+# every approach and retreat check (skills/motion), so the generic safe retreat backs the
+# hand off a grasp that failed (its fingers around the object in the planning scene)
+OBJECT = "handle:object"
 HELD_NAME = "held:object"
-TOUCH_OBJECT = frozenset({"pick"})                    # the gripper on the object
-SET_DOWN = frozenset({"pick", "held~support"})        # ... and the held object on a support
+TOUCH_OBJECT = frozenset({"handle"})                  # the gripper on the object
+SET_DOWN = frozenset({"handle", "held~support"})      # ... and the held object on a support
 HELD_PAD_M = 0.01          # m the held object's shape is padded by in the planning scene
 SUPPORT_PAD_M = 0.015      # m added to a surface's perceived half sizes: the rectangle
 #   comes out a few mm small (its far edges lose pixels) and a few deg turned (seed 100: the
