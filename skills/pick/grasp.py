@@ -141,7 +141,7 @@ class IsPickPossible(Skill):
             res = SkillResult.success(
                 f"grasp posture {rank} of {len(options)} ({len(candidates)} grasp poses), "
                 f"{reach.duration:.1f} s to the grasp", grasp=grasp, traj=reach, lift=lift,
-                end=ArmPose(lift.end_pose, up[-1]))
+                end=ArmPose(motion.kin.fk(up[-1]), up[-1]))
             res.info = {"grasp": grasp.to_log(), "posture": rank}
             return res
         return SkillResult.failure(

@@ -115,7 +115,7 @@ class IsPlacePossible(Skill):
             res = SkillResult.success(
                 f"place at {np.round(spot, 3).tolist()} turned {np.degrees(turn):.0f} deg: "
                 f"{carry.duration:.1f} s there", traj=carry, lower=lower, retreat=retreat,
-                end=ArmPose(retreat.end_pose, back[-1]))
+                end=ArmPose(motion.kin.fk(back[-1]), back[-1]))
             res.info = {"spot": np.round(spot, 4).tolist(), "turn_deg": round(
                 float(np.degrees(turn)), 1)}
             return res
