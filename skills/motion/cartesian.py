@@ -48,11 +48,12 @@ def self_motion_step(kin: RobotKinematics, q: np.ndarray, within: float = AVOID_
 def follow_poses(kin: RobotKinematics, is_hit: Callable[[np.ndarray], object], q0: np.ndarray,
                  poses: list[np.ndarray], *, kind: str,
                  before_check: Callable[[int], None] | None = None,
-                 self_motion: bool = False) -> np.ndarray:
+                 self_motion: bool = False, max_jump: float = MAX_JOINT_STEP) -> np.ndarray:
     """The joint path from ``q0`` through IK solutions of ``poses`` (4x4 world TCP poses).
 
     ``is_hit(q)`` returns the first collision at ``q`` (falsy if none); ``before_check(i)``
-    runs before pose ``i`` is checked (obstacles carried along).  Raises OutOfReach,
+    runs before pose ``i`` is checked (obstacles carried along); more than ``max_jump`` (rad)
+    of any joint between two poses is a posture jump.  Raises OutOfReach,
     JointLimitReached or MotionError (a posture jump, a collision) with the pose it failed at.
     """
     path = [np.asarray(q0, float)]
@@ -66,7 +67,7 @@ def follow_poses(kin: RobotKinematics, is_hit: Callable[[np.ndarray], object], q
             raise OutOfReach(kind, i + 1, len(poses), float(res.position_error),
                              float(np.degrees(res.rotation_error)))
         jump = float(np.max(np.abs(q - path[-1])))
-        if jump > MAX_JOINT_STEP:
+        if jump > max_jump:
             raise MotionError(f"{kind}: the arm would jump {jump:.2f} rad between poses "
                               f"{i} and {i + 1} (near a singularity)")
         if not kin.within_limits(q, LIMIT_BAND_RAD):

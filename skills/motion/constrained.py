@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from skills.motion.cartesian import follow_poses
 from skills.motion.constraints import Constraints
 from skills.motion.optimizer import OptResult, PoseTarget, Problem
 from skills.motion.planner import plan_joint_path
@@ -26,6 +27,13 @@ from skills.motion.types import Trajectory
 
 if TYPE_CHECKING:
     from skills.motion.service import MotionService
+
+
+SEED_MAX_JUMP = 0.8   # rad: the straight-line seed's largest step of a joint between poses
+
+
+def _no_check(q: np.ndarray) -> None:
+    return None
 
 
 def plan_constrained(motion: MotionService, start: np.ndarray, goal: np.ndarray,
@@ -51,8 +59,11 @@ def plan_constrained(motion: MotionService, start: np.ndarray, goal: np.ndarray,
     for name in ("ompl", "line"):
         if name == "line":   # the straight, constraint-keeping TCP line as the seed
             try:
-                seed = motion.cartesian_path(start, line_poses(motion.kin.fk(start), goal),
-                                             kind="constrained seed", allowed=allowed)
+                # a seed, not a motion: a wrist flip near a singularity or a graze is the
+                # optimiser's to smooth and clear (its result is checked densely and timed)
+                seed = follow_poses(motion.kin, _no_check, start,
+                                    line_poses(motion.kin.fk(start), goal),
+                                    kind="constrained seed", max_jump=SEED_MAX_JUMP)
             except MotionError as err:
                 failure += f"; the straight line as a seed: {err}"
                 break
