@@ -176,11 +176,6 @@ def test_a_held_part_is_checked_against_obstacles_not_the_robot(kind):
     hits = scene.collisions(HOME)
     assert len(hits) == 1 and "held spoon:tip" in hits[0].other
     assert hits[0].distance == pytest.approx(-0.01, abs=1e-4)
-    if kind == "pybullet":          # the optimiser's distances see the part, as the tool link's
-        near = [(link, d) for link, d, _, _ in scene.closest(HOME, distance=0.05)]
-        assert (scene.idx.tcp_link, pytest.approx(-0.01, abs=1e-4)) in near
-        assert not [1 for link, d, _, _ in scene.closest(HOME, frozenset({"spoon~bowl"}))
-                    if link == scene.idx.tcp_link and d < 0]
     assert scene.is_free(HOME, frozenset({"spoon~bowl"}))
     assert scene.is_free(HOME, frozenset({"spoon:tip~bowl"}))
     assert not scene.is_free(HOME, frozenset({"spoon~cup"}))

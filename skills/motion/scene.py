@@ -336,10 +336,11 @@ class PlanningScene:
     def closest(self, q: np.ndarray, allowed: frozenset[str] = frozenset(),
                 distance: float = 0.05) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
         """(robot link, signed distance, normal towards the robot, point on the robot) of every
-        robot-obstacle pair closer than ``distance`` (allowed gripper contacts left out).  A
-        held part's pairs are reported as the tool link's: it moves rigidly with it."""
+        robot-obstacle pair closer than ``distance`` (allowed gripper contacts left out).
+        Held parts are not among them: a spoon that starts at the mouth or in the bowl, inside
+        the optimiser's clearance target, made the target unreachable (JACO2 feeding seed 207
+        lost its level return and spilled 6 pieces); their collisions are checked densely."""
         self.set_arm(q)
-        self._place_attached()
         free = frozenset(n for n in self.obstacles if not _is_allowed(n, allowed))
         queries = [(b, False) for b in [self._compound(free)] if b is not None]
         queries += [(self.obstacles[n], True) for n in self.obstacles if n not in free]
@@ -351,14 +352,6 @@ class PlanningScene:
                         or link in self.idx.static_links:
                     continue
                 out.append((link, float(c[8]), np.asarray(c[7], float), np.asarray(c[5], float)))
-        for part, (body, _) in self.attached.items():
-            compound = self._compound(frozenset(n for n in self.obstacles
-                                                if not _part_may_touch(part, n, allowed)))
-            if compound is None:
-                continue
-            for c in p.getClosestPoints(body, compound, distance, physicsClientId=self.client):
-                out.append((self.idx.tcp_link, float(c[8]), np.asarray(c[7], float),
-                            np.asarray(c[5], float)))
         return out
 
     def shoulder_radius(self, q: np.ndarray) -> float:
