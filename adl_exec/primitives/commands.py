@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from adl_exec.confine import check_path, current_roots, read_text_bounded
 from adl_exec.primitives.check import check_plan
 from adl_exec.primitives.expand import plan_tree
 from adl_exec.primitives.plan_text import MAX_PLAN_CHARS, parse_plan
 from adl_exec.primitives.vocabulary import DEFAULT_VOCABULARY, load_vocabulary
-from adl_exec.yamlpos import load_yaml
 
 PLAN_ARG = "--plan"
 
@@ -20,10 +20,9 @@ def plan_source(arg: str) -> tuple[str, str]:
     path = Path(arg)
     if not path.is_file():
         return arg, PLAN_ARG      # not a list and not a file: parse_plan says what it expected
-    # read through the confined loader's size and folder rules, as every other input file
-    load_yaml(path)
-    text = path.read_text(encoding="utf-8", errors="replace")[:MAX_PLAN_CHARS + 1]
-    return text, str(path)
+    # under the allowed folders, bounded and regular, as every other input file
+    check_path(path, current_roots([path]))
+    return read_text_bounded(path, limit=4 * MAX_PLAN_CHARS), str(path)
 
 
 def primitive_plan_tree(arg: str, world: str | None,
