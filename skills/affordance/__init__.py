@@ -1,0 +1,1 @@
+"""The affordance memory (the second seed's system): demonstrations, retrieval, transfer."""
