@@ -60,6 +60,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="params",
                      type=_param, help="a task parameter the tree declares under params, e.g. "
                      "bites=2 (repeatable)")
+    run.add_argument("--tune", action="append", default=[], metavar="SKILL.FIELD=VALUE",
+                     type=_tune, help="a skill's tuning parameter for this run, over the "
+                     "world's skill_params, e.g. retrieveAffordance.geometric=false (repeatable)")
+    run.add_argument("--memory", metavar="DIR", help="the affordance memory folder "
+                     "retrieveAffordance reads (default: the project's memory/)")
     _allow_option(run)
     add_monitor_options(run)
     camp = sub.add_parser("campaign", help="run many seeded trials with faults, in parallel")
@@ -229,6 +234,30 @@ def _param(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
+def _tune(text: str) -> tuple[str, str, object]:
+    import yaml
+    key, sep, value = text.partition("=")
+    skill, dot, field = key.strip().partition(".")
+    if not sep or not dot or not skill or not field or not value.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected SKILL.FIELD=VALUE, e.g. "
+                                         "retrieveAffordance.k=3")
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        parsed = value.strip()
+    return skill, field.strip(), parsed
+
+
+def tune_table(args: argparse.Namespace) -> dict[str, dict[str, object]]:
+    """``--tune`` and ``--memory`` as a skill_params table (skill -> field -> value)."""
+    table: dict[str, dict[str, object]] = {}
+    for skill, field, value in getattr(args, "tune", []) or []:
+        table.setdefault(skill, {})[field] = value
+    if getattr(args, "memory", None):
+        table.setdefault("retrieveAffordance", {})["memory"] = os.path.abspath(args.memory)
+    return table
+
+
 def cmd_run(args: argparse.Namespace, registry: SkillRegistry) -> int:
     if args.plan is not None:
         return _run_plan(args, registry)
@@ -277,7 +306,8 @@ def _run(args: argparse.Namespace, registry: SkillRegistry, tree: Path) -> int:
                        wall_limit=args.wall_limit, faults=faults,
                        skill_deadline_s=args.skill_deadline, hard_exit_on_stall=True,
                        console=ConsoleReporter(None) if args.quiet else None,
-                       params=dict(args.params), **(mon.run_kwargs() if mon else {}))
+                       params=dict(args.params), tune=tune_table(args),
+                       **(mon.run_kwargs() if mon else {}))
     if mon:
         mon.close()
     if args.json:

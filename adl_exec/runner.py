@@ -28,6 +28,7 @@ from adl_exec.builder import build
 from adl_exec.console import ConsoleReporter
 from adl_exec.controls import CONTROL_COMMANDS, Controls
 from adl_exec.decorators import failure_reason
+from adl_exec.errors import SpecError, SpecErrors
 from adl_exec.events import EventLog
 from adl_exec.faults import FaultInjector
 from adl_exec.faultspec import Fault
@@ -182,6 +183,24 @@ def _with_last_failed_action(reason: str, actions: list[dict[str, Any]]) -> str:
     return f"{reason}; last failed action: {failed[-1]['name']}: {failed[-1]['reason']}"
 
 
+def apply_tune(world: dict[str, Any], tune: dict[str, dict[str, Any]],
+               registry: SkillRegistry) -> None:
+    """Merge ``tune`` over ``world['skill_params']``; SpecErrors (source ``--tune``) when an
+    entry names no skill's tuning or does not fit it."""
+    from adl_exec.schema.tuning import tuning_classes
+    from adl_exec.skillparams import SkillParamError, check_params_table
+    table = {str(k): dict(v) for k, v in (world.get("skill_params") or {}).items()}
+    for skill, fields in tune.items():
+        table[skill] = {**table.get(skill, {}), **fields}
+        try:
+            check_params_table({skill: table[skill]}, tuning_classes(registry))
+        except SkillParamError as exc:
+            raise SpecErrors([SpecError("--tune", 0, 0, str(exc),
+                                        "SKILL.FIELD=VALUE for a skill's tuning parameter")]
+                             ) from None
+    world["skill_params"] = table
+
+
 def world_limits(world: dict[str, Any], sim_limit: float | None,
                  wall_limit: float | None) -> tuple[float, float]:
     """The run's sim- and wall-time limits (s): the caller's, else the world's ``limits:``."""
@@ -200,7 +219,8 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
              controls: Controls | None = None, skill_deadline_s: float = 60.0,
              tick_deadline_s: float = 10.0, stall_s: float = 120.0,
              hard_exit_on_stall: bool = False,
-             params: dict[str, str] | None = None, monitor: Any = None) -> dict[str, Any]:
+             params: dict[str, str] | None = None, monitor: Any = None,
+             tune: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
     """Run the task in ``tree_path``; returns the summary (also written to summary.json).
 
     ``faults`` are injected at their points; ``controls`` carries stop/pause/resume commands
@@ -209,7 +229,9 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     ``stall_s`` wall seconds is a hang (with ``hard_exit_on_stall`` the process then exits
     after writing the summary, as a command-line run must not hang forever).
 
-    ``sim_limit`` / ``wall_limit`` (s) default to the world's ``limits:`` section.
+    ``sim_limit`` / ``wall_limit`` (s) default to the world's ``limits:`` section.  ``tune``
+    (skill -> field -> value, the command line's ``--tune``) goes over the world's
+    ``skill_params`` for this run, checked like them.
 
     Raises SpecErrors when the files do not validate, LookupError for an unknown backend.
     """
@@ -218,6 +240,8 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
     controls = controls or Controls()
     spec = load_task(tree_path, registry, world_path, overrides=params)
     assert spec.world is not None and spec.world_path is not None
+    if tune:
+        apply_tune(spec.world.data, tune, registry)
     factory = backend_factory or load_backend_factory(spec.world.backend)
     sim_limit, wall_limit = world_limits(spec.world.data, sim_limit, wall_limit)
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")

@@ -188,6 +188,25 @@ class ArticulatedObject(Entity):
         self.latched = {name: True for name in self.release}
         self.max_q: dict[str, float] = {}
         self.before_step(0.0)
+        self.handles_start = {h: self._start_truth(h) for h in self.handles}
+
+    def _start_truth(self, name: str) -> dict[str, Any]:
+        """A handle where the object was built: its grip centre and the direction it leaves
+        in when its part opens (a drawer's axis, a door's swing at the handle), world frame;
+        the benchmark's truth for a transferred contact and direction."""
+        t = self.handle_truth(name)
+        part = self.handle_part[name]
+        ax = self.part_axis(part)
+        if self.parts[part].joint == "revolute":
+            lever = t["pivot"] - ax["point"]
+            lever -= (lever @ ax["axis"]) * ax["axis"]
+            leave = np.cross(ax["axis"], lever)
+        else:
+            leave = ax["axis"]
+        leave = leave / max(float(np.linalg.norm(leave)), 1e-9)
+        return {"part": part, "joint": self.parts[part].joint,
+                "centre": [round(float(x), 4) for x in t["pivot"]],
+                "open_dir": [round(float(x), 4) for x in leave]}
 
     def _handle_link(self, h: Handle, rng: np.random.Generator) -> Link:
         kind = str(pick(h.type, rng))
@@ -272,6 +291,7 @@ class ArticulatedObject(Entity):
             out[f"{name}_at_rest"] = self.t - self.still_since[name] >= REST_FOR_S
         out["travel_fraction"] = fractions
         out["at_rest"] = all(out[f"{name}_at_rest"] for name in self.parts)
+        out["handles_start"] = self.handles_start
         names = list(self.parts) + [h for h in self.handles if self._handle_moves(h)]
         for name in names:
             part = self.parts.get(name)
