@@ -83,6 +83,13 @@ def hinge_mismatch(part: PartEstimate, tcp: np.ndarray) -> float:
     return abs(radius(tcp) - radius(part.handle_centre))
 
 
+def tcp_path_log(path: list[np.ndarray], most: int = 12) -> list[list[float]]:
+    """At most ``most`` points of a TCP path (world m), evenly picked, first and last kept:
+    the event log keeps the first 12 items of a list."""
+    idx = np.unique(np.round(np.linspace(0, len(path) - 1, min(most, len(path)))).astype(int))
+    return [[round(float(x), 4) for x in path[i]] for i in idx]
+
+
 class IsPartMotionPossible(Skill):
     name = "isPartMotionPossible"
     description = ("Plan moving a held articulated part along its hypothesised joint to an "
@@ -146,6 +153,9 @@ class FollowPart(Skill):
         if float(np.max(np.abs(q - inputs["traj"].q[0]))) > 0.05:
             return SkillResult.failure("the arm is not where the part motion was planned from")
         self.tcp_grasp = self.ctx.arm.tcp_pose()[:3, 3].copy()
+        # the hand's path (world m, forward kinematics of the measured joints), 1 cm apart:
+        # the first point is where the gripper holds the part (the affordance memory's record)
+        self.tcp_path: list[np.ndarray] = [self.tcp_grasp.copy()]
         self.log: list[dict] = []
         self.segments, self.stuck, self.unseen, self.tracking = 0, 0, 0, None
         return self._next_segment()
@@ -191,6 +201,9 @@ class FollowPart(Skill):
             return self._fail(f"unexpected contact ({self.tracking.hit.force_n:.1f} N) while "
                               f"moving the part")
         q, qd = arm.joint_state()
+        tcp = arm.tcp_pose()[:3, 3]
+        if np.linalg.norm(tcp - self.tcp_path[-1]) >= 0.01:
+            self.tcp_path.append(tcp.copy())
         q_des, _ = self.traj.sample(self.ctx.time - self.t0)
         err = float(np.max(np.abs(q - q_des)))
         self.max_err = max(self.max_err, err)
@@ -258,7 +271,8 @@ class FollowPart(Skill):
     def _done(self, why: str) -> SkillResult:
         res = SkillResult.success(f"{why} in {self.segments} segments ({self.part.joint}, "
                                   f"{self.part.hypothesis})", part_now=self.part)
-        res.info = {"segments": self.log, "part": self.part.to_log()}
+        res.info = {"segments": self.log, "part": self.part.to_log(),
+                    "tcp_path": tcp_path_log([*self.tcp_path, self.ctx.arm.tcp_pose()[:3, 3]])}
         return res
 
     def _fail(self, why: str) -> SkillResult:
