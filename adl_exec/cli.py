@@ -119,6 +119,8 @@ def _parser() -> argparse.ArgumentParser:
     tree.add_argument("--svg", help="write an SVG here (needs graphviz 'dot')")
     from adl_exec.planning.commands import add_pddl_parser
     add_pddl_parser(sub)
+    from adl_exec.memory_commands import add_memory_parser
+    add_memory_parser(sub)
     return ap
 
 
@@ -396,6 +398,9 @@ def main(argv: list[str] | None = None, registry: SkillRegistry | None = None) -
         if args.cmd == "export":
             from adl_exec.export_btcpp import cmd_export
             return cmd_export(args, registry)
+        if args.cmd == "memory":
+            from adl_exec.memory_commands import cmd_memory
+            return cmd_memory(args)
         if args.cmd == "pddl":
             from adl_exec.planning.commands import cmd_pddl
             return cmd_pddl(args, registry)

@@ -118,6 +118,7 @@ def object_mask(frame: RGBDFrame, T_world_base: np.ndarray,
         near_rel = T_base_world[:3, :3] @ np.asarray(near_world, float) + T_base_world[:3, 3]
         with np.errstate(invalid="ignore"):
             keep &= rel[..., 0] <= near_rel[0] + p.behind_m
+    allowed = keep | ~np.isfinite(frame.depth)    # what growing the mask back may take
     kernel = np.ones((5, 5), np.uint8)     # bridge the speckles of missing returns
     keep = cv2.morphologyEx(keep.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
     keep &= ~_edges(frame.depth, p.depth_jump)
@@ -143,4 +144,4 @@ def object_mask(frame: RGBDFrame, T_world_base: np.ndarray,
     grown = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     mask = grown & (np.isfinite(frame.depth) | mask)
     closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel)
-    return closed.astype(bool)
+    return closed.astype(bool) & allowed
