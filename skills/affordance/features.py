@@ -97,13 +97,15 @@ class FeatureMap:
 
 
 def cell_mask(mask: np.ndarray, origin_px: tuple[float, float], cell_px: tuple[float, float],
-              grid_hw: tuple[int, int], min_fraction: float = 0.5) -> np.ndarray:
-    """(gh, gw) bool: the grid points whose surrounding cell (``cell_px`` box) is at least
-    ``min_fraction`` on ``mask``; if none is, those with any mask pixel (a thin object still
-    has cells)."""
+              grid_hw: tuple[int, int], min_fraction: float = 0.5,
+              box_px: tuple[float, float] | None = None) -> np.ndarray:
+    """(gh, gw) bool: the grid points whose surrounding box (``box_px``, by default one
+    ``cell_px`` step) is at least ``min_fraction`` on ``mask``; if none is, those with any
+    mask pixel (a thin object still has cells)."""
     gh, gw = grid_hw
     m = np.asarray(mask, np.float32)
-    k = (max(1, int(round(cell_px[0]))), max(1, int(round(cell_px[1]))))
+    box = box_px if box_px is not None else cell_px
+    k = (max(1, int(round(box[0]))), max(1, int(round(box[1]))))
     frac = cv2.boxFilter(m, -1, k, normalize=True, borderType=cv2.BORDER_CONSTANT)
     r = np.clip(np.round(origin_px[1] + np.arange(gh) * cell_px[1]).astype(int), 0,
                 m.shape[0] - 1)
@@ -130,8 +132,10 @@ def feature_map(ex: FeatureExtractor, img: ObjectImage, fine: bool = False) -> F
     else:
         step = (w / gw, h / gh)
         origin = (0.5 * step[0] - 0.5, 0.5 * step[1] - 0.5)
-    return FeatureMap(F=F, mask=cell_mask(img.mask, origin, step, (gh, gw)), cell_px=step,
-                      global_=ex.global_(img), origin_px=origin)
+    ov = int(getattr(dense_ex, "oversample", 1))
+    box = (step[0] * ov, step[1] * ov)          # a fine point's box is a coarse cell's
+    return FeatureMap(F=F, mask=cell_mask(img.mask, origin, step, (gh, gw), box_px=box),
+                      cell_px=step, global_=ex.global_(img), origin_px=origin)
 
 
 def _unit_rows(X: np.ndarray, floor: float = 1e-12) -> np.ndarray:
@@ -168,7 +172,7 @@ class HandcraftedExtractor:
     ``w_hog``, ``w_lab``, ``w_normal`` and a constant ``bias`` channel (a featureless patch
     is then near the other featureless patches instead of normalised noise)."""
 
-    long_side: int = 128
+    long_side: int = 160
     stride: int = 8
     cell: int = 8
     bins: int = 9

@@ -111,10 +111,12 @@ def cluster_normals(normals: np.ndarray, eps_deg: float = 8.0, min_points: int =
     return labels, M
 
 
-def contact_normal(img: ObjectImage, px: np.ndarray, half_window: int = 4
+def contact_normal(img: ObjectImage, px: np.ndarray, half_window: int = 10
                    ) -> tuple[np.ndarray, np.ndarray]:
     """(unit normal at ``px`` in the world, (k, 3) cluster means of the object's normals):
-    the mean of the cluster most normals of the window fall in, else the window's mean."""
+    the mean of the cluster most normals of the window fall in, else the window's mean.
+    The window (``half_window`` px) is wider than a knob or a bar's image, so the normal is
+    the face the handle is on, not the handle's own surface (a knob's top faces up)."""
     nw = world_normals(img)
     ok = img.mask & np.all(np.isfinite(nw), axis=2)
     if not ok.any():
@@ -162,7 +164,7 @@ def _score(img: ObjectImage, p0: np.ndarray, D: np.ndarray, u2d: np.ndarray, n: 
 def lift_direction(img: ObjectImage, contact_world: np.ndarray, direction_px: np.ndarray,
                    normal_world: np.ndarray, axes: np.ndarray | None = None,
                    n_samples: int = 4000, step_m: float = 0.05, w_prior: float = 0.5,
-                   w_inplane: float = 0.8, sharp: float = 8.0
+                   w_inplane: float = 0.6, sharp: float = 8.0
                    ) -> tuple[np.ndarray, float, float]:
     """(unit world direction, score, image cosine) of the 2D ``direction_px`` at the contact;
     see the module's docstring.  ``axes``: extra candidate directions (the cluster normals)."""

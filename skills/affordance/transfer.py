@@ -2,9 +2,9 @@
 
 A source (demo) crop pixel goes to the target (observation) cell whose feature is nearest,
 among the target's object cells, with a small pull toward the same place relative to the
-object (``lam`` times the distance between the two cells' positions in units of each mask's
-spread: it only breaks ties between look-alike cells, e.g. on a flat panel), then refined
-to sub-cell precision by a soft arg-min over the 3x3 window around the best cell.  It is
+object (``lam`` = 0.6 times the distance between the two cells' positions in units of each
+mask's spread: it breaks ties between look-alike cells, e.g. on a flat panel), then refined
+to sub-cell precision by a soft arg-min over the cells within one cell of the best.  It is
 checked by the mutual nearest neighbour (the target cell maps back to within one cell of the
 source) and scored by a ratio test against the best cell outside that window:
 ``confidence = (1 - best / second)``, halved when not mutual.
@@ -14,8 +14,10 @@ The contact goes through that; so do the trajectory points on the demo's object.
 fitted by RANSAC on the correspondences of the cells around the contact and pinned to the
 transferred contact.  The 2D post-contact direction is a RANSAC line through the transferred
 contact and the trajectory points transferred by correspondence, oriented along the
-trajectory's order; with fewer than 2 such points it is the demo's ``direction_px`` mapped
-through the local transform.
+trajectory's order; with fewer than 2 such points, the same line through the start of the
+path mapped by the local transform (the record's ``direction_px``, the mean of the whole path,
+would be a door's chord, not its first direction), and the demo's ``direction_px`` mapped
+through it only for a path of fewer than 2 points.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ def _costs(f: np.ndarray, pos: np.ndarray, F: np.ndarray, P: np.ndarray, lam: fl
     return d + lam * np.linalg.norm(P - pos, axis=1)
 
 
-def match_pixel(src: FeatureMap, tgt: FeatureMap, px: np.ndarray, lam: float = 0.1,
+def match_pixel(src: FeatureMap, tgt: FeatureMap, px: np.ndarray, lam: float = 0.6,
                 tau: float = 0.05) -> Match:
     """The target pixel of source crop pixel ``px`` (u, v); see the module's docstring."""
     px = np.asarray(px, float)
@@ -85,7 +87,7 @@ def match_pixel(src: FeatureMap, tgt: FeatureMap, px: np.ndarray, lam: float = 0
 
 
 def local_similarity(src: FeatureMap, tgt: FeatureMap, px_s: np.ndarray, px_t: np.ndarray,
-                     radius_cells: int = 3, lam: float = 0.1) -> np.ndarray:
+                     radius_cells: int = 3, lam: float = 0.6) -> np.ndarray:
     """(2, 3) similarity (rotation, scale, shift) taking source pixels near ``px_s`` to the
     target, fitted by RANSAC (opencv) on the mutual matches of the object cells within
     ``radius_cells`` of it, then shifted so ``px_s`` lands on ``px_t``.  With fewer than 3
@@ -172,9 +174,11 @@ class Transfer:
 
 
 def transfer(src: FeatureMap, tgt: FeatureMap, contact_px: np.ndarray,
-             trajectory_px: np.ndarray, direction_px: np.ndarray, lam: float = 0.1,
-             min_confidence: float = 0.05) -> Transfer:
-    """Transfer contact, trajectory and direction from the demo's ``src`` to ``tgt``."""
+             trajectory_px: np.ndarray, direction_px: np.ndarray, lam: float = 0.6,
+             min_confidence: float = 0.05, early: int = 6) -> Transfer:
+    """Transfer contact, trajectory and direction from the demo's ``src`` to ``tgt``; the
+    direction's line goes through the contact and the first ``early`` matched points (the
+    start of the motion: a door's path curves away from its first direction)."""
     contact = match_pixel(src, tgt, contact_px, lam=lam)
     A = local_similarity(src, tgt, contact_px, contact.px, lam=lam)
     traj = np.asarray(trajectory_px, float).reshape(-1, 2)
@@ -194,11 +198,16 @@ def transfer(src: FeatureMap, tgt: FeatureMap, contact_px: np.ndarray,
             conf.append(0.0)
             how.append("similarity")
     traj_t = np.array(out_px, float).reshape(-1, 2)
-    matched = [i for i, h in enumerate(how) if h == "match"]
+    matched = [i for i, h in enumerate(how) if h == "match"][:early]
     if len(matched) >= 2:
         pts = np.vstack([contact.px[None, :], traj_t[matched]])
         _, u, inl = ransac_line(pts, threshold=1.0 * float(np.mean(tgt.cell_px)))
         return Transfer(contact, traj_t, np.array(conf), how, u, "ransac", int(inl.sum()), A)
+    if len(traj_t) >= 2:        # the start of the path, every point through the transform
+        pts = np.vstack([contact.px[None, :], traj_t[:early]])
+        _, u, inl = ransac_line(pts, threshold=1.0 * float(np.mean(tgt.cell_px)))
+        return Transfer(contact, traj_t, np.array(conf), how, u, "similarity", int(inl.sum()),
+                        A)
     d = A[:, :2] @ np.asarray(direction_px, float)
     n = np.linalg.norm(d)
     if n < 1e-9:
