@@ -187,6 +187,27 @@ def test_object_mask_on_a_real_frame_is_the_object(name):
     assert (near & mask).sum() > 0.9 * mask.sum()
 
 
+def test_object_mask_leaves_out_the_table_a_microwave_stands_on():
+    world = load_yaml(ROOT / "worlds" / "microwave.yaml").data
+    backend, ctx = make_backend(1000, world)
+    try:
+        frame = ctx.camera.capture()
+        T_world_base = np.asarray(ctx.model.T_world_base, float)
+        parts = detect_parts(frame, T_world_base[:3, 3])
+        assert not isinstance(parts, str), parts
+        part = select_part(parts, "any", T_world_base[:3, 3])
+    finally:
+        backend.close()
+    mask = object_mask(frame, T_world_base, part=part)
+    pts = depth_to_points(frame)[mask & np.isfinite(frame.depth)]
+    bottom = float(part.body_point[2] - part.body_half[1])      # the front's lower edge
+    assert np.mean(pts[:, 2] < bottom - 0.02) < 0.01, "the table top is in the mask"
+    whole = ObjectImage(rgb=frame.rgb, mask=mask, K=frame.K, T_world_cam=frame.T_world_cam)
+    u, v = np.round(project(whole, part.point)).astype(int)
+    assert mask[v, u], "the door's face is not in the mask"
+    assert 0.2 < np.ptp(pts[:, 2]) < 0.45, np.ptp(pts[:, 2])     # a microwave's height
+
+
 def _segment_px(img: ObjectImage, a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
     ua, ub = project(img, a), project(img, b)
     t = np.clip((p - ua) @ (ub - ua) / max(float((ub - ua) @ (ub - ua)), 1e-9), 0.0, 1.0)

@@ -143,5 +143,9 @@ def object_mask(frame: RGBDFrame, T_world_base: np.ndarray,
     # the edge pixels taken out to split objects go back where they border the object
     grown = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     mask = grown & (np.isfinite(frame.depth) | mask)
-    closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel)
-    return closed.astype(bool) & allowed
+    closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
+    # a missing return (speckles on a side seen at a grazing angle) among the object's pixels
+    # is the object's
+    share = cv2.blur(closed.astype(np.float32), (9, 9))
+    closed |= ~np.isfinite(frame.depth) & (share > 0.5)
+    return closed & allowed
