@@ -328,3 +328,58 @@ def test_lifting_needs_depth():
     custom = ObjectImage(rgb=img.rgb, mask=img.mask)
     with pytest.raises(ValueError, match="custom image"):
         lift(custom, np.array([10.0, 10.0]), np.array([1.0, 0.0]))
+
+
+# -- real frames ---------------------------------------------------------------------------------
+
+def _drawer_view(seed: int) -> tuple[ObjectImage, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The first camera frame of worlds/drawer.yaml at ``seed``, cropped to the chest (the
+    object mask from depth, skills.affordance.segment); the top handle's truth (only this
+    test reads it): its crop pixel, its 2D opening direction, its world point and opening
+    axis, and the camera's azimuth to the face normal (deg), which orders the views."""
+    from sim_helpers import ROOT, make_backend
+
+    from adl_exec.yamlpos import load_yaml
+    from skills.affordance.segment import object_mask
+
+    backend, ctx = make_backend(seed, load_yaml(ROOT / "worlds" / "drawer.yaml").data)
+    try:
+        frame = ctx.camera.capture()
+        chest = next(e for e in backend.entities.values() if e.kind == "articulated")
+        truth = chest.handle_truth("top_pull")
+        T_world_base = np.asarray(ctx.model.T_world_base, float)
+    finally:
+        backend.close()
+    pivot, axis = np.asarray(truth["pivot"], float), np.asarray(truth["axis"], float)
+    img = crop(frame, object_mask(frame, T_world_base, near_world=pivot))
+    px = project(img, pivot)
+    d = project(img, pivot + 0.05 * axis) - px
+    ray = pivot - frame.T_world_cam[:3, 3]
+    azimuth = np.degrees(np.arctan2(np.cross(-ray[:2], axis[:2]), -ray[:2] @ axis[:2]))
+    return img, px, d / np.linalg.norm(d), np.concatenate([pivot, axis]), float(azimuth)
+
+
+def test_real_drawer_frames_retrieve_the_view_like_the_observation_and_transfer_its_handle():
+    """Seeds of worlds/drawer.yaml differ in the chest's pose and handles: seed 0 (knobs,
+    seen 27 deg off the face normal) against seeds 1 (knobs, 26 deg) and 2 (knobs, 45 deg);
+    seed 3 (bars, 46 deg) against seeds 4 (bars, 45 deg) and 5 (bars, 33 deg).  The
+    geometric stage picks the demo seen from the nearer angle, and its handle and opening
+    direction transfer onto the observation's."""
+    views = {s: _drawer_view(s) for s in range(6)}
+    for obs, near, far in ((0, 1, 2), (3, 4, 5)):
+        assert abs(views[near][4] - views[obs][4]) < abs(views[far][4] - views[obs][4])
+        demos = [_Demo("open the drawer", views[far][0]), _Demo("open the drawer",
+                                                                views[near][0])]
+        r = retrieve("open the top drawer", views[obs][0], demos)
+        assert r.index == 1, (obs, r.imd_mean)
+        src, px, d2, _, _ = views[near]
+        img, px_true, d2_true, truth, _ = views[obs]
+        cache = FeatureCache()
+        tr = transfer(cache.get(src), cache.get(img, fine=True), px,
+                      px + np.outer(np.arange(1, 7) * 6.0, d2), d2)
+        assert np.linalg.norm(tr.contact.px - px_true) < 10.0, (obs, tr.contact, px_true)
+        assert _angle(tr.direction_px, d2_true) < 20.0, (obs, tr.direction_px, d2_true)
+        out = lift(img, tr.contact.px, tr.direction_px)
+        assert np.linalg.norm(out.contact_world - truth[:3]) < 0.025, (obs, out.contact_world)
+        assert _angle(out.direction_world, truth[3:]) < 6.0, (obs, out.direction_world)
+        assert _angle(out.normal_world, truth[3:]) < 6.0, (obs, out.normal_world)
