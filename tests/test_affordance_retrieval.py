@@ -109,7 +109,10 @@ def test_imd_of_an_image_to_itself_is_zero_and_grows_with_rotation_and_shift():
     ex = extractor()
     base, _ = _object()
     f0 = feature_map(ex, base)
-    s0, m0 = imd(f0, feature_map(ex, base, fine=True))
+    fine = feature_map(ex, base, fine=True)
+    np.testing.assert_array_equal(fine.F[::2, ::2], f0.F)          # the coarse points among
+    np.testing.assert_allclose(fine.px_of(np.array([4.0, 6.0])), f0.px_of(np.array([2.0, 3.0])))
+    s0, m0 = imd(f0, fine)
     assert s0 == pytest.approx(0.0, abs=1e-4) and m0 == pytest.approx(0.0, abs=1e-6)
     rot = [imd(f0, feature_map(ex, _object(_similarity(a))[0], fine=True))[1]
            for a in (5, 10, 30)]

@@ -134,8 +134,13 @@ def feature_map(ex: FeatureExtractor, img: ObjectImage, fine: bool = False) -> F
         origin = (0.5 * step[0] - 0.5, 0.5 * step[1] - 0.5)
     ov = int(getattr(dense_ex, "oversample", 1))
     box = (step[0] * ov, step[1] * ov)          # a fine point's box is a coarse cell's
+    if isinstance(ex, HandcraftedExtractor):     # reuse the dense map (the coarse points)
+        k = int(getattr(dense_ex, "oversample", 1)) // ex.oversample
+        g = ex.global_(img, F[::k, ::k] if k > 1 else F)
+    else:
+        g = ex.global_(img)
     return FeatureMap(F=F, mask=cell_mask(img.mask, origin, step, (gh, gw), box_px=box),
-                      cell_px=step, global_=ex.global_(img), origin_px=origin)
+                      cell_px=step, global_=g, origin_px=origin)
 
 
 def _unit_rows(X: np.ndarray, floor: float = 1e-12) -> np.ndarray:
@@ -253,10 +258,11 @@ class HandcraftedExtractor:
         return _unit_rows(np.concatenate([self.w_hog * hog, self.w_lab * lab,
                                           self.w_normal * nrm, one], axis=-1))
 
-    def global_(self, img: ObjectImage) -> np.ndarray:
+    def global_(self, img: ObjectImage, F: np.ndarray | None = None) -> np.ndarray:
         """The mean dense feature over the object's cells and over each quadrant of its
-        bounding box (a coarse layout), its Lab a-b histogram, aspect and fill ratio."""
-        F = self.dense(img)
+        bounding box (a coarse layout), its Lab a-b histogram, aspect and fill ratio.
+        ``F``: this extractor's ``dense(img)`` when already computed."""
+        F = self.dense(img) if F is None else F
         origin, step = self.grid_px(img.shape)
         cells = cell_mask(img.mask, origin, step, F.shape[:2])
         ij = np.argwhere(cells)
