@@ -54,7 +54,7 @@ provenance:
   world: worlds/drawer_open.yaml
   tree: trees/close_drawer.yaml
   seed: 1004
-  commit: 82ce580
+  commit: 05e4b79
   outcome: success
   mask: part region
   scale: [0.665775, 0.666667]

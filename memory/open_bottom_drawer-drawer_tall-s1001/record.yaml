@@ -54,7 +54,7 @@ provenance:
   world: worlds/drawer_tall.yaml
   tree: trees/open_bottom_drawer.yaml
   seed: 1001
-  commit: e0ffe56
+  commit: e46ee1c
   outcome: success
   mask: part region
   scale: [0.555874, 0.555315]

@@ -58,7 +58,7 @@ provenance:
   world: worlds/cabinet.yaml
   tree: trees/open_cabinet.yaml
   seed: 1000
-  commit: e0ffe56
+  commit: 05e4b79
   outcome: success
   mask: part region
   scale: [0.621359, 0.620968]

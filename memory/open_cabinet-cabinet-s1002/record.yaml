@@ -58,7 +58,7 @@ provenance:
   world: worlds/cabinet.yaml
   tree: trees/open_cabinet.yaml
   seed: 1002
-  commit: e0ffe56
+  commit: 2f38692
   outcome: success
   mask: part region
   scale: [0.573991, 0.572944]

@@ -58,7 +58,7 @@ provenance:
   world: worlds/cabinet.yaml
   tree: trees/open_cabinet.yaml
   seed: 1003
-  commit: e0ffe56
+  commit: 2f38692
   outcome: success
   mask: part region
   scale: [0.576577, 0.576]

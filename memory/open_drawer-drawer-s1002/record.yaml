@@ -54,7 +54,7 @@ provenance:
   world: worlds/drawer.yaml
   tree: trees/open_drawer.yaml
   seed: 1002
-  commit: 82ce580
+  commit: 05e4b79
   outcome: success
   mask: part region
   scale: [0.649275, 0.649746]

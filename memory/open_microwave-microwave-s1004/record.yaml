@@ -58,7 +58,7 @@ provenance:
   world: worlds/microwave.yaml
   tree: trees/open_microwave.yaml
   seed: 1004
-  commit: e0ffe56
+  commit: e46ee1c
   outcome: success
   mask: part region
   scale: [0.798507, 0.797508]

@@ -58,7 +58,7 @@ provenance:
   world: worlds/microwave.yaml
   tree: trees/open_microwave.yaml
   seed: 1006
-  commit: e0ffe56
+  commit: e46ee1c
   outcome: success
   mask: part region
   scale: [0.797753, 0.797508]
