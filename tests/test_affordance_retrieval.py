@@ -317,6 +317,9 @@ def test_lifting_on_a_plane_gives_its_point_normal_and_directions():
     assert _angle(out.direction_world, n_true) < 5.0, out.direction_world     # pull: the normal
     assert len(out.cluster_normals) >= 2                                     # front and top
     assert _angle(lift(img, px, -d_img).direction_world, -n_true) < 5.0        # push
+    t = np.radians(20.0)                                 # a 2D direction 20 deg off: near n
+    off = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]]) @ d_img
+    assert _angle(lift(img, px, off).direction_world, n_true) < 8.0
     y = np.array([0.0, 1.0, 0.0])                                              # slide, in plane
     side = lift(img, px, project(img, p_true + 0.05 * y) - px)
     assert _angle(side.direction_world, y) < 5.0, side.direction_world

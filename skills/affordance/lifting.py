@@ -16,9 +16,9 @@
   articulated parts move along a face's normal or in its plane, and a direction near the
   viewing ray (whose image is short but can point anywhere) is not rewarded for being near
   the normal.  ``w_inplane`` < 1 breaks the tie between the normal and the in-plane direction
-  that projects onto the same image line (there always is one) toward the normal; with
-  ``w_prior`` = 0.5 a 2D direction up to ~25 deg off the normal's image still lifts to the
-  normal.  The best score wins.
+  that projects onto the same image line (there always is one) toward the normal.  The best
+  score wins.  On the tests' box view, a 2D direction 20 (40) deg off the image of the
+  face's normal lifts 5 (11) deg off the normal, not onto the face.
 """
 
 from __future__ import annotations
