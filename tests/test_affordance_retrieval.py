@@ -389,3 +389,26 @@ def test_real_drawer_frames_retrieve_the_view_like_the_observation_and_transfer_
         assert np.linalg.norm(out.contact_world - truth[:3]) < 0.025, (obs, out.contact_world)
         assert _angle(out.direction_world, truth[3:]) < 6.0, (obs, out.direction_world)
         assert _angle(out.normal_world, truth[3:]) < 6.0, (obs, out.normal_world)
+
+
+def test_sentence_embedding_match_keeps_the_tasks_near_the_best(monkeypatch):
+    """The MiniLM branch's logic, with a stand-in encoder (the package needs torch, which is
+    not a dependency): tasks within the margin of the best cosine survive, none below
+    ``min_cos``."""
+    import skills.affordance.retrieval as retrieval
+
+    vecs = {"open the drawer": [1.0, 0.0, 0.0], "close the drawer": [0.6, 0.8, 0.0],
+            "pull the drawer open": [0.99, 0.141, 0.0], "open the fridge": [0.0, 0.0, 1.0],
+            "pour the water": [0.0, -1.0, 0.0]}
+
+    class Encoder:
+        def encode(self, texts, normalize_embeddings=True):
+            return np.array([vecs[t] for t in texts], float)
+
+    monkeypatch.delenv("ADL_TASK_MATCH", raising=False)
+    monkeypatch.setattr(retrieval, "_EMBEDDER", [Encoder()])
+    tasks = ["open the drawer", "close the drawer", "open the fridge"]
+    name, scores, keep = match_task("pull the drawer open", tasks)
+    assert name == "minilm" and keep == {"open the drawer"}
+    assert scores["open the drawer"] == pytest.approx(0.99)
+    assert match_task("pour the water", tasks)[2] == set()
