@@ -25,10 +25,10 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_seed(task: str, seed: int, out: Path, world: str | None = None,
-             timeout: float = 900.0) -> dict:
-    """The run's summary (plus ``exit``), or a crash record."""
+             timeout: float = 900.0, extra: tuple[str, ...] = ()) -> dict:
+    """The run's summary (plus ``exit``), or a crash record; ``extra``: more ``run`` options."""
     cmd = [sys.executable, "-m", "adl_exec.cli", "run", task, "--seed", str(seed), "--out",
-           str(out), "--json"] + (["--world", world] if world else [])
+           str(out), "--json", *extra] + (["--world", world] if world else [])
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=timeout)
         lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]

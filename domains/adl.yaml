@@ -143,6 +143,23 @@ actions:
     run: [followPart(part, traj, part, 0, 0)]
     verify: [Closed(part)]
     effects: [Closed(part), not Opened(part), At(gripper, p2), not At(gripper, p1)]
+  # --- the affordance memory (issue 17): the demonstration retrieved for the task says
+  # where to take hold (the part whose handle is nearest the transferred contact) and which
+  # joint it moves on; how far is the task's.  The motion follows the part compliantly as
+  # openArticulated does, re-estimating the joint from what the part does.
+  perceiveAffordance:
+    params: [task, affordance, part]
+    run: [retrieveAffordance(task, affordance), affordancePart(affordance, part),
+          updatePartScene(part)]
+    effects: [Known(part)]
+  followAffordance:
+    params: [part, gripper, p1, p2, traj, slide, swing]
+    pre: [In(part, gripper), At(gripper, p1)]
+    checks: [isPartMotionPossible(traj, p2, part, p1, slide, swing)]
+    run: [followPart(part, traj, part, slide, swing)]
+    defaults: {slide: 0.3, swing: 70}
+    verify: [Opened(part)]
+    effects: [Opened(part), not Closed(part), At(gripper, p2), not At(gripper, p1)]
   letGoPart:        # open the hand on the part's handle and back straight off it (m)
     params: [part, gripper, p1, p2, here, traj, distance]
     pre: [In(part, gripper), At(gripper, p1)]

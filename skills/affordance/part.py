@@ -79,10 +79,3 @@ def with_affordance_joint(part: PartEstimate, aff: Affordance,
             f"demonstrated, at {np.round(point, 3).tolist()}")
     return replace(part, joint="revolute", joint_point=point, joint_axis=unit(axis),
                    hypothesis=hypothesis), note
-
-
-def amounts(aff: Affordance, slide_max: float, swing_max: float) -> tuple[float, float]:
-    """(slide m, swing deg) to open by: the demonstration's amount, at most the task's."""
-    if aff.joint == "prismatic":
-        return float(min(max(aff.amount, 0.0), slide_max)), float(swing_max)
-    return float(slide_max), float(min(max(aff.amount, 0.0), swing_max))
