@@ -24,7 +24,7 @@ from skills.affordance.retrieval import (
     match_task,
     retrieve,
 )
-from skills.affordance.transfer import match_pixel, ransac_line, transfer
+from skills.affordance.transfer import match_pixel, ransac_line, transfer, transfer_images
 from skills.perception.frame import RGBDFrame, camera_rays, look_at_pose
 
 CANVAS = 160
@@ -380,9 +380,7 @@ def test_real_drawer_frames_retrieve_the_view_like_the_observation_and_transfer_
         assert r.index == 1, (obs, r.imd_mean)
         src, px, d2, _, _ = views[near]
         img, px_true, d2_true, truth, _ = views[obs]
-        cache = FeatureCache()
-        tr = transfer(cache.get(src), cache.get(img, fine=True), px,
-                      px + np.outer(np.arange(1, 7) * 6.0, d2), d2)
+        tr = transfer_images(src, img, px, px + np.outer(np.arange(1, 7) * 6.0, d2), d2)
         assert np.linalg.norm(tr.contact.px - px_true) < 10.0, (obs, tr.contact, px_true)
         assert _angle(tr.direction_px, d2_true) < 20.0, (obs, tr.direction_px, d2_true)
         out = lift(img, tr.contact.px, tr.direction_px)
