@@ -42,17 +42,20 @@ primitives:
     args: {}
     pre: [Empty(gripper)]
     effects: [Opened(drawer)]
-    subtree: ../trees/primitives/open_part.yaml
-    params: {select: "'top'", slide: 0.30, swing: 70}
+    subtree: ../trees/affordance/subtrees/open_from_memory.yaml
+    params: {task: "'open the drawer'", what: "'the plan could not open the drawer'",
+             slide: 0.30, swing: 75}
   Open_cabinet:
     args: {}
     pre: [Empty(gripper)]
     effects: [Opened(cabinet)]
-    subtree: ../trees/primitives/open_part.yaml
-    params: {select: "'nearest'", slide: 0.30, swing: 70}
+    subtree: ../trees/affordance/subtrees/open_from_memory.yaml
+    params: {task: "'open the cabinet'", what: "'the plan could not open the cabinet'",
+             slide: 0.30, swing: 75}
   Open_microwave:
     args: {}
     pre: [Empty(gripper)]
     effects: [Opened(microwave)]
-    subtree: ../trees/primitives/open_part.yaml
-    params: {select: "'nearest'", slide: 0.30, swing: 70}
+    subtree: ../trees/affordance/subtrees/open_from_memory.yaml
+    params: {task: "'open the microwave'", what: "'the plan could not open the microwave'",
+             slide: 0.30, swing: 75}
