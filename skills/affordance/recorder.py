@@ -56,7 +56,13 @@ class _FirstFrame:
     def __call__(self, world: dict[str, Any], world_path: Any, seed: int, gui: bool) -> Any:
         backend = load_backend_factory(str(world.get("backend")))(world, world_path, seed, gui)
         devices = backend.devices()
+        # the frame must not change the run: the simulated sensor's noise generator is put
+        # back, so the tree's first capture draws the same noise as a run without recording
+        rng = getattr(getattr(backend, "camera", None), "rng", None)
+        state = rng.bit_generator.state if isinstance(rng, np.random.Generator) else None
         self.frame = devices.camera.capture()
+        if state is not None and rng is not None:
+            rng.bit_generator.state = state
         self.T_world_base = np.array(devices.model.T_world_base, float)
         return backend
 
