@@ -8,7 +8,7 @@
 # surface of the next move_to).  A primitive without a subtree only changes the plan's
 # state (move_to binds the target the release puts the object on).
 domain: adl.yaml                  # the actions the subtrees use
-world: ../worlds/shelf.yaml       # the default world of a plan (--world overrides)
+world: ../worlds/kitchen.yaml     # the default world of a plan (--world overrides)
 robot_init: [Empty(gripper), At(gripper, home)]   # the generated tree's init
 init: [Empty(gripper)]            # the plan's symbolic state before its first step
 objects:            # names a plan may grasp -> detect_free_object's select

@@ -2,6 +2,7 @@
 symbolic check (refusals with positions, exit 2) and the generated tree, which validates."""
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -15,6 +16,7 @@ from adl_exec.primitives.vocabulary import load_vocabulary
 from adl_exec.registry import SkillRegistry
 from adl_exec.schema import load_task
 
+ROOT = Path(__file__).resolve().parents[1]
 FIG7 = "['Open_drawer()', 'grasp(mug)', 'move_to(shelf)', 'release()']"
 
 
@@ -88,7 +90,7 @@ def test_the_generated_tree_validates_and_keeps_the_safety_scope(vocab):
         "openGripper", "forgetHeld", "clearAllowedContacts"]
     spec = load_task(tree, SkillRegistry())       # the whole tree checks, ports and all
     assert spec.task == "primitive_plan"
-    assert str(vocab.world).endswith("worlds/shelf.yaml")
+    assert str(vocab.world).endswith("worlds/kitchen.yaml")
 
 
 def test_a_grasp_with_nowhere_to_go_is_refused(vocab):
@@ -112,8 +114,25 @@ def test_the_command_line_exits_2_with_the_position(tmp_path, capsys):
 def test_the_plan_puts_the_mug_on_the_shelf(tmp_path):
     """End to end in pybullet (about 30 s): the primitive plan, shelf world seed 1."""
     from adl_exec.runner import run_task
-    tree = primitive_plan_tree("['grasp(mug)', 'move_to(shelf)', 'release()']", None)
+    tree = primitive_plan_tree("['grasp(mug)', 'move_to(shelf)', 'release()']",
+                               str(ROOT / "worlds/shelf.yaml"))
     s = run_task(tree, seed=1, out_dir=tmp_path / "run", registry=SkillRegistry())
     assert s["success"], s["reason"]
     m = s["measures"]
     assert m["released"] and m["target_error_m"] <= 0.03 and m["tilt_deg"] <= 10
+
+
+@pytest.mark.slow
+def test_fig7_opens_the_drawer_from_memory_and_shelves_the_mug(tmp_path):
+    """The seed's Fig. 7 plan in the kitchen world (about 40 s): Open_drawer() through the
+    shipped affordance memory, then the mug onto the shelf."""
+    from adl_exec.runner import run_task
+    tree = primitive_plan_tree(FIG7, None)
+    s = run_task(tree, seed=2, out_dir=tmp_path / "run", registry=SkillRegistry())
+    assert s["success"], s["reason"]
+    m = s["measures"]
+    opened = m["travel_fraction"]
+    assert opened["top_drawer"] >= 0.75 and opened["bottom_drawer"] < 0.05
+    assert m["released"] and m["target_error_m"] <= 0.03 and m["tilt_deg"] <= 10
+    log = (tmp_path / "run" / "events.jsonl").read_text()
+    assert '"skill": "retrieveAffordance"' in log and '"status": "success"' in log
