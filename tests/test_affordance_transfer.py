@@ -168,3 +168,24 @@ def test_a_bad_tune_is_exit_2_with_the_reason(tune, says):
                          timeout=120)
     assert out.returncode == 2
     assert says in out.stderr and "--tune" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_the_drawer_opens_from_the_shipped_memory(tmp_path):
+    """End to end (about 12 s): trees/affordance/open_drawer.yaml on a seed the memory was not
+    recorded from; the transferred contact lands within 5 cm of the handle the task names
+    (the evaluator's truth, read here only) and the top drawer is pulled out."""
+    import json
+
+    from adl_exec.registry import SkillRegistry
+    from adl_exec.runner import run_task
+    s = run_task("trees/affordance/open_drawer.yaml", seed=3, out_dir=tmp_path / "run",
+                 registry=SkillRegistry())
+    assert s["success"], s["reason"]
+    assert s["measures"]["travel_fraction"]["top_drawer"] >= 0.75
+    calls = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    aff = next(e["info"]["affordance"] for e in calls if e.get("skill") == "retrieveAffordance"
+               and e.get("status") == "success")
+    truth = s["measures"]["handles_start"]["top_pull"]
+    assert aff["demo_id"].startswith("open_drawer-") and aff["joint"] == "prismatic"
+    assert np.linalg.norm(np.subtract(aff["contact_world"], truth["centre"])) < 0.05
+    assert np.dot(aff["direction_world"], truth["open_dir"]) > np.cos(np.radians(10))
