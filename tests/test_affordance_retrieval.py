@@ -361,7 +361,8 @@ def _drawer_view(seed: int) -> tuple[ObjectImage, np.ndarray, np.ndarray, np.nda
     px = project(img, pivot)
     d = project(img, pivot + 0.05 * axis) - px
     ray = pivot - frame.T_world_cam[:3, 3]
-    azimuth = np.degrees(np.arctan2(np.cross(-ray[:2], axis[:2]), -ray[:2] @ axis[:2]))
+    cross = -ray[0] * axis[1] + ray[1] * axis[0]              # z of (-ray) x axis
+    azimuth = np.degrees(np.arctan2(cross, -ray[:2] @ axis[:2]))
     return img, px, d / np.linalg.norm(d), np.concatenate([pivot, axis]), float(azimuth)
 
 
