@@ -322,9 +322,11 @@ def test_a_minimal_world_builds_what_it_lists_and_nothing_else():
     backend = PybulletBackend(data, seed=0)
     try:
         assert list(backend.entities) == ["r", "a"] and backend.camera is None
-        assert backend.a.measures() == {"lid_angle_deg": 0.0, "lid_max_angle_deg": 0.0,
-                                        "lid_travel_fraction": 0.0, "lid_at_rest": False,
-                                        "travel_fraction": {"lid": 0.0}, "at_rest": False}
+        m = backend.a.measures()
+        assert m.pop("handles_start") == {}       # the evaluator's truth: no handle here
+        assert m == {"lid_angle_deg": 0.0, "lid_max_angle_deg": 0.0,
+                     "lid_travel_fraction": 0.0, "lid_at_rest": False,
+                     "travel_fraction": {"lid": 0.0}, "at_rest": False}
     finally:
         backend.close()
 

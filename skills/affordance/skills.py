@@ -198,8 +198,8 @@ def _front_transfer(demo: Demonstration, front_demo: FrontFrame | None,
 def _dense_transfer(demo: Demonstration, obs: ObjectImage, cache: FeatureCache) -> Moved:
     """Contact and direction by dense correspondence on the crops, lifted with the depth."""
     from skills.affordance.lifting import lift
-    tr = transfer(cache.get(demo.image), cache.get(obs), demo.contact_px, demo.trajectory_px,
-                  demo.direction_px)
+    tr = transfer(cache.get(demo.image), cache.get(obs, fine=True), demo.contact_px,
+                  demo.trajectory_px, demo.direction_px)
     lifted = lift(obs, tr.contact.px, tr.direction_px)
     return lifted.contact_world, lifted.direction_world, lifted.normal_world, tr.contact.px, \
         tr.direction_px, {"contact_confidence": round(tr.contact.confidence, 3),
