@@ -115,39 +115,69 @@ def leaving_direction(path_world: np.ndarray, min_m: float = 0.04) -> np.ndarray
 
 PATCH_HALF_M = 0.08     # m, the local shape compared around a contact, either side
 PATCH_CELL_M = 0.01     # m
+PROTRUDES_M = 0.015     # m off the front: a handle, a knob (what a contact is on)
+SEARCH_ABOVE = 0.5      # a searched placement must be at least this like the demo's shape
+SEARCH_GAIN = 0.25      # and this much more like it than where the fronts put the contact
+SEARCH_COST = 1.0       # per m searched, in mismatch: choosing the side, a near match wins
+SEARCH_M = (0.15, 0.10)  # m either side along u, v: how far the search looks
 
 
-def height_patch(img: ObjectImage, front: FrontFrame, at_m: tuple[float, float],
-                 half_m: float = PATCH_HALF_M, cell_m: float = PATCH_CELL_M) -> np.ndarray:
-    """The object's height off its front (m, the highest point per cell; NaN = no point) on
-    a square grid of ``cell_m`` cells, ``half_m`` either side of ``at_m`` = (a, b) metres
-    from the front's centre along (u, v): the local shape a contact sits on (a handle
-    standing off a door, the door's edge)."""
+@dataclass(frozen=True)
+class HeightMap:
+    """The object's height off its front (m, the highest point per cell; NaN = no point) on a
+    grid of ``cell`` m cells over the front and ``margin`` around it; cell (0, 0)'s corner is
+    at ``corner`` = (a, b) m from the front's centre along (u, v)."""
+
+    h: np.ndarray
+    corner: tuple[float, float]
+    cell: float
+
+    def patch(self, at_m: tuple[float, float], half_m: float = PATCH_HALF_M) -> np.ndarray:
+        """The square of cells ``half_m`` either side of ``at_m`` (NaN off the map)."""
+        n = int(round(2 * half_m / self.cell))
+        j0 = int(np.floor((at_m[0] - half_m - self.corner[0]) / self.cell))
+        i0 = int(np.floor((at_m[1] - half_m - self.corner[1]) / self.cell))
+        out = np.full((n, n), np.nan)
+        rows, cols = self.h.shape
+        ri, rj = slice(max(i0, 0), min(i0 + n, rows)), slice(max(j0, 0), min(j0 + n, cols))
+        if ri.start < ri.stop and rj.start < rj.stop:
+            out[ri.start - i0:ri.stop - i0, rj.start - j0:rj.stop - j0] = self.h[ri, rj]
+        return out
+
+
+def height_map(img: ObjectImage, front: FrontFrame, cell: float = PATCH_CELL_M,
+               margin: float = 0.25, mirrored: bool = False) -> HeightMap:
+    """The object's height map over its front (see HeightMap); ``mirrored``: of the object
+    reflected across the front's vertical midline (a -> -a)."""
     P = masked_points(img, stride=1)
     r = P - front.centre
-    a, b, h = r @ front.u - at_m[0], r @ front.v - at_m[1], r @ front.n
-    n_cells = int(round(2 * half_m / cell_m))
-    i = np.floor((b + half_m) / cell_m).astype(int)
-    j = np.floor((a + half_m) / cell_m).astype(int)
-    ok = (i >= 0) & (i < n_cells) & (j >= 0) & (j < n_cells)
-    out = np.full(n_cells * n_cells, -np.inf)
-    np.maximum.at(out, i[ok] * n_cells + j[ok], h[ok])
+    a, b, h = r @ front.u, r @ front.v, r @ front.n
+    if mirrored:
+        a = -a
+    corner = (-front.half[0] - margin, -front.half[1] - margin)
+    cols = int(np.ceil(2 * (front.half[0] + margin) / cell))
+    rows = int(np.ceil(2 * (front.half[1] + margin) / cell))
+    j = np.floor((a - corner[0]) / cell).astype(int)
+    i = np.floor((b - corner[1]) / cell).astype(int)
+    ok = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
+    out = np.full(rows * cols, -np.inf)
+    np.maximum.at(out, i[ok] * cols + j[ok], h[ok])
     out[~np.isfinite(out)] = np.nan
-    return out.reshape(n_cells, n_cells)
-
-
-PROTRUDES_M = 0.015     # m off the front: a handle, a knob (what a contact is on)
+    return HeightMap(out.reshape(rows, cols), corner, cell)
 
 
 def patch_error(demo: np.ndarray, obs: np.ndarray, min_overlap: float = 0.3) -> float:
     """How unlike two local shapes are, 0..1: one minus the intersection over union of their
-    protruding cells (higher than PROTRUDES_M off the front: the handle the contact is on),
-    over the cells both saw; when neither protrudes, the mean height difference in cm
-    (capped at 1); 1 when they share fewer than ``min_overlap`` of the cells."""
-    both = np.isfinite(demo) & np.isfinite(obs)
+    protruding cells (higher than PROTRUDES_M off the front: the handle the contact is on;
+    a demo's protruding cell the observation did not see counts as a miss), over the cells
+    the demo saw; when neither protrudes, the mean height difference in cm over the cells
+    both saw (capped at 1); 1 when they share fewer than ``min_overlap`` of the cells."""
+    seen = np.isfinite(demo)
+    both = seen & np.isfinite(obs)
     if both.mean() < min_overlap:
         return 1.0
-    up_d, up_o = demo[both] > PROTRUDES_M, obs[both] > PROTRUDES_M
+    with np.errstate(invalid="ignore"):
+        up_d, up_o = demo[seen] > PROTRUDES_M, obs[seen] > PROTRUDES_M
     union = int((up_d | up_o).sum())
     if union == 0:
         return float(min(1.0, 100.0 * np.mean(np.abs(demo[both] - obs[both]))))
@@ -158,13 +188,31 @@ def patch_error(demo: np.ndarray, obs: np.ndarray, min_overlap: float = 0.3) -> 
 class FrontTransfer:
     """A contact and direction carried from a demo's front to an observation's: world
     contact (3,) and unit direction (3,), whether the demo was reflected across its front's
-    vertical midline (a door hinged on the other side), and the local shapes' mismatch (0..1,
-    patch_error)."""
+    vertical midline (a door hinged on the other side), the local shapes' mismatch (0..1,
+    patch_error) and how far a search moved the contact from where the front put it, m."""
 
     contact_world: np.ndarray
     direction_world: np.ndarray
     reflected: bool
     shape_mismatch: float
+    searched_m: float = 0.0
+
+
+def _search(shape: np.ndarray, hm: HeightMap, at: tuple[float, float]
+            ) -> tuple[tuple[float, float], float]:
+    """The placement within SEARCH_M of ``at`` where the observation's local shape is most
+    like ``shape``: the centre of the placements within 0.02 of the best mismatch (whole
+    cells shift the patch; their plateau's centre is the sub-cell answer); (placement,
+    mismatch)."""
+    steps_a = np.arange(-SEARCH_M[0], SEARCH_M[0] + 1e-9, hm.cell)
+    steps_b = np.arange(-SEARCH_M[1], SEARCH_M[1] + 1e-9, hm.cell)
+    tried = [((at[0] + float(da), at[1] + float(db)),
+              patch_error(shape, hm.patch((at[0] + float(da), at[1] + float(db)))))
+             for da in steps_a for db in steps_b]
+    best = min(err for _, err in tried)
+    near = np.array([p for p, err in tried if err <= best + 0.02])
+    centre = near.mean(axis=0)
+    return (float(centre[0]), float(centre[1])), best
 
 
 def carry(front_demo: FrontFrame, img_demo: ObjectImage, contact_demo: np.ndarray,
@@ -172,21 +220,27 @@ def carry(front_demo: FrontFrame, img_demo: ObjectImage, contact_demo: np.ndarra
           ) -> FrontTransfer:
     """The demo's contact and direction on the observation, as demonstrated or reflected
     (whichever lands on the local shape the demo's contact sat on: a handle where the demo
-    had one)."""
+    had one, judged by the best match within SEARCH_M of either placement); the contact moves
+    to the searched placement when that matches clearly better (the two fronts' extents
+    disagree: a door seen with or without the panel beside it), else stays where the fronts
+    put it (a bar demonstrated, a knob observed: no placement matches well)."""
     abh = front_demo.to_front(contact_demo)
     at_demo = (abh[0] * front_demo.half[0], abh[1] * front_demo.half[1])
-    shape_demo = height_patch(img_demo, front_demo, at_demo)
-    best: FrontTransfer | None = None
+    hm = height_map(img_obs, front_obs)
+    options = []
     for sign in (1.0, -1.0):
-        abh_obs = np.array([sign * abh[0], abh[1], abh[2]])
-        at_obs = (abh_obs[0] * front_obs.half[0], abh_obs[1] * front_obs.half[1])
-        shape = shape_demo if sign > 0 else shape_demo[:, ::-1]
-        err = patch_error(shape, height_patch(img_obs, front_obs, at_obs))
-        c = front_demo.vector_to_front(direction_demo)
-        c[0] *= sign
-        cand = FrontTransfer(front_obs.from_front(abh_obs), front_obs.vector_from_front(c),
-                             sign < 0, err)
-        if best is None or cand.shape_mismatch < best.shape_mismatch:
-            best = cand
-    assert best is not None
-    return best
+        shape = height_map(img_demo, front_demo, mirrored=sign < 0).patch(
+            (sign * at_demo[0], at_demo[1]))
+        at0 = (sign * abh[0] * front_obs.half[0], abh[1] * front_obs.half[1])
+        err0 = patch_error(shape, hm.patch(at0))
+        at1, err1 = _search(shape, hm, at0)
+        moved_m = float(np.hypot(at1[0] - at0[0], at1[1] - at0[1]))
+        options.append((min(err0, err1 + SEARCH_COST * moved_m), sign, at0, err0, at1, err1))
+    _, sign, at0, err0, at1, err1 = min(options, key=lambda o: o[0])   # the side
+    moved = err1 <= SEARCH_ABOVE and err1 <= err0 - SEARCH_GAIN        # and the place
+    at, err = (at1, err1) if moved else (at0, err0)
+    c = front_demo.vector_to_front(direction_demo)
+    c[0] *= sign
+    contact = front_obs.centre + at[0] * front_obs.u + at[1] * front_obs.v + abh[2] * front_obs.n
+    return FrontTransfer(contact, front_obs.vector_from_front(c), sign < 0, float(err),
+                         float(np.hypot(at[0] - at0[0], at[1] - at0[1])))

@@ -191,6 +191,7 @@ def _front_transfer(demo: Demonstration, front_demo: FrontFrame | None,
     d_px = d_px / max(float(np.linalg.norm(d_px)), 1e-9)
     return contact, direction, front_obs.n, uv[0], d_px, {
         "reflected": moved.reflected, "shape_mismatch": round(moved.shape_mismatch, 3),
+        "searched_m": round(moved.searched_m, 3),
         "front_half_m": [round(x, 3) for x in front_obs.half],
         "demo_front_half_m": [round(x, 3) for x in front_demo.half]}
 
