@@ -5,9 +5,10 @@ right after the backend is built and before the tree starts, one frame is taken 
 skills' own camera.  From the run's record (events.jsonl) come the part the tree perceived
 (detect_part's output), the contact and the post-contact path of the hand (followPart's
 ``tcp_path``: the TCP by forward kinematics, the first point where the gripper closed, until
-it lets go) and how far the part moved as the robot sensed it.  The object's mask is cut from
-the first frame's depth (skills/affordance/segment.py).  Nothing the robot could not know is
-stored: no body ids, no true joint values.
+it lets go) and how far the part moved as the robot sensed it -- or, for a run whose
+successful action is ``pick``, the object and its lift (skills/affordance/pick_record.py).
+The object's mask is cut from the first frame's depth (skills/affordance/segment.py).
+Nothing the robot could not know is stored: no body ids, no true joint values.
 """
 
 from __future__ import annotations
@@ -26,6 +27,13 @@ from adl_exec.runner import run_task
 from adl_exec.triggers import default_trees_dir, discover_tasks, match_task
 from skills.affordance.demo import Demonstration, direction_of, save
 from skills.affordance.image import ObjectImage, crop, project
+from skills.affordance.pick_record import (
+    PickEvidence,
+    cylinder_mask,
+    lift_path,
+    pick_demonstration,
+    pick_evidence,
+)
 from skills.affordance.segment import object_mask
 from skills.perception.articulated import detect_parts
 from skills.perception.articulated_types import PartEstimate
@@ -52,6 +60,7 @@ class _FirstFrame:
     def __init__(self) -> None:
         self.frame: RGBDFrame | None = None
         self.T_world_base: np.ndarray | None = None
+        self.model: Any = None          # the robot model (forward kinematics of a pick's lift)
 
     def __call__(self, world: dict[str, Any], world_path: Any, seed: int, gui: bool) -> Any:
         backend = load_backend_factory(str(world.get("backend")))(world, world_path, seed, gui)
@@ -64,6 +73,7 @@ class _FirstFrame:
         if state is not None and rng is not None:
             rng.bit_generator.state = state
         self.T_world_base = np.array(devices.model.T_world_base, float)
+        self.model = devices.model
         return backend
 
 
@@ -220,19 +230,37 @@ def record(task_text: str, seed: int, memory_root: str | Path, world: str | Path
         return RecordResult(seed, outcome, why=f"the run failed: {summary.get('reason', '')}")
     if first.frame is None or first.T_world_base is None:
         return RecordResult(seed, outcome, why="no first camera frame was taken")
-    evidence = run_evidence(_events(Path(summary["out_dir"]) / "events.jsonl"))
-    if isinstance(evidence, str):
-        return RecordResult(seed, outcome, why=evidence)
+    events = _events(Path(summary["out_dir"]) / "events.jsonl")
+    evidence = run_evidence(events)
+    picked = pick_evidence(events) if isinstance(evidence, str) else None
+    if isinstance(evidence, str) and not isinstance(picked, PickEvidence):
+        return RecordResult(seed, outcome, why=f"{evidence}; {picked}")
     world_path = Path(str(summary["world"]))
     demo_id = f"{entry.task}-{world_path.stem}-s{seed}"
     prov = {"world": _repo_relative(world_path), "tree": _repo_relative(entry.path),
             "seed": seed, "commit": git_commit(), "outcome": outcome}
+    category = category_of(task_text, entry.task)
     try:
-        demo = demonstration(task_text, category_of(task_text, entry.task), demo_id,
-                             first.frame, first.T_world_base, evidence[0], evidence[1], prov)
+        if isinstance(picked, PickEvidence):
+            demo = picked_demonstration(task_text, category, demo_id, first, picked, prov)
+        else:
+            assert not isinstance(evidence, str)
+            demo = demonstration(task_text, category, demo_id, first.frame,
+                                 first.T_world_base, evidence[0], evidence[1], prov)
     except ValueError as exc:
         return RecordResult(seed, outcome, why=str(exc))
     return RecordResult(seed, outcome, demo_id, folder=save(demo, memory_root))
+
+
+def picked_demonstration(task_text: str, category: str, demo_id: str, first: _FirstFrame,
+                         ev: PickEvidence, provenance: dict[str, Any]) -> Demonstration:
+    """A pick's record: the lift by the robot model's forward kinematics, the object's mask
+    (its perceived cylinder's depth points in the first frame), the crop holding the lift."""
+    assert first.frame is not None and first.T_world_base is not None
+    path_world = lift_path(first.model, ev)
+    mask = cylinder_mask(first.frame, ev.base, ev.radius, ev.height)
+    img = _crop_with_path(first.frame, mask, path_world)
+    return pick_demonstration(task_text, category, demo_id, img, path_world, ev, provenance)
 
 
 def _repo_relative(p: Path) -> str:

@@ -44,10 +44,12 @@ class PickParams:
     #   reach: the object is out of reach (no search over the other candidates)
 
 
-def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams
-                    ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(grasp pose 4x4, approach) candidates, the straightest from the robot first."""
-    z = obj.base[2] + float(np.clip(p.grasp_height * obj.height, p.min_grasp_z_m,
+def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
+                    height: float | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(grasp pose 4x4, approach) candidates, the straightest from the robot first;
+    ``height`` the grasp's share of the object's height (default ``p.grasp_height``)."""
+    share = p.grasp_height if height is None else float(height)
+    z = obj.base[2] + float(np.clip(share * obj.height, p.min_grasp_z_m,
                                     max(obj.height - 0.015, p.min_grasp_z_m)))
     point = np.array([obj.base[0], obj.base[1], z])
     ahead = point - base
@@ -110,7 +112,8 @@ class IsPickPossible(Skill):
                 f"{self.ctx.gripper.max_width * 100:.1f} cm (needs {p.finger_margin_m * 1000:.0f}"
                 f" mm to spare)")
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
-        candidates = pick_candidates(obj, base, p)
+        # ``height``: the grasp's share of the object's height when a subclass takes one
+        candidates = pick_candidates(obj, base, p, inputs.get("height"))
         # the straightest grasps first: when even they are well beyond reach, so is the rest
         # (and the search over every candidate and IK seed would take long to say so)
         miss = nearest_miss(motion, candidates[:len(p.pitches_deg) * 2], q0, self.ctx.rng)
