@@ -14,7 +14,13 @@ A trial succeeds when the run does and its measures say the task's part was open
 of a drawer's travel, >= 60 deg of a door) or closed, and it is the part the task names.
 Transfer error against the evaluator's truth (``measures.handles_start``: the handle's grip
 centre and the direction it leaves in when its part opens): the contact in mm, the lifted
-direction in deg.  Pick-and-place tasks are listed as not run: there is no pick affordance.
+direction in deg.  A pick (pick_mug: trees/pick_mug.yaml against trees/affordance/pick_mug.yaml)
+succeeds when the run does and the mug was lifted >= 5 cm while held (``max_lift_m``) and
+stands upright back within 3 cm of where it started (``start_m``), released, nothing knocked
+over; its truth is the mug's axis at the grasped share of its true height (``start_m``,
+``size_m``): the contact affordanceGrasp transferred (which decides the grasp) in mm, and the
+image-transferred contact of retrieveAffordance (``image_contact_mm``, logged only), the
+lift's direction against straight up.  Bowl and bottle picks are listed as not run.
 
     python benchmarks/affordance.py --seeds 0-19 --workers 2 [--tasks open_drawer,...]
         [--methods pipeline,generic] [--memory DIR] [--results FILE]
@@ -50,25 +56,85 @@ TASKS = {
     "open_microwave": {"world": "worlds/microwave.yaml", "part": "door", "handle": "pull",
                        "generic": "trees/open_microwave.yaml",
                        "memory": "trees/affordance/open_microwave.yaml", "close": False},
+    "pick_mug": {"world": "worlds/shelf.yaml", "pick": "mug", "generic": "trees/pick_mug.yaml",
+                 "memory": "trees/affordance/pick_mug.yaml", "close": False},
 }
-NOT_RUN = {t: "not run: the memory holds no pick demonstrations and no tree follows a pick "
-              "affordance yet" for t in ("pick_mug", "pick_bowl", "pick_bottle")}
+NOT_RUN = {"pick_bowl": "not run: no world has a bowl to pick and no tree picks one",
+           "pick_bottle": "not run: the pick trees take the object nearest the robot (the "
+                          "shelf world's mug), none selects the bottle"}
+LIFTED_M, BACK_M, UPRIGHT_DEG = 0.05, 0.03, 10.0   # a pick: lifted, put back, upright
 METHODS = {"pipeline": ("memory", ()), "generic": ("generic", ()),
            "random": ("memory", ("--tune", "retrieveAffordance.mode=random")),
            "no_geometric": ("memory", ("--tune", "retrieveAffordance.mode=semantic"))}
 
 
-def _retrieval(events: Path) -> dict | None:
-    """The first successful retrieveAffordance's affordance and timings from a run's log."""
+def _info(events: Path, skill: str) -> dict | None:
+    """The info of the first successful call of ``skill`` in a run's log."""
     try:
         for line in events.read_text().splitlines():
             e = json.loads(line)
-            if e.get("kind") == "skill_call" and e.get("skill") == "retrieveAffordance" \
+            if e.get("kind") == "skill_call" and e.get("skill") == skill \
                     and e.get("status") == "success":
-                return (e.get("info") or {}).get("affordance")
+                return e.get("info") or {}
     except (OSError, ValueError):
         return None
     return None
+
+
+def _retrieval(events: Path) -> dict | None:
+    """The first successful retrieveAffordance's affordance and timings from a run's log."""
+    info = _info(events, "retrieveAffordance")
+    return None if info is None else info.get("affordance")
+
+
+def picked_failure(summary: dict, name: str) -> str:
+    """'' when a pick trial's measures say the object was lifted while held and put back
+    upright where it stood, released, nothing knocked over; else why not.  ``name``: the
+    picked object's (its ``<name>_position_m`` measure)."""
+    if not summary.get("success"):
+        return summary.get("reason") or summary.get("outcome", "failed")
+    if summary.get("outcome") == "unsafe":
+        hits = (summary.get("safety") or {}).get("violations") or []
+        return "unsafe: " + (hits[0] if hits else "a safety violation")
+    m = summary.get("measures") or {}
+    if "max_lift_m" not in m or "start_m" not in m:
+        return "no pick measures (max_lift_m, start_m) in the summary"
+    bad = []
+    if float(m["max_lift_m"]) < LIFTED_M:
+        bad.append(f"lifted {float(m['max_lift_m']) * 100:.1f} cm while held "
+                   f"(< {LIFTED_M * 100:.0f})")
+    pos = m.get(f"{name}_position_m")
+    if pos is None:
+        bad.append(f"no {name}_position_m measure")
+    else:
+        off = float(np.linalg.norm(np.asarray(pos, float)[:2] - np.asarray(m["start_m"])[:2]))
+        if off > BACK_M:
+            bad.append(f"put down {off * 100:.1f} cm from where it stood (> {BACK_M * 100:.0f})")
+    if float(m.get("tilt_deg", 90.0)) > UPRIGHT_DEG:
+        bad.append(f"tilted {float(m.get('tilt_deg', 90.0)):.1f} deg (> {UPRIGHT_DEG:.0f})")
+    if not m.get("released", False):
+        bad.append("not released")
+    if m.get("knocked_over"):
+        bad.append(f"knocked over: {', '.join(m['knocked_over'])}")
+    return "; ".join(bad)
+
+
+def pick_errors(m: dict, aff: dict | None, grasp: dict | None) -> dict:
+    """A pick's transfer errors against the truth: the object's axis (``start_m``) at the
+    grasped share of its true height (``size_m``)."""
+    if grasp is None or "start_m" not in m or "size_m" not in m:
+        return {}
+    truth = np.asarray(m["start_m"], float) + np.array(
+        [0.0, 0.0, float(grasp["share"]) * float(m["size_m"][1])])
+    out = {"contact_mm": round(1e3 * float(np.linalg.norm(
+        np.asarray(grasp["contact_world"], float) - truth)), 1),
+        "share": grasp["share"]}
+    if aff is not None:
+        out["image_contact_mm"] = round(1e3 * float(np.linalg.norm(
+            np.asarray(aff["contact_world"], float) - truth)), 1)
+        out["direction_deg"] = round(_angle_deg(np.asarray(aff["direction_world"], float),
+                                                np.array([0.0, 0.0, 1.0])), 1)
+    return out
 
 
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -79,8 +145,20 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 def score(task: str, summary: dict, events: Path) -> dict:
     """One trial: success, why not, and the transfer's errors against the evaluator's truth."""
     spec = TASKS[task]
-    why = judge(summary) if "task" in summary else summary.get("reason", "crash")
     m = summary.get("measures") or {}
+    if spec.get("pick"):
+        why = picked_failure(summary, spec["pick"]) if "task" in summary \
+            else summary.get("reason", "crash")
+        out = {"seed": summary.get("seed"), "success": not why, "why": why[:160],
+               "sim_s": summary.get("sim_s"), "wall_s": summary.get("wall_s")}
+        aff = _retrieval(events)
+        if aff is not None:
+            out["demo"] = aff.get("demo_id")
+            scores = aff.get("scores") or {}
+            out["retrieval_ms"] = sum(float(scores.get(k, 0.0)) for k in
+                                      ("segment_ms", "retrieve_ms", "transfer_ms"))
+        return {**out, **pick_errors(m, aff, _info(events, "affordanceGrasp"))}
+    why = judge(summary) if "task" in summary else summary.get("reason", "crash")
     fractions = m.get("travel_fraction") or {}
     if not why and not spec["close"] and fractions and \
             max(fractions, key=lambda n: fractions[n]) != spec["part"]:
@@ -131,6 +209,9 @@ def table(trials: list[dict]) -> dict:
                 "contact_mm": _stats([t["contact_mm"] for t in ts if "contact_mm" in t]),
                 "direction_deg": _stats([t["direction_deg"] for t in ts
                                          if "direction_deg" in t]),
+                **({"image_contact_mm": _stats([t["image_contact_mm"] for t in ts
+                                               if "image_contact_mm" in t])}
+                   if any("image_contact_mm" in t for t in ts) else {}),
                 "retrieval_ms": _stats([t["retrieval_ms"] for t in ts if "retrieval_ms" in t]),
                 "failures": dict(sorted(whys.items(), key=lambda kv: -kv[1]))}
     return res

@@ -7,7 +7,10 @@ Measures (evaluator only, never seen by skills): ``<name>_position_m`` and ``<na
 for every placeable; for the one with a target also ``target_error_m`` (m, its base centre to
 the spot), ``tilt_deg`` (its axis from vertical), ``released`` (no contact with the robot),
 ``knocked_over`` (the other placeables, built before it, tilted beyond ``knocked_deg``) and
-``placed`` (within ``success_m`` and ``upright_deg``, released, nothing knocked over).
+``placed`` (within ``success_m`` and ``upright_deg``, released, nothing knocked over),
+``start_m`` (its base centre at the first physics step), ``size_m`` ([radius, height] as
+drawn) and ``max_lift_m`` (its base's greatest rise above ``start_m`` while the hand held it:
+a pick's lift).
 """
 
 from __future__ import annotations
@@ -82,6 +85,8 @@ class Placeable(Entity):
         self.grip = SoftGrip(ctx.client, robots[0].robot, self.body, -1) if robots else None
         self.others = list(ctx.of_kind("placeable"))
         self.target: np.ndarray | None = None
+        self.start: np.ndarray | None = None       # base centre at the first step, world m
+        self.max_lift = 0.0                        # m, the base's greatest rise while held
         if section.target_on is not None:
             on = ctx.the(section.target_on)
             bodies = [on.body] if hasattr(on, "body") else list(getattr(on, "bodies", []))
@@ -95,6 +100,14 @@ class Placeable(Entity):
     def after_step(self, t: float) -> None:
         if self.grip is not None:
             self.grip.step()
+        if self.target is None:
+            return
+        if self.start is None:
+            self.start = self.base_centre()
+            return
+        lift = float(self.base_centre()[2] - self.start[2])
+        if lift > self.max_lift and self.grip is not None and self.grip.holding:
+            self.max_lift = lift
 
     def base_centre(self) -> np.ndarray:
         """The centre of the cylinder's bottom face, world m."""
@@ -127,7 +140,11 @@ class Placeable(Entity):
                     "target_error_m": round(error, 4), "tilt_deg": round(tilt, 2),
                     "released": released, "knocked_over": knocked,
                     "placed": bool(error <= s.success_m and tilt <= s.upright_deg and released
-                                   and not knocked)})
+                                   and not knocked),
+                    "size_m": [round(self.radius, 4), round(self.height, 4)],
+                    "max_lift_m": round(self.max_lift, 4)})
+        if self.start is not None:
+            out["start_m"] = [round(float(v), 4) for v in self.start]
         return out
 
     def touchable(self) -> frozenset[int]:
