@@ -14,13 +14,14 @@ A trial succeeds when the run does and its measures say the task's part was open
 of a drawer's travel, >= 60 deg of a door) or closed, and it is the part the task names.
 Transfer error against the evaluator's truth (``measures.handles_start``: the handle's grip
 centre and the direction it leaves in when its part opens): the contact in mm, the lifted
-direction in deg.  A pick (pick_mug: trees/pick_mug.yaml against trees/affordance/pick_mug.yaml)
-succeeds when the run does and the mug was lifted >= 5 cm while held (``max_lift_m``) and
-stands upright back within 3 cm of where it started (``start_m``), released, nothing knocked
-over; its truth is the mug's axis at the grasped share of its true height (``start_m``,
-``size_m``): the contact affordanceGrasp transferred (which decides the grasp) in mm, and the
-image-transferred contact of retrieveAffordance (``image_contact_mm``, logged only), the
-lift's direction against straight up.  Bowl and bottle picks are listed as not run.
+direction in deg.  A pick (pick_mug, pick_bottle: trees/pick_<obj>.yaml against
+trees/affordance/pick_<obj>.yaml) succeeds when the run does and the object was lifted >= 5 cm
+while held (``<obj>_max_lift_m``) and stands upright back within 3 cm of where it started
+(``<obj>_start_m``), released, nothing knocked over; its truth is the object's axis at the
+grasped share of its true height (``<obj>_start_m``, ``<obj>_size_m``): the contact
+affordanceGrasp transferred (which decides the grasp) in mm, and the image-transferred contact
+of retrieveAffordance (``image_contact_mm``, logged only), the lift's direction against
+straight up.  Bowl picks are listed as not run.
 
     python benchmarks/affordance.py --seeds 0-19 --workers 2 [--tasks open_drawer,...]
         [--methods pipeline,generic] [--memory DIR] [--results FILE]
@@ -58,10 +59,11 @@ TASKS = {
                        "memory": "trees/affordance/open_microwave.yaml", "close": False},
     "pick_mug": {"world": "worlds/shelf.yaml", "pick": "mug", "generic": "trees/pick_mug.yaml",
                  "memory": "trees/affordance/pick_mug.yaml", "close": False},
+    "pick_bottle": {"world": "worlds/shelf.yaml", "pick": "bottle",
+                    "generic": "trees/pick_bottle.yaml",
+                    "memory": "trees/affordance/pick_bottle.yaml", "close": False},
 }
-NOT_RUN = {"pick_bowl": "not run: no world has a bowl to pick and no tree picks one",
-           "pick_bottle": "not run: the pick trees take the object nearest the robot (the "
-                          "shelf world's mug), none selects the bottle"}
+NOT_RUN = {"pick_bowl": "not run: no world has a bowl to pick and no tree picks one"}
 LIFTED_M, BACK_M, UPRIGHT_DEG = 0.05, 0.03, 10.0   # a pick: lifted, put back, upright
 METHODS = {"pipeline": ("memory", ()), "generic": ("generic", ()),
            "random": ("memory", ("--tune", "retrieveAffordance.mode=random")),
@@ -97,35 +99,37 @@ def picked_failure(summary: dict, name: str) -> str:
         hits = (summary.get("safety") or {}).get("violations") or []
         return "unsafe: " + (hits[0] if hits else "a safety violation")
     m = summary.get("measures") or {}
-    if "max_lift_m" not in m or "start_m" not in m:
-        return "no pick measures (max_lift_m, start_m) in the summary"
+    keys = [f"{name}_{k}" for k in ("max_lift_m", "start_m", "position_m", "tilt_deg",
+                                    "released")]
+    if any(k not in m for k in keys):
+        return f"no pick measures ({', '.join(k for k in keys if k not in m)}) in the summary"
     bad = []
-    if float(m["max_lift_m"]) < LIFTED_M:
-        bad.append(f"lifted {float(m['max_lift_m']) * 100:.1f} cm while held "
-                   f"(< {LIFTED_M * 100:.0f})")
-    pos = m.get(f"{name}_position_m")
-    if pos is None:
-        bad.append(f"no {name}_position_m measure")
-    else:
-        off = float(np.linalg.norm(np.asarray(pos, float)[:2] - np.asarray(m["start_m"])[:2]))
-        if off > BACK_M:
-            bad.append(f"put down {off * 100:.1f} cm from where it stood (> {BACK_M * 100:.0f})")
-    if float(m.get("tilt_deg", 90.0)) > UPRIGHT_DEG:
-        bad.append(f"tilted {float(m.get('tilt_deg', 90.0)):.1f} deg (> {UPRIGHT_DEG:.0f})")
-    if not m.get("released", False):
+    lift = float(m[f"{name}_max_lift_m"])
+    if lift < LIFTED_M:
+        bad.append(f"lifted {lift * 100:.1f} cm while held (< {LIFTED_M * 100:.0f})")
+    off = float(np.linalg.norm(np.subtract(m[f"{name}_position_m"], m[f"{name}_start_m"])[:2]))
+    if off > BACK_M:
+        bad.append(f"put down {off * 100:.1f} cm from where it stood (> {BACK_M * 100:.0f})")
+    tilt = float(m[f"{name}_tilt_deg"])
+    if tilt > UPRIGHT_DEG:
+        bad.append(f"tilted {tilt:.1f} deg (> {UPRIGHT_DEG:.0f})")
+    if not m[f"{name}_released"]:
         bad.append("not released")
-    if m.get("knocked_over"):
-        bad.append(f"knocked over: {', '.join(m['knocked_over'])}")
+    knocked = [n for n in m.get("knocked_over") or [] if n != name]
+    tilted = [k[:-len("_tilt_deg")] for k, v in m.items() if k.endswith("_tilt_deg")
+              and k != f"{name}_tilt_deg" and float(v) > 30.0]
+    if knocked or tilted:
+        bad.append(f"knocked over: {', '.join(sorted(set(knocked + tilted)))}")
     return "; ".join(bad)
 
 
-def pick_errors(m: dict, aff: dict | None, grasp: dict | None) -> dict:
-    """A pick's transfer errors against the truth: the object's axis (``start_m``) at the
-    grasped share of its true height (``size_m``)."""
-    if grasp is None or "start_m" not in m or "size_m" not in m:
+def pick_errors(m: dict, name: str, aff: dict | None, grasp: dict | None) -> dict:
+    """A pick's transfer errors against the truth: the object's axis (``<name>_start_m``) at
+    the grasped share of its true height (``<name>_size_m``)."""
+    start, size = m.get(f"{name}_start_m"), m.get(f"{name}_size_m")
+    if grasp is None or start is None or size is None:
         return {}
-    truth = np.asarray(m["start_m"], float) + np.array(
-        [0.0, 0.0, float(grasp["share"]) * float(m["size_m"][1])])
+    truth = np.asarray(start, float) + np.array([0.0, 0.0, float(grasp["share"]) * size[1]])
     out = {"contact_mm": round(1e3 * float(np.linalg.norm(
         np.asarray(grasp["contact_world"], float) - truth)), 1),
         "share": grasp["share"]}
@@ -157,7 +161,7 @@ def score(task: str, summary: dict, events: Path) -> dict:
             scores = aff.get("scores") or {}
             out["retrieval_ms"] = sum(float(scores.get(k, 0.0)) for k in
                                       ("segment_ms", "retrieve_ms", "transfer_ms"))
-        return {**out, **pick_errors(m, aff, _info(events, "affordanceGrasp"))}
+        return {**out, **pick_errors(m, spec["pick"], aff, _info(events, "affordanceGrasp"))}
     why = judge(summary) if "task" in summary else summary.get("reason", "crash")
     fractions = m.get("travel_fraction") or {}
     if not why and not spec["close"] and fractions and \

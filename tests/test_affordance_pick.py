@@ -170,14 +170,14 @@ def test_the_mug_is_picked_from_the_shipped_memory_and_put_back(tmp_path):
                  registry=SkillRegistry(), console=ConsoleReporter(None))
     assert s["success"], s["reason"]
     m = s["measures"]
-    assert m["max_lift_m"] >= 0.05
-    assert np.linalg.norm(np.subtract(m["mug_position_m"], m["start_m"])[:2]) < 0.03
-    assert m["tilt_deg"] < 10.0 and m["released"] and not m["knocked_over"]
+    assert m["mug_max_lift_m"] >= 0.05 and m["bottle_max_lift_m"] == 0.0
+    assert np.linalg.norm(np.subtract(m["mug_position_m"], m["mug_start_m"])[:2]) < 0.03
+    assert m["mug_tilt_deg"] < 10.0 and m["mug_released"] and not m["knocked_over"]
     calls = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
     grasp = next(e["info"] for e in calls if e.get("skill") == "affordanceGrasp"
                  and e.get("status") == "success")
     demo = Memory(default_memory_dir()).get(grasp["demo_id"])
     assert demo.id.startswith("pick_mug-")
     assert grasp["share"] == pytest.approx(demo.motion["grasp_share"], abs=1e-4)
-    truth = np.add(m["start_m"], [0.0, 0.0, grasp["share"] * m["size_m"][1]])
+    truth = np.add(m["mug_start_m"], [0.0, 0.0, grasp["share"] * m["mug_size_m"][1]])
     assert np.linalg.norm(np.subtract(grasp["contact_world"], truth)) < 0.01

@@ -7,10 +7,10 @@ Measures (evaluator only, never seen by skills): ``<name>_position_m`` and ``<na
 for every placeable; for the one with a target also ``target_error_m`` (m, its base centre to
 the spot), ``tilt_deg`` (its axis from vertical), ``released`` (no contact with the robot),
 ``knocked_over`` (the other placeables, built before it, tilted beyond ``knocked_deg``) and
-``placed`` (within ``success_m`` and ``upright_deg``, released, nothing knocked over),
-``start_m`` (its base centre at the first physics step), ``size_m`` ([radius, height] as
-drawn) and ``max_lift_m`` (its base's greatest rise above ``start_m`` while the hand held it:
-a pick's lift).
+``placed`` (within ``success_m`` and ``upright_deg``, released, nothing knocked over).  For
+every placeable too (a pick's): ``<name>_start_m`` (its base centre at the first physics
+step), ``<name>_size_m`` ([radius, height] as drawn), ``<name>_max_lift_m`` (its base's
+greatest rise above its start while the hand held it) and ``<name>_released``.
 """
 
 from __future__ import annotations
@@ -100,8 +100,6 @@ class Placeable(Entity):
     def after_step(self, t: float) -> None:
         if self.grip is not None:
             self.grip.step()
-        if self.target is None:
-            return
         if self.start is None:
             self.start = self.base_centre()
             return
@@ -128,7 +126,12 @@ class Placeable(Entity):
         tilt = tilt_deg(self.client, self.body)
         out: dict[str, Any] = {
             f"{self.name}_position_m": [round(float(v), 4) for v in self.base_centre()],
-            f"{self.name}_tilt_deg": round(tilt, 2)}
+            f"{self.name}_tilt_deg": round(tilt, 2),
+            f"{self.name}_size_m": [round(self.radius, 4), round(self.height, 4)],
+            f"{self.name}_max_lift_m": round(self.max_lift, 4),
+            f"{self.name}_released": self.released()}
+        if self.start is not None:
+            out[f"{self.name}_start_m"] = [round(float(v), 4) for v in self.start]
         if self.target is None:
             return out
         s = self.section
@@ -140,11 +143,7 @@ class Placeable(Entity):
                     "target_error_m": round(error, 4), "tilt_deg": round(tilt, 2),
                     "released": released, "knocked_over": knocked,
                     "placed": bool(error <= s.success_m and tilt <= s.upright_deg and released
-                                   and not knocked),
-                    "size_m": [round(self.radius, 4), round(self.height, 4)],
-                    "max_lift_m": round(self.max_lift, 4)})
-        if self.start is not None:
-            out["start_m"] = [round(float(v), 4) for v in self.start]
+                                   and not knocked)})
         return out
 
     def touchable(self) -> frozenset[int]:
