@@ -181,3 +181,30 @@ def test_the_mug_is_picked_from_the_shipped_memory_and_put_back(tmp_path):
     assert grasp["share"] == pytest.approx(demo.motion["grasp_share"], abs=1e-4)
     truth = np.add(m["mug_start_m"], [0.0, 0.0, grasp["share"] * m["mug_size_m"][1]])
     assert np.linalg.norm(np.subtract(grasp["contact_world"], truth)) < 0.01
+
+
+def _bench():
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import affordance
+    return affordance
+
+
+def test_the_benchmark_judges_a_pick_by_the_lift_the_put_back_and_the_neighbours():
+    bench = _bench()
+    m = {"mug_max_lift_m": 0.12, "mug_start_m": [0.55, -0.2, 0.55],
+         "mug_position_m": [0.56, -0.2, 0.55], "mug_tilt_deg": 1.0, "mug_released": True,
+         "mug_size_m": [0.03, 0.1], "bottle_tilt_deg": 0.0, "knocked_over": []}
+    ok = {"success": True, "outcome": "success", "measures": m}
+    assert bench.picked_failure(ok, "mug") == ""
+    low = {**ok, "measures": {**m, "mug_max_lift_m": 0.02}}
+    assert "lifted 2.0 cm" in bench.picked_failure(low, "mug")
+    moved = {**ok, "measures": {**m, "mug_position_m": [0.60, -0.2, 0.55]}}
+    assert "put down 5.0 cm" in bench.picked_failure(moved, "mug")
+    knocked = {**ok, "measures": {**m, "bottle_tilt_deg": 80.0}}
+    assert "knocked over: bottle" in bench.picked_failure(knocked, "mug")
+    assert "no pick measures" in bench.picked_failure(ok, "bottle")
+    err = bench.pick_errors(m, "mug", None, {"share": 0.7,
+                                             "contact_world": [0.55, -0.2, 0.55 + 0.072]})
+    assert err["contact_mm"] == pytest.approx(2.0)
