@@ -41,6 +41,7 @@ from skills.affordance.retrieval import FeatureCache, NoTaskMatch, retrieve
 from skills.affordance.segment import object_mask
 from skills.affordance.transfer import transfer
 from skills.perception.articulated import PartDetectParams, detect_parts, select_part
+from skills.perception.articulated_sense import sense_part
 
 MODES = ("pipeline", "semantic", "random")
 TRANSFERS = ("front", "dense")
@@ -227,6 +228,7 @@ class AffordancePart(Skill):
     params = (Param("affordance", "Affordance", "in", "the transferred affordance"),
               Param("part", "PartEstimate", "out", "the part to grasp and move"))
     tuning: ClassVar[type] = AffordancePartParams
+    reads_optional = ("part",)      # the part as a motion of it has shown it
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         p = params_for(AffordancePartParams, self.ctx, self.name)
@@ -238,6 +240,15 @@ class AffordancePart(Skill):
         assert camera is not None and model is not None, "affordancePart needs a camera"
         frame = camera.capture()
         base = np.asarray(model.T_world_base[:3, 3], float)
+        known = self.world.get("part")
+        if known is not None and known.hypothesis.startswith("seen"):
+            # an earlier attempt moved this part: what it did outranks the demonstration
+            # (a door left half open is no closed front for the transfer to land on)
+            sensed = sense_part(frame, known, known.q)
+            if not isinstance(sensed, str):
+                return SkillResult.success(f"the part as its motion showed it "
+                                           f"({sensed.part.joint}), open "
+                                           f"{sensed.part.opening_text()}", part=sensed.part)
         parts = detect_parts(frame, base, params_for(PartDetectParams, self.ctx, "detect_part"))
         if isinstance(parts, str):
             return SkillResult.failure(parts)
