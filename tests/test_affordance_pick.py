@@ -208,3 +208,33 @@ def test_the_benchmark_judges_a_pick_by_the_lift_the_put_back_and_the_neighbours
     err = bench.pick_errors(m, "mug", None, {"share": 0.7,
                                              "contact_world": [0.55, -0.2, 0.55 + 0.072]})
     assert err["contact_mm"] == pytest.approx(2.0)
+
+
+@pytest.mark.slow
+def test_a_demonstration_grasped_high_makes_the_pick_grasp_high_on_another_mug(tmp_path):
+    """End to end (about 12 s; slow: the file's default real run is the one above): a pick
+    recorded with the hand closing at 70 % of its mug's height (seed 1000, the generic tree
+    tuned so) is the whole memory; on an unrecorded mug (seed 4: another radius, height and
+    place) the pick grasps at 70 % of that mug's height, within 1 cm of its true axis there
+    (the evaluator's measures), and succeeds."""
+    from adl_exec.console import ConsoleReporter
+    from adl_exec.registry import SkillRegistry
+    from adl_exec.runner import run_task
+    from skills.affordance.recorder import record
+
+    memory = tmp_path / "memory"
+    r = record("pick up the mug", 1000, memory, world="worlds/shelf.yaml",
+               runs_root=tmp_path / "rec", tune={"isPickPossible": {"grasp_height": 0.7}})
+    assert r.demo_id == "pick_mug-shelf-s1000", r.why
+    s = run_task("trees/affordance/pick_mug.yaml", seed=4, out_dir=tmp_path / "run",
+                 registry=SkillRegistry(), console=ConsoleReporter(None),
+                 tune={"retrieveAffordance": {"memory": str(memory)}})
+    assert s["success"], s["reason"]
+    calls = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    grasp = next(e["info"] for e in calls if e.get("skill") == "affordanceGrasp"
+                 and e.get("status") == "success")
+    assert grasp["share"] == pytest.approx(0.7, abs=0.01)
+    m = s["measures"]
+    truth = np.add(m["mug_start_m"], [0.0, 0.0, 0.7 * m["mug_size_m"][1]])
+    assert np.linalg.norm(np.subtract(grasp["contact_world"], truth)) < 0.01
+    assert m["mug_max_lift_m"] >= 0.05 and m["mug_tilt_deg"] < 10.0

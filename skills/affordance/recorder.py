@@ -216,15 +216,17 @@ def demonstration(task_text: str, category: str, demo_id: str, frame: RGBDFrame,
 
 def record(task_text: str, seed: int, memory_root: str | Path, world: str | Path | None = None,
            trees_dir: str | Path | None = None, runs_root: str | Path = "runs/memory",
-           sim_limit: float | None = None) -> RecordResult:
-    """Run the task ``task_text`` names on ``world`` with ``seed``; a successful run's
-    demonstration is saved under ``memory_root``.  Raises NoTaskMatch / SpecErrors for bad
-    input (before anything runs)."""
+           sim_limit: float | None = None,
+           tune: dict[str, dict[str, Any]] | None = None) -> RecordResult:
+    """Run the task ``task_text`` names on ``world`` with ``seed`` (``tune``: skill -> field
+    -> value over the world's skill_params, as ``--tune``); a successful run's demonstration
+    is saved under ``memory_root``.  Raises NoTaskMatch / SpecErrors for bad input (before
+    anything runs)."""
     entry = match_task(task_text, discover_tasks(trees_dir or default_trees_dir()))
     first = _FirstFrame()
     summary = run_task(entry.path, world_path=world, seed=seed, backend_factory=first,
                        console=ConsoleReporter(None), runs_root=runs_root, sim_limit=sim_limit,
-                       hard_exit_on_stall=False)
+                       hard_exit_on_stall=False, tune=tune)
     outcome = str(summary.get("outcome"))
     if not summary.get("success"):
         return RecordResult(seed, outcome, why=f"the run failed: {summary.get('reason', '')}")
