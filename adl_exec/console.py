@@ -11,9 +11,13 @@ _RESET = "\033[0m"
 
 
 class ConsoleReporter:
-    """Writes to ``stream`` (None: silent); colours only when the stream is a terminal."""
+    """Writes to ``stream`` (None: silent; by default the ``sys.stdout`` of when it is made,
+    not of when this module was imported); colours only when the stream is a terminal."""
 
-    def __init__(self, stream: TextIO | None = sys.stdout, color: bool | None = None) -> None:
+    def __init__(self, stream: TextIO | None | str = "stdout",
+                 color: bool | None = None) -> None:
+        if isinstance(stream, str):
+            stream = sys.stdout
         self.stream = stream
         isatty = getattr(stream, "isatty", lambda: False)
         self.color = bool(stream is not None and isatty()) if color is None else color
