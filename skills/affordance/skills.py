@@ -37,6 +37,7 @@ from skills.affordance.front_frame import FrontFrame, carry, front_frame, leavin
 from skills.affordance.image import ObjectImage, crop, project
 from skills.affordance.memory import Memory, default_memory_dir
 from skills.affordance.part import nearest_part, with_affordance_joint
+from skills.affordance.pick_record import cylinder_mask
 from skills.affordance.retrieval import FeatureCache, NoTaskMatch, retrieve
 from skills.affordance.segment import object_mask
 from skills.affordance.transfer import transfer
@@ -85,8 +86,9 @@ class RetrieveAffordance(Skill):
     description = ("Retrieve the demonstration of the task most like what the camera sees "
                    "(language, image, IMD), transfer its contact and post-contact direction "
                    "and lift them to 3D.")
-    params = (Param("task", "str", "in", "the task text, e.g. 'open the drawer'"),
-              Param("affordance", "Affordance", "out", "contact, direction, motion model"))
+    params: ClassVar[tuple[Param, ...]] = (
+        Param("task", "str", "in", "the task text, e.g. 'open the drawer'"),
+        Param("affordance", "Affordance", "out", "contact, direction, motion model"))
     tuning: ClassVar[type] = AffordanceParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
@@ -107,11 +109,8 @@ class RetrieveAffordance(Skill):
         assert camera is not None and model is not None, "retrieveAffordance needs a camera"
         frame = camera.capture()
         T_world_base = np.asarray(model.T_world_base, float)
-        parts = detect_parts(frame, T_world_base[:3, 3],
-                             params_for(PartDetectParams, self.ctx, "detect_part"))
-        part = None if isinstance(parts, str) else select_part(parts, "any", T_world_base)
         try:
-            obs = crop(frame, object_mask(frame, T_world_base, part=part))
+            obs = crop(frame, self.mask(frame, T_world_base, inputs))
         except ValueError as exc:
             return SkillResult.failure(f"no object to transfer onto: {exc}")
         t_seg = time.perf_counter()
@@ -156,6 +155,33 @@ class RetrieveAffordance(Skill):
         res.info = {"affordance": aff.to_log(), "timings_ms": {k: round(v, 1) for k, v in
                                                               r.timings_ms.items()}}
         return res
+
+    def mask(self, frame: Any, T_world_base: np.ndarray, inputs: dict[str, Any]) -> np.ndarray:
+        """The object's pixels: the object of the articulated part the detector sees best
+        (segment.py), else the largest object ahead."""
+        parts = detect_parts(frame, T_world_base[:3, 3],
+                             params_for(PartDetectParams, self.ctx, "detect_part"))
+        part = None if isinstance(parts, str) else select_part(parts, "any", T_world_base)
+        return object_mask(frame, T_world_base, part=part)
+
+
+class RetrieveObjectAffordance(RetrieveAffordance):
+    """Skill plug-in: retrieveAffordance for a perceived free object (a mug on a table): its
+    image is the object's own pixels (the depth points in its fitted cylinder), not the
+    largest thing ahead, which is the table it stands on."""
+
+    name = "retrieveObjectAffordance"
+    description = ("Retrieve the demonstration of the task most like the perceived object "
+                   "(its own pixels), transfer its contact and lift it to 3D.")
+    params: ClassVar[tuple[Param, ...]] = (
+        Param("task", "str", "in", "the task text, e.g. 'pick up the mug'"),
+        Param("obj", "CylinderEstimate", "in", "the perceived object"),
+        Param("affordance", "Affordance", "out", "contact, direction, motion model"))
+
+    def mask(self, frame: Any, T_world_base: np.ndarray, inputs: dict[str, Any]) -> np.ndarray:
+        obj = inputs["obj"]
+        return cylinder_mask(frame, np.asarray(obj.base, float), float(obj.radius),
+                             float(obj.height))
 
 
 Moved = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]

@@ -40,8 +40,8 @@ tree:
                                     - skill: detect_surface
                                       in: {select: "'highest'"}
                                       out: {surface: shelf}
-                                    - skill: retrieveAffordance
-                                      in: {task: "'pick up the bottle'"}
+                                    - skill: retrieveObjectAffordance
+                                      in: {task: "'pick up the bottle'", obj: bottle}
                                       out: {affordance: affordance}
                                     - skill: affordanceGrasp
                                       in: {affordance: affordance, obj: bottle}

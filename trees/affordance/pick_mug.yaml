@@ -45,8 +45,8 @@ tree:
                                     - skill: detect_surface
                                       in: {select: "'highest'"}
                                       out: {surface: shelf}
-                                    - skill: retrieveAffordance
-                                      in: {task: "'pick up the mug'"}
+                                    - skill: retrieveObjectAffordance
+                                      in: {task: "'pick up the mug'", obj: mug}
                                       out: {affordance: affordance}
                                     - skill: affordanceGrasp
                                       in: {affordance: affordance, obj: mug}
