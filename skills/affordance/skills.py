@@ -89,10 +89,10 @@ class RetrieveAffordance(Skill):
     params: ClassVar[tuple[Param, ...]] = (
         Param("task", "str", "in", "the task text, e.g. 'open the drawer'"),
         Param("affordance", "Affordance", "out", "contact, direction, motion model"))
-    tuning: ClassVar[type] = AffordanceParams
+    tuning: ClassVar[type | None] = AffordanceParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        p = params_for(AffordanceParams, self.ctx, self.name)
+        p = params_for(AffordanceParams, self.ctx, "retrieveAffordance")   # one tuning for both
         if p.mode not in MODES or p.transfer not in TRANSFERS:
             return SkillResult.failure(f"retrieveAffordance mode {p.mode!r} / transfer "
                                        f"{p.transfer!r}: expected one of {MODES} / "
@@ -177,6 +177,7 @@ class RetrieveObjectAffordance(RetrieveAffordance):
         Param("task", "str", "in", "the task text, e.g. 'pick up the mug'"),
         Param("obj", "CylinderEstimate", "in", "the perceived object"),
         Param("affordance", "Affordance", "out", "contact, direction, motion model"))
+    tuning: ClassVar[type | None] = None    # retrieveAffordance's (skill_params, --memory)
 
     def mask(self, frame: Any, T_world_base: np.ndarray, inputs: dict[str, Any]) -> np.ndarray:
         obj = inputs["obj"]
