@@ -84,8 +84,9 @@ def _info(events: Path, skill: str) -> dict | None:
 
 
 def _retrieval(events: Path) -> dict | None:
-    """The first successful retrieveAffordance's affordance and timings from a run's log."""
-    info = _info(events, "retrieveAffordance")
+    """The first successful retrieval's affordance and timings from a run's log (for a part:
+    retrieveAffordance; for a free object: retrieveObjectAffordance)."""
+    info = _info(events, "retrieveAffordance") or _info(events, "retrieveObjectAffordance")
     return None if info is None else info.get("affordance")
 
 
@@ -268,8 +269,9 @@ def main() -> int:
             done = len(trials)
             print(f"[{done}/{len(jobs)} {time.time() - t0:.0f}s] {task} {method} seed {seed}: "
                   f"{'ok' if trial['success'] else trial['why'][:70]}"
-                  + (f"  contact {trial['contact_mm']} mm, dir {trial['direction_deg']} deg"
-                     if "contact_mm" in trial else ""), flush=True)
+                  + (f"  contact {trial['contact_mm']} mm, dir "
+                     f"{trial.get('direction_deg', '-')} deg" if "contact_mm" in trial else ""),
+                  flush=True)
 
     with ThreadPoolExecutor(max(1, args.workers)) as pool:
         list(pool.map(one, jobs))
