@@ -42,7 +42,7 @@ from skills.affordance.retrieval import FeatureCache, NoTaskMatch, retrieve
 from skills.affordance.segment import object_mask
 from skills.affordance.transfer import transfer
 from skills.perception.articulated import PartDetectParams, detect_parts, select_part
-from skills.perception.articulated_sense import sense_part
+from skills.perception.articulated_sense import as_seen_moving, seen_moving_text
 
 MODES = ("pipeline", "semantic", "random")
 TRANSFERS = ("front", "dense")
@@ -267,15 +267,9 @@ class AffordancePart(Skill):
         assert camera is not None and model is not None, "affordancePart needs a camera"
         frame = camera.capture()
         base = np.asarray(model.T_world_base[:3, 3], float)
-        known = self.world.get("part")
-        if known is not None and known.hypothesis.startswith("seen"):
-            # an earlier attempt moved this part: what it did outranks the demonstration
-            # (a door left half open is no closed front for the transfer to land on)
-            sensed = sense_part(frame, known, known.q)
-            if not isinstance(sensed, str):
-                return SkillResult.success(f"the part as its motion showed it "
-                                           f"({sensed.part.joint}), open "
-                                           f"{sensed.part.opening_text()}", part=sensed.part)
+        seen = as_seen_moving(frame, self.world.get("part"))
+        if seen is not None:    # what an earlier attempt's motion showed outranks the demo
+            return SkillResult.success(seen_moving_text(seen), part=seen)
         parts = detect_parts(frame, base, params_for(PartDetectParams, self.ctx, "detect_part"))
         if isinstance(parts, str):
             return SkillResult.failure(parts)

@@ -344,17 +344,11 @@ class DetectPart(Skill):
                                        f"{SELECTIONS} / {JOINTS}")
         frame = self.ctx.camera.capture()
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
-        known = self.world.get("part")
-        if known is not None and known.hypothesis.startswith("seen"):
-            # an earlier attempt saw how this part moves: sense it with that joint (a door
-            # left half open is no closed face to start from)
-            from skills.perception.articulated_sense import sense_part
+        from skills.perception.articulated_sense import as_seen_moving, seen_moving_text
 
-            sensed = sense_part(frame, known, known.q)
-            if not isinstance(sensed, str):
-                return SkillResult.success(f"the part as its motion showed it "
-                                           f"({sensed.part.joint}), open "
-                                           f"{sensed.part.opening_text()}", part=sensed.part)
+        seen = as_seen_moving(frame, self.world.get("part"))   # an earlier attempt moved it
+        if seen is not None:
+            return SkillResult.success(seen_moving_text(seen), part=seen)
         t0 = time.perf_counter()
         out = detect_parts(frame, base, params_for(PartDetectParams, self.ctx, self.name), joint)
         dt = round(time.perf_counter() - t0, 4)

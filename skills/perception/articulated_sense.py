@@ -136,3 +136,18 @@ def sense_part(frame: Frame, part: PartEstimate, q_expected: float,
     now = replace(part, joint="revolute", joint_point=hinge, joint_axis=axis, q=angle,
                   hypothesis="seen turning")
     return PartSensing(now, n_on, turned, offset, switched)
+
+
+def as_seen_moving(frame: Frame, known: PartEstimate | None) -> PartEstimate | None:
+    """The part an earlier motion of it showed (its hypothesis ``seen sliding/turning``),
+    sensed where it stands in ``frame``; None when there is none or it is not seen.  A
+    detector asked again after a failed attempt starts from this: a door left half open is
+    no closed face to start from."""
+    if known is None or not known.hypothesis.startswith("seen"):
+        return None
+    sensed = sense_part(frame, known, known.q)
+    return None if isinstance(sensed, str) else sensed.part
+
+
+def seen_moving_text(part: PartEstimate) -> str:
+    return f"the part as its motion showed it ({part.joint}), open {part.opening_text()}"
