@@ -12,7 +12,6 @@ the affordance's own image-transferred contact is logged beside it, for comparis
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any, ClassVar
 
 import numpy as np
@@ -21,8 +20,7 @@ from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.affordance.affordance import Affordance
 from skills.affordance.demo import Demonstration
-from skills.affordance.memory import Memory
-from skills.affordance.skills import AffordanceParams, memory_folder
+from skills.affordance.skills import AffordanceParams, loaded_memory, memory_folder
 from skills.perception.free_object_types import CylinderEstimate
 
 
@@ -57,11 +55,6 @@ def transfer_share(share: float, obj: CylinderEstimate, p: AffordanceGraspParams
     return s, np.asarray(obj.base, float) + np.array([0.0, 0.0, s * obj.height])
 
 
-@lru_cache(maxsize=4)
-def _memory(folder: str) -> Memory:
-    return Memory(folder)
-
-
 class AffordanceGrasp(Skill):
     """Skill plug-in: the grasp height on a free object from a pick demonstration."""
 
@@ -79,7 +72,7 @@ class AffordanceGrasp(Skill):
         obj: CylinderEstimate = inputs["obj"]
         folder = memory_folder(params_for(AffordanceParams, self.ctx, "retrieveAffordance"))
         try:
-            demo = _memory(str(folder)).get(aff.demo_id)
+            demo = loaded_memory(str(folder))[0].get(aff.demo_id)
             share_demo = demo_share(demo)
         except (KeyError, ValueError) as exc:
             return SkillResult.failure(f"no grasp height from {aff.demo_id}: {exc}")

@@ -69,9 +69,9 @@ class AffordancePartParams:
 
 
 @lru_cache(maxsize=4)
-def _memory(folder: str) -> tuple[Memory, FeatureCache, dict[str, FrontFrame | None]]:
+def loaded_memory(folder: str) -> tuple[Memory, FeatureCache, dict[str, FrontFrame | None]]:
     """The memory at ``folder``, its feature cache and its demos' fronts, loaded once per
-    process."""
+    process (for every skill that reads it)."""
     return Memory(folder), FeatureCache(), {}
 
 
@@ -99,7 +99,7 @@ class RetrieveAffordance(Skill):
                                        f"{TRANSFERS}")
         task = str(inputs["task"])
         folder = memory_folder(p)
-        memory, cache, fronts = _memory(str(folder))
+        memory, cache, fronts = loaded_memory(str(folder))
         if not memory.demos:
             return SkillResult.failure(f"the affordance memory {folder} holds no records"
                                        + (f" ({len(memory.broken)} unreadable)"
