@@ -60,6 +60,13 @@ def angle_between_rotations(Ra: np.ndarray, Rb: np.ndarray) -> float:
     return float(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
+def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two vectors, degrees (90 when either is zero)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    c = float(a @ b / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-12))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
 def unit(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, float)
     n = np.linalg.norm(v)

@@ -44,6 +44,8 @@ import numpy as np
 from seed_run import ROOT, parse_seeds, run_seed
 from tasks import commit, judge
 
+from adl_exec.geometry import angle_deg
+
 TASKS = {
     "open_drawer": {"world": "worlds/drawer.yaml", "part": "top_drawer", "handle": "top_pull",
                     "generic": "trees/open_drawer.yaml",
@@ -70,23 +72,23 @@ METHODS = {"pipeline": ("memory", ()), "generic": ("generic", ()),
            "no_geometric": ("memory", ("--tune", "retrieveAffordance.mode=semantic"))}
 
 
-def _info(events: Path, skill: str) -> dict | None:
-    """The info of the first successful call of ``skill`` in a run's log."""
+def _first_successes(events: Path) -> dict[str, dict]:
+    """The info of each skill's first successful call in a run's log (one read)."""
+    out: dict[str, dict] = {}
     try:
         for line in events.read_text().splitlines():
             e = json.loads(line)
-            if e.get("kind") == "skill_call" and e.get("skill") == skill \
-                    and e.get("status") == "success":
-                return e.get("info") or {}
+            if e.get("kind") == "skill_call" and e.get("status") == "success":
+                out.setdefault(str(e.get("skill")), e.get("info") or {})
     except (OSError, ValueError):
-        return None
-    return None
+        pass
+    return out
 
 
-def _retrieval(events: Path) -> dict | None:
-    """The first successful retrieval's affordance and timings from a run's log (for a part:
+def _retrieval(infos: dict[str, dict]) -> dict | None:
+    """The first successful retrieval's affordance and timings (for a part:
     retrieveAffordance; for a free object: retrieveObjectAffordance)."""
-    info = _info(events, "retrieveAffordance") or _info(events, "retrieveObjectAffordance")
+    info = infos.get("retrieveAffordance") or infos.get("retrieveObjectAffordance")
     return None if info is None else info.get("affordance")
 
 
@@ -137,52 +139,43 @@ def pick_errors(m: dict, name: str, aff: dict | None, grasp: dict | None) -> dic
     if aff is not None:
         out["image_contact_mm"] = round(1e3 * float(np.linalg.norm(
             np.asarray(aff["contact_world"], float) - truth)), 1)
-        out["direction_deg"] = round(_angle_deg(np.asarray(aff["direction_world"], float),
+        out["direction_deg"] = round(angle_deg(np.asarray(aff["direction_world"], float),
                                                 np.array([0.0, 0.0, 1.0])), 1)
     return out
-
-
-def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
-    c = float(a @ b / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-12))
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
 def score(task: str, summary: dict, events: Path) -> dict:
     """One trial: success, why not, and the transfer's errors against the evaluator's truth."""
     spec = TASKS[task]
     m = summary.get("measures") or {}
-    if spec.get("pick"):
-        why = picked_failure(summary, spec["pick"]) if "task" in summary \
-            else summary.get("reason", "crash")
-        out = {"seed": summary.get("seed"), "success": not why, "why": why[:160],
-               "sim_s": summary.get("sim_s"), "wall_s": summary.get("wall_s")}
-        aff = _retrieval(events)
-        if aff is not None:
-            out["demo"] = aff.get("demo_id")
-            scores = aff.get("scores") or {}
-            out["retrieval_ms"] = sum(float(scores.get(k, 0.0)) for k in
-                                      ("segment_ms", "retrieve_ms", "transfer_ms"))
-        return {**out, **pick_errors(m, spec["pick"], aff, _info(events, "affordanceGrasp"))}
-    why = judge(summary) if "task" in summary else summary.get("reason", "crash")
-    fractions = m.get("travel_fraction") or {}
-    if not why and not spec["close"] and fractions and \
-            max(fractions, key=lambda n: fractions[n]) != spec["part"]:
-        why = f"opened {max(fractions, key=lambda n: fractions[n])}, not {spec['part']}"
+    if "task" not in summary:
+        why = summary.get("reason", "crash")
+    elif spec.get("pick"):
+        why = picked_failure(summary, spec["pick"])
+    else:
+        why = judge(summary)
+        fractions = m.get("travel_fraction") or {}
+        if not why and not spec["close"] and fractions and \
+                max(fractions, key=lambda n: fractions[n]) != spec["part"]:
+            why = f"opened {max(fractions, key=lambda n: fractions[n])}, not {spec['part']}"
     out: dict = {"seed": summary.get("seed"), "success": not why, "why": why[:160],
                  "sim_s": summary.get("sim_s"), "wall_s": summary.get("wall_s")}
-    aff = _retrieval(events)
-    truth = (m.get("handles_start") or {}).get(spec["handle"])
+    infos = _first_successes(events)
+    aff = _retrieval(infos)
     if aff is not None:
         out["demo"] = aff.get("demo_id")
         scores = aff.get("scores") or {}
         out["retrieval_ms"] = sum(float(scores.get(k, 0.0)) for k in
                                   ("segment_ms", "retrieve_ms", "transfer_ms"))
-        if truth is not None:
-            c = np.asarray(aff["contact_world"], float)
-            d = np.asarray(aff["direction_world"], float)
-            sense = -1.0 if spec["close"] else 1.0
-            out["contact_mm"] = round(1e3 * float(np.linalg.norm(c - truth["centre"])), 1)
-            out["direction_deg"] = round(_angle_deg(d, sense * np.asarray(truth["open_dir"])), 1)
+    if spec.get("pick"):
+        return {**out, **pick_errors(m, spec["pick"], aff, infos.get("affordanceGrasp"))}
+    truth = (m.get("handles_start") or {}).get(spec["handle"])
+    if aff is not None and truth is not None:
+        c = np.asarray(aff["contact_world"], float)
+        d = np.asarray(aff["direction_world"], float)
+        sense = -1.0 if spec["close"] else 1.0
+        out["contact_mm"] = round(1e3 * float(np.linalg.norm(c - truth["centre"])), 1)
+        out["direction_deg"] = round(angle_deg(d, sense * np.asarray(truth["open_dir"])), 1)
     return out
 
 
