@@ -146,10 +146,12 @@ class HeightMap:
 
 
 def height_map(img: ObjectImage, front: FrontFrame, cell: float = PATCH_CELL_M,
-               margin: float = 0.25, mirrored: bool = False) -> HeightMap:
+               margin: float = 0.25, mirrored: bool = False,
+               points: np.ndarray | None = None) -> HeightMap:
     """The object's height map over its front (see HeightMap); ``mirrored``: of the object
-    reflected across the front's vertical midline (a -> -a)."""
-    P = masked_points(img, stride=1)
+    reflected across the front's vertical midline (a -> -a); ``points``: the image's masked
+    points when already at hand (masked_points, stride 1)."""
+    P = masked_points(img, stride=1) if points is None else points
     r = P - front.centre
     a, b, h = r @ front.u, r @ front.v, r @ front.n
     if mirrored:
@@ -227,9 +229,10 @@ def carry(front_demo: FrontFrame, img_demo: ObjectImage, contact_demo: np.ndarra
     abh = front_demo.to_front(contact_demo)
     at_demo = (abh[0] * front_demo.half[0], abh[1] * front_demo.half[1])
     hm = height_map(img_obs, front_obs)
+    P_demo = masked_points(img_demo, stride=1)       # once, for both of its maps
     options = []
     for sign in (1.0, -1.0):
-        shape = height_map(img_demo, front_demo, mirrored=sign < 0).patch(
+        shape = height_map(img_demo, front_demo, mirrored=sign < 0, points=P_demo).patch(
             (sign * at_demo[0], at_demo[1]))
         at0 = (sign * abh[0] * front_obs.half[0], abh[1] * front_obs.half[1])
         err0 = patch_error(shape, hm.patch(at0))
