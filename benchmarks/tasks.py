@@ -34,7 +34,8 @@ CLOSED_M, CLOSED_DEG = 0.02, 3.0
 PLACED_M, UPRIGHT_DEG = 0.03, 10.0   # a placed object: off its target, tilted
 PERCEPTION = ("detect_part", "detect_free_object", "detect_surface")
 SUBTASKS = (("perceive", PERCEPTION), ("grasp", ("grasp", "pick")),
-            ("open/close", ("openArticulated", "closeArticulated")), ("place", ("place",)),
+            ("open/close", ("openArticulated", "closeArticulated")), ("push", ("pushArticulated",)),
+            ("place", ("place",)),
             ("release", ("letGoPart",)), ("home", ("moveTo",)))
 
 

@@ -143,6 +143,25 @@ actions:
     run: [followPart(part, traj, part, 0, 0)]
     verify: [Closed(part)]
     effects: [Closed(part), not Opened(part), At(gripper, p2), not At(gripper, p1)]
+  # A pedestal arm pulling a door by its handle runs out of reach as the handle comes toward
+  # it: pulled part of the way and let go, the door is pushed on round from behind its leaf
+  # by the closed hand (skills/manipulation/push.py), which moves away from the robot as it
+  # goes; the effect is sensed.  withdraw backs the empty hand off what it pushed.
+  pushArticulated:
+    params: [part, gripper, p1, p2, p3, traj, push, swing]
+    pre: [Empty(gripper), At(gripper, p1)]
+    checks: [isPushPossible(p2, push, p3, part, swing), isMotionPossible(traj, p1, p2)]
+    run: [closeGripper(gripper), execute(traj), pushPart(part, push, part)]
+    defaults: {swing: 80}
+    verify: [Opened(part)]
+    effects: [Opened(part), not Closed(part), At(gripper, p3), not At(gripper, p1)]
+  withdraw:
+    params: [gripper, p1, p2, traj, distance]
+    pre: [Empty(gripper), At(gripper, p1)]
+    checks: [isWithdrawPossible(traj, p2, distance)]
+    defaults: {distance: 0.06}
+    run: [execute(traj)]
+    effects: [At(gripper, p2), not At(gripper, p1)]
   # --- the affordance memory (issue 17): the demonstration retrieved for the task says
   # where to take hold (the part whose handle is nearest the transferred contact) and which
   # joint it moves on; how far is the task's.  The motion follows the part compliantly as

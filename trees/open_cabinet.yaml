@@ -1,8 +1,10 @@
-# Open the cabinet door (worlds/cabinet.yaml, hinged left or right) by 75 degrees, then let go
-# and go home.  The same generic skills and the same recovery as trees/open_drawer.yaml: only
-# the world, the part selection and the amount (degrees: a hinged part) differ.
+# Open the cabinet door (worlds/cabinet.yaml, hinged left or right) past 60 degrees: pull it by
+# its handle to 35 degrees (the generic skills and recovery of trees/open_drawer.yaml), let go,
+# and push it on to 72 degrees from behind its leaf (trees/subtrees/push_open.yaml), then go
+# home.  Pulled all the way, the handle comes toward the pedestal arm until it runs out of
+# reach at ~53 degrees; pushed, the hand moves away from it.
 task: open_cabinet
-description: Open the cabinet door toward the robot by 75 degrees (either hinge side).
+description: Open the cabinet door toward the robot past 60 degrees (either hinge side), pulling then pushing.
 triggers: ["open the cabinet", "open cabinet", "open the cabinet door", "please open the cabinet"]
 domain: ../domains/adl.yaml
 world: ../worlds/cabinet.yaml
@@ -35,7 +37,7 @@ tree:
                           - skill: updatePartScene
                             in: {part: part}
                           - action: grasp(part, gripper, home, pose2, traj1)
-                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 75)
+                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 35)
                 - sequence:
                     name: abort unopened
                     children:
@@ -48,26 +50,24 @@ tree:
                       - skill: abort
                         in: {message: "'the cabinet could not be opened'"}
           - fallback:
-              name: go home or abort
+              name: let go or abort
               children:
                 - fallback:
-                    name: let go and go home
+                    name: back off the handle
                     children:
-                      - sequence:
-                          name: let go
-                          children:
-                            - fallback:
-                                name: back off the handle
-                                children:
-                                  - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.08)
-                                  - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.04)
-                            - action: moveTo(gripper, pose4, home, traj4)
+                      - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.08)
+                      - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.04)
+                      - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.02)
+                - sequence:
+                    children:
                       - retry:
                           times: 3
-                          name: retreat home
                           child: {include: {file: subtrees/safe_retreat.yaml}}
-                - skill: abort
-                  in: {message: "'returning home failed after the cabinet was opened'"}
+                      - skill: abort
+                        in: {message: "'letting go of the cabinet handle failed'"}
+          - include:
+              file: subtrees/push_open.yaml
+              params: {start: pose4, swing: 72, what: "'the cabinet door could not be pushed open'"}
     finally:
       sequence:
         name: reset gripper and contacts

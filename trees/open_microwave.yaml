@@ -1,7 +1,8 @@
-# Open the microwave's door (worlds/microwave.yaml) by 75 degrees, then let go and go home:
-# trees/open_cabinet.yaml with another world -- the same generic skills, the same recovery.
+# Open the microwave's door (worlds/microwave.yaml) past 60 degrees -- pulled by its handle to
+# 35, let go, pushed on to 72 from behind its leaf -- and go home: trees/open_cabinet.yaml with
+# another world; the same generic skills, the same recovery.
 task: open_microwave
-description: Open the microwave door toward the robot by 75 degrees.
+description: Open the microwave door toward the robot past 60 degrees, pulling then pushing.
 triggers: ["open the microwave", "open microwave", "open the microwave door", "please open the microwave"]
 domain: ../domains/adl.yaml
 world: ../worlds/microwave.yaml
@@ -34,7 +35,7 @@ tree:
                           - skill: updatePartScene
                             in: {part: part}
                           - action: grasp(part, gripper, home, pose2, traj1)
-                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 75)
+                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 35)
                 - sequence:
                     name: abort unopened
                     children:
@@ -47,26 +48,24 @@ tree:
                       - skill: abort
                         in: {message: "'the microwave could not be opened'"}
           - fallback:
-              name: go home or abort
+              name: let go or abort
               children:
                 - fallback:
-                    name: let go and go home
+                    name: back off the handle
                     children:
-                      - sequence:
-                          name: let go
-                          children:
-                            - fallback:
-                                name: back off the handle
-                                children:
-                                  - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.08)
-                                  - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.04)
-                            - action: moveTo(gripper, pose4, home, traj4)
+                      - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.08)
+                      - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.04)
+                      - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.02)
+                - sequence:
+                    children:
                       - retry:
                           times: 3
-                          name: retreat home
                           child: {include: {file: subtrees/safe_retreat.yaml}}
-                - skill: abort
-                  in: {message: "'returning home failed after the microwave was opened'"}
+                      - skill: abort
+                        in: {message: "'letting go of the microwave handle failed'"}
+          - include:
+              file: subtrees/push_open.yaml
+              params: {start: pose4, swing: 72, what: "'the microwave door could not be pushed open'"}
     finally:
       sequence:
         name: reset gripper and contacts

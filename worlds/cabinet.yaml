@@ -57,3 +57,5 @@ entities:
       depth_sigma_at_1m: 0.0015
       depth_quantum_at_1m: 0.001
       dropout_edge_px: 1
+skill_params:                 # the pull takes the door part of the way, the push the rest
+  isGraspPossible.part: {lookahead_revolute_deg: 35.0}

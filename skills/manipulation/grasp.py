@@ -32,6 +32,7 @@ class PartGraspParams:
     lookahead_prismatic_m: float = 0.25       # the pull the grasp must allow (drawer)
     lookahead_revolute_deg: float = 45.0      # the swing it must allow (door)
     retreat_m: float = 0.06
+    min_retreat_m: float = 0.04               # ... or at least this (the trees' shorter let-go)
     max_postures: int = 16                    # the cheapest this many are looked ahead from
 
 
@@ -64,6 +65,20 @@ def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[
     return out
 
 
+def retreat_failure(motion: Any, q: np.ndarray, distances: tuple[float, ...]) -> None:
+    """Back off the handle from ``q`` by the first of ``distances`` (m) that is free; raises
+    the MotionError of the last when none is."""
+    T = motion.kin.fk(q)
+    for i, d in enumerate(distances):
+        try:
+            motion.cartesian_path(q, line_poses(T, retreat_pose(T, d)), kind="retreat",
+                                  allowed=HELD)
+            return
+        except MotionError:
+            if i == len(distances) - 1:
+                raise
+
+
 def part_task_failure(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
                       p: PartGraspParams) -> str | None:
     """From this grasp, can the arm move the part by the look-ahead and back off?  None if
@@ -77,9 +92,7 @@ def part_task_failure(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
         with CarriedObstacles(scene, MOVING, keep=False) as rest:
             for q_to in ends:   # the part stays moved for the retreat's checks, then goes back
                 path, _ = joint_path(motion, q_grasp, part, part.q, q_to, keep_moved=True)
-                T = motion.kin.fk(path[-1])
-                motion.cartesian_path(path[-1], line_poses(T, retreat_pose(T, p.retreat_m)),
-                                      kind="retreat", allowed=HELD)
+                retreat_failure(motion, path[-1], (p.retreat_m, p.min_retreat_m))
                 for name, pose in rest.items():
                     scene.move(name, pose)
     except MotionError as err:

@@ -1,0 +1,100 @@
+"""Pushing a hinged part open from behind its leaf (skills/manipulation/push.py): where the
+fingertips go, how the hand trails the leaf, and the cabinet task that pulls, then pushes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from sim_helpers import ROOT
+
+from skills.manipulation.push import PushParams, contact_poses, hinge_radius, lag_pose, leaf_frame
+from skills.manipulation.scene import CLEARANCE, FACE_THICKNESS
+from skills.perception.articulated_types import PartEstimate
+
+
+def cabinet_door(hinge_left: bool, q_deg: float) -> PartEstimate:
+    """A 0.49 x 0.66 m leaf facing the robot (-x) at x = 0.78, hinged at its left (+y) or
+    right edge, its axis signed so that a positive angle swings the handle toward the robot."""
+    s = 1.0 if hinge_left else -1.0
+    return PartEstimate(
+        point=np.array([0.78, 0.0, 0.42]), normal=np.array([-1.0, 0.0, 0.0]),
+        u=np.array([0.0, 1.0, 0.0]), v=np.array([0.0, 0.0, 1.0]), width=0.49, height=0.66,
+        body_point=np.array([0.80, 0.0, 0.38]), body_half=(0.24, 0.38), handle_kind="bar",
+        handle_centre=np.array([0.735, -s * 0.19, 0.47]), handle_dir=np.array([0.0, 0.0, 1.0]),
+        handle_length=0.14, handle_radius=0.012, joint="revolute",
+        joint_point=np.array([0.78, s * 0.245, 0.42]), joint_axis=np.array([0.0, 0.0, -s]),
+        q=float(np.radians(q_deg)))
+
+
+def test_leaf_frame_points_from_the_hinge_to_the_free_edge():
+    for left in (True, False):
+        n, e, v = leaf_frame(cabinet_door(left, 0.0))
+        assert np.allclose(n, [-1, 0, 0]) and np.allclose(v, [0, 0, 1])
+        assert np.allclose(e, [0, -1 if left else 1, 0])
+
+
+@pytest.mark.parametrize("left", [True, False])
+@pytest.mark.parametrize("q_deg", [0.0, 35.0])
+def test_the_fingertips_touch_the_inner_face_near_the_free_edge(left, q_deg):
+    """Every candidate puts the fingertips (tip_m beyond the tool frame) on the leaf's inner
+    face, as the planning scene models it, inside the leaf, within the insets of its free
+    edge; the fingers point into the leaf (the way it swings open) and the frame is a
+    rotation."""
+    part, p = cabinet_door(left, q_deg), PushParams()
+    c, n, u = part.face_now()
+    _, e0, _ = leaf_frame(part)
+    R_q, _ = part.transform(part.q)
+    e = R_q @ e0
+    poses = contact_poses(part, p, part.q)
+    assert len(poses) == (len(p.insets_m) * len(p.heights) * len(p.tilts_deg)
+                          * len(p.leans_deg) * 2)
+    for T, approach in poses:
+        R = T[:3, :3]
+        assert np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0.999
+        assert np.allclose(approach, R[:, 2])
+        tip = T[:3, 3] + R[:, 2] * p.tip_m
+        depth = (c - tip) @ n
+        assert depth == pytest.approx(FACE_THICKNESS + CLEARANCE, abs=1e-9)
+        from_edge = 0.5 * part.width - (tip - c) @ e
+        assert min(p.insets_m) - 1e-9 <= from_edge <= max(p.insets_m) + 1e-9
+        assert abs((tip - c)[2]) < 0.5 * part.height
+        tilt = np.degrees(np.arccos(R[:, 2] @ n))
+        assert min(p.tilts_deg) - 1e-6 <= tilt <= max(p.tilts_deg) + 1e-6
+
+
+def test_the_hand_trails_the_leaf_by_the_gap():
+    """Turned back about the hinge by gap / radius, the fingertips keep their radius and
+    height and sit the gap behind the leaf's inner face (to first order)."""
+    part, p = cabinet_door(True, 35.0), PushParams()
+    c, n, _ = part.face_now()
+    for T, _ in contact_poses(part, p, part.q)[:12]:
+        tip = T[:3, 3] + T[:3, 2] * p.tip_m
+        r = hinge_radius(part, tip)
+        T_lag = lag_pose(part, T, -p.gap_m / r)
+        tip_lag = T_lag[:3, 3] + T_lag[:3, 2] * p.tip_m
+        assert hinge_radius(part, tip_lag) == pytest.approx(r, abs=1e-9)
+        assert tip_lag[2] == pytest.approx(tip[2], abs=1e-9)
+        behind = (c - tip_lag) @ n - (FACE_THICKNESS + CLEARANCE)
+        assert behind == pytest.approx(p.gap_m, rel=0.05)
+
+
+def test_the_cabinet_is_pulled_part_of_the_way_then_pushed_past_60_degrees(tmp_path):
+    """trees/open_cabinet.yaml on one seed: the door is pulled to ~35 deg by its handle, let
+    go and pushed on from behind its leaf; the evaluator measures it past 60 deg, at rest,
+    with no unsafe contact."""
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "adl_exec.cli", "run", "open the cabinet", "--seed", "105",
+         "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["outcome"] == "success", (summary.get("reason"), proc.stderr[-2000:])
+    m = summary["measures"]
+    assert m["door_angle_deg"] > 60.0 and m["at_rest"], m
+    assert not summary["safety"]["violations"], summary["safety"]
+    names = [a["name"].split("(")[0] for a in summary["actions"]]
+    assert names.index("openArticulated") < names.index("pushArticulated") \
+        < names.index("withdraw"), names
