@@ -57,7 +57,7 @@ class PushParams:
     tip_m: float = 0.01               # the closed fingertips beyond the tool frame
     gap_m: float = 0.03               # the fingertips start this far behind the leaf
     edge_margin_m: float = 0.04       # the planning scene's leaf reaches this far beyond the
-    #                                   free edge seen (the hand that let go hides the edge)
+    #                                   farther of the seen and the estimated free edge
     pre_m: float = 0.08               # the approach, back along the fingers
     beyond_deg: float = 3.0           # the hand ends this far past the goal (the leaf lags)
     min_open_deg: float = 15.0        # a leaf opened less leaves no room behind it
@@ -109,6 +109,33 @@ def with_edge(part: PartEstimate, edge_m: float) -> PartEstimate:
     grow = float(edge_m) - estimated_edge(part)
     return replace(part, width=max(part.width + grow, 0.05),
                    point=np.asarray(part.point, float) + e * 0.5 * grow)
+
+
+def edge_confirmed(frame: Frame, part: PartEstimate, edge_m: float, beyond_m: float = 0.05,
+                   shares: tuple[float, ...] = (0.25, 0.4, 0.55, 0.7)) -> bool:
+    """Does the depth image show the leaf ending at ``edge_m`` from the hinge?  Just beyond it,
+    on the leaf's plane at several heights, the camera must see something farther away (what
+    stands behind the leaf), not nearer (an arm hiding the rest of the leaf) nor the leaf
+    itself; at least half the heights must say so."""
+    c, n, _ = part.face_now()
+    R_q, _ = part.transform(part.q)
+    _, e0, v0 = leaf_frame(part)
+    e, v = R_q @ e0, R_q @ v0
+    foot = np.asarray(part.joint_point, float)
+    foot = foot + v * (v @ (c - foot)) + n * (n @ (c - foot))   # the hinge line at the centre
+    T_cam_world = np.linalg.inv(frame.T_world_cam)
+    H, W = frame.depth.shape
+    behind = 0
+    for share in shares:
+        x = foot + e * (edge_m + beyond_m) + v * (share - 0.5) * part.height
+        xc = T_cam_world[:3, :3] @ x + T_cam_world[:3, 3]
+        if xc[2] <= 0.05:
+            continue
+        col = int(round(frame.K[0, 0] * xc[0] / xc[2] + frame.K[0, 2]))
+        row = int(round(frame.K[1, 1] * xc[1] / xc[2] + frame.K[1, 2]))
+        if 0 <= row < H and 0 <= col < W and np.isfinite(frame.depth[row, col]):
+            behind += int(float(frame.depth[row, col]) > xc[2] + 0.02)
+    return behind * 2 >= len(shares)
 
 
 def contact_poses(part: PartEstimate, p: PushParams, q: float,
@@ -201,16 +228,23 @@ class IsPushPossible(Skill):
             return SkillResult.failure(f"the part is open {part.opening_text()}: less than "
                                        f"{p.min_open_deg:.0f} deg leaves no room behind it")
         motion = motion_service(self.ctx)
-        edge = seen_edge(self.ctx.camera.capture(), part)
-        candidates = contact_poses(part, p, part.q, edge)
-        # the leaf as the planning scene has it from now until the push has sensed it again:
-        # to the seen edge and a margin beyond it, so the way in around it keeps clear
-        part_plan = with_edge(part, (edge or estimated_edge(part)) + p.edge_margin_m)
+        frame = self.ctx.camera.capture()
+        edge, edge_seen = seen_edge(frame, part), "not seen"
+        if edge is not None and not edge_confirmed(frame, part, edge):
+            edge, edge_seen = None, "hidden"   # the rest of the leaf: the estimate's edge stands
+        # the fingertips go in from the nearer of the two edges (the estimate is too wide
+        # where the leaf merged with what stands beside it); the planning scene's leaf reaches
+        # past the farther one by a margin, from now until the push has sensed it again, so
+        # the way in keeps clear
+        near_edge = min(estimated_edge(part), edge or np.inf)
+        candidates = contact_poses(part, p, part.q, near_edge)
+        part_plan = with_edge(part, max(estimated_edge(part), edge or 0.0) + p.edge_margin_m)
         place_part(motion, part_plan)
-        return self._plan(motion, part, part_plan, candidates, edge, p, q_goal, swing)
+        seen = edge_seen if edge is None else f"seen {edge:.2f} m"
+        return self._plan(motion, part, part_plan, candidates, seen, p, q_goal, swing)
 
     def _plan(self, motion: Any, part: PartEstimate, part_plan: PartEstimate,
-              candidates: list[tuple[np.ndarray, np.ndarray]], edge: float | None,
+              candidates: list[tuple[np.ndarray, np.ndarray]], seen: str,
               p: PushParams, q_goal: float, swing: float) -> SkillResult:
         q_now, _ = self.ctx.arm.joint_state()
         lagged = [lag_pose(part, T, -p.gap_m / max(hinge_radius(part, T[:3, 3]), 0.05))
@@ -228,8 +262,7 @@ class IsPushPossible(Skill):
             push = motion.timed(path, kind="push", allowed=TOUCH, end_pose=T_end)
             contact = Grasp("part:face", ArmPose(T_pre, q_pre), ArmPose(T, q),
                             np.asarray(approach, float), width=0.0)
-            edge_text = (f"{edge:.2f} m from the hinge as seen" if edge is not None else
-                         f"{estimated_edge(part):.2f} m from the hinge as estimated (not seen)")
+            edge_text = f"{seen}, estimated {estimated_edge(part):.2f} m from the hinge"
             return SkillResult.success(
                 f"push from {part.opening_text()} to {swing:.0f} deg, the free edge "
                 f"{edge_text}, from contact posture {rank} of {len(options)} "
