@@ -11,9 +11,18 @@ import numpy as np
 import pytest
 from sim_helpers import ROOT
 
-from skills.manipulation.push import PushParams, contact_poses, hinge_radius, lag_pose, leaf_frame
+from skills.manipulation.push import (
+    PushParams,
+    contact_poses,
+    edge_confirmed,
+    hinge_radius,
+    lag_pose,
+    leaf_frame,
+    seen_edge,
+)
 from skills.manipulation.scene import CLEARANCE, FACE_THICKNESS
 from skills.perception.articulated_types import PartEstimate
+from skills.perception.frame import RGBDFrame
 
 
 def cabinet_door(hinge_left: bool, q_deg: float) -> PartEstimate:
@@ -98,3 +107,57 @@ def test_the_cabinet_is_pulled_part_of_the_way_then_pushed_past_60_degrees(tmp_p
     names = [a["name"].split("(")[0] for a in summary["actions"]]
     assert names.index("openArticulated") < names.index("pushArticulated") \
         < names.index("withdraw"), names
+
+
+def synthetic_frame(part: PartEstimate, edge_m: float, occluder: bool) -> RGBDFrame:
+    """A depth image of the leaf ``part`` (its plane at its opening) ending ``edge_m`` from the
+    hinge, a wall 0.6 m behind it, and optionally a box in front hiding its far part: ray
+    casting through a 160 x 120 pinhole camera at the robot's shoulder looking at the leaf."""
+    W, H, f = 160, 120, 120.0
+    K = np.array([[f, 0, W / 2], [0, f, H / 2], [0, 0, 1.0]])
+    eye, target = np.array([0.0, 0.55, 1.45]), np.array([0.7, 0.0, 0.45])
+    z = (target - eye) / np.linalg.norm(target - eye)
+    x = np.cross(z, [0, 0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = np.column_stack([x, y, z]), eye
+    c, n, _ = part.face_now()
+    R_q, _ = part.transform(part.q)
+    _, e0, v0 = leaf_frame(part)
+    e, v = R_q @ e0, R_q @ v0
+    hinge = np.asarray(part.joint_point, float)
+    cols, rows = np.meshgrid(np.arange(W), np.arange(H))
+    rays = np.stack([(cols - W / 2) / f, (rows - H / 2) / f, np.ones_like(cols, float)], -1)
+    d = rays.reshape(-1, 3) @ T[:3, :3].T                    # world directions, per pixel
+    t_leaf = ((c - eye) @ n) / (d @ n)                       # the leaf's plane
+    pt = eye + t_leaf[:, None] * d
+    on = (t_leaf > 0) & ((pt - hinge) @ e > 0) & ((pt - hinge) @ e < edge_m) \
+        & (np.abs((pt - c) @ v) < part.height / 2)
+    hits = [np.where(on, t_leaf, np.inf),
+            np.where(d[:, 0] > 0, (1.4 - eye[0]) / np.maximum(d[:, 0], 1e-9), np.inf)]
+    if occluder:                                             # a box where an arm would be
+        lo, hi = np.array([0.25, 0.08, 0.65]), np.array([0.40, 0.25, 1.05])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (lo - eye) / d, (hi - eye) / d
+        near = np.max(np.minimum(t0, t1), axis=1)
+        far = np.min(np.maximum(t0, t1), axis=1)
+        hits.append(np.where((near < far) & (near > 0), near, np.inf))
+    t = np.min(hits, axis=0)
+    depth = np.where(np.isfinite(t), t * (d @ z), np.nan).reshape(H, W).astype(np.float32)
+    return RGBDFrame(np.zeros((H, W, 3), np.uint8), depth, K, T)
+
+
+def test_an_edge_counts_as_seen_only_where_the_image_shows_it_ending():
+    """The free edge of a 0.49 m leaf opened 35 deg: seen in full, it is found within 2 cm and
+    confirmed (the wall is seen just beyond it); with a box hiding the far part of the leaf,
+    the points stop short and that short edge is not confirmed, so the estimate's stands."""
+    part = cabinet_door(True, 35.0)
+    clear = synthetic_frame(part, 0.49, occluder=False)
+    edge = seen_edge(clear, part, min_points=20)
+    assert edge is not None and abs(edge - 0.49) < 0.02, edge
+    assert edge_confirmed(clear, part, edge)
+    hidden = synthetic_frame(part, 0.49, occluder=True)
+    short = seen_edge(hidden, part, min_points=20)
+    assert short is not None and short < 0.40, short
+    assert not edge_confirmed(hidden, part, short)
