@@ -107,7 +107,8 @@ def _parser() -> argparse.ArgumentParser:
     add_monitor_options(srv)
     add_replay_parser(sub)
     add_export_parser(sub)
-    val = sub.add_parser("validate", help="validate tree, domain, world, subtree or fault files")
+    val = sub.add_parser("validate", help="validate tree, domain, world, subtree, primitives "
+                                          "or fault files")
     val.add_argument("files", nargs="+")
     _allow_option(val)
     sub.add_parser("skills", help="list registered skills")
@@ -143,10 +144,13 @@ def validate_file(f: str, registry: SkillRegistry, roots: AllowedRoots) -> str:
         load_world(f, roots)
     elif kind == "subtree":
         load_subtree(f, registry, roots)
+    elif kind == "primitives":
+        from adl_exec.primitives.vocabulary import load_vocabulary
+        load_vocabulary(f)
     else:
         raise SpecErrors([SpecError(f, 1, 1, "a file of unknown kind", "top-level keys "
-                                    "task/tree, domain/actions, world/backend, subtree "
-                                    "or faults")])
+                                    "task/tree, domain/actions, world/backend, subtree, "
+                                    "primitives or faults")])
     return kind
 
 

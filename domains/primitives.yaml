@@ -49,13 +49,13 @@ primitives:
     args: {}
     pre: [Empty(gripper)]
     effects: [Opened(cabinet)]
-    subtree: ../trees/affordance/subtrees/open_from_memory.yaml
+    subtree: ../trees/affordance/subtrees/swing_open_from_memory.yaml
     params: {task: "'open the cabinet'", what: "'the plan could not open the cabinet'",
-             slide: 0.30, swing: 75}
+             swing: 72}
   Open_microwave:
     args: {}
     pre: [Empty(gripper)]
     effects: [Opened(microwave)]
-    subtree: ../trees/affordance/subtrees/open_from_memory.yaml
+    subtree: ../trees/affordance/subtrees/swing_open_from_memory.yaml
     params: {task: "'open the microwave'", what: "'the plan could not open the microwave'",
-             slide: 0.30, swing: 75}
+             swing: 72}

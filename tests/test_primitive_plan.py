@@ -136,3 +136,17 @@ def test_fig7_opens_the_drawer_from_memory_and_shelves_the_mug(tmp_path):
     assert m["released"] and m["target_error_m"] <= 0.03 and m["tilt_deg"] <= 10
     log = (tmp_path / "run" / "events.jsonl").read_text()
     assert '"skill": "retrieveAffordance"' in log and '"status": "success"' in log
+
+
+def test_validate_knows_a_primitive_vocabulary(tmp_path, capsys):
+    """`adl-exec validate` checks the shipped vocabulary as one (not as a domain missing its
+    actions), and a bad key in a copy is exit 2 with file:line:col and what was expected."""
+    assert cli.main(["validate", str(ROOT / "domains" / "primitives.yaml")]) == 0
+    assert "(primitives)" in capsys.readouterr().out
+    text = (ROOT / "domains" / "primitives.yaml").read_text()
+    bad = tmp_path / "primitives.yaml"
+    bad.write_text(text.replace("robot_init:", "robot_inits:"))
+    (tmp_path / "adl.yaml").write_text((ROOT / "domains" / "adl.yaml").read_text())
+    assert cli.main(["validate", str(bad)]) == 2
+    err = capsys.readouterr()
+    assert f"{bad}:12:1" in err.out + err.err and "robot_inits" in err.out + err.err, err

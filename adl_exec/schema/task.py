@@ -125,12 +125,15 @@ def load_task(path: str | Path, registry: SkillRegistry, world_path: str | Path 
 
 
 def detect_kind(data: Any) -> str | None:
-    """Which kind of file a loaded document is: domain, tree, world or subtree."""
+    """Which kind of file a loaded document is: domain, tree, world, subtree or primitives
+    (a primitive plan's vocabulary, which names a domain and a world)."""
     if not isinstance(data, dict):
         return None
     keys = set(data)
     if "subtree" in keys:
         return "subtree"
+    if "primitives" in keys:
+        return "primitives"
     if keys & {"task", "tree"}:
         return "tree"
     if keys & {"actions", "predicates", "domain"}:
