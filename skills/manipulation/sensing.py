@@ -67,3 +67,18 @@ class PartClosed(_PartSensor):
         if abs(now.q) > limit:
             return SkillResult.failure(f"the part is still open {now.opening_text()}")
         return SkillResult.success(f"the part is closed ({now.opening_text()} from its face)")
+
+
+class SensePart(_PartSensor):
+    name = "sensePart"
+    description = ("Sense a part perceived before where it stands now: its opening and joint "
+                   "from its face in a fresh depth frame (a motion, or a push, moved it).")
+    params = (Param("part_now", "PartEstimate", "out", "the part as it stands now"),
+              Param("part", "PartEstimate", "in", "the part as perceived before"))
+    tuning: ClassVar[type] = PartSenseParams
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        now, why = self.sense(inputs["part"])
+        if now is None:
+            return SkillResult.failure(f"the part is not seen again: {why}")
+        return SkillResult.success(f"the part is open {now.opening_text()} (seen)", part_now=now)

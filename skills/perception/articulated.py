@@ -344,9 +344,9 @@ class DetectPart(Skill):
                                        f"{SELECTIONS} / {JOINTS}")
         frame = self.ctx.camera.capture()
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
-        from skills.perception.articulated_sense import as_seen_moving, seen_moving_text
+        from skills.perception.articulated_sense import seen_moving_or_why, seen_moving_text
 
-        seen = as_seen_moving(frame, self.world.get("part"))   # an earlier attempt moved it
+        seen, lost = seen_moving_or_why(frame, self.world.get("part"))   # a motion moved it
         if seen is not None:
             return SkillResult.success(seen_moving_text(seen), part=seen)
         t0 = time.perf_counter()
@@ -357,6 +357,7 @@ class DetectPart(Skill):
         part = select_part(out, select, base)
         res = SkillResult.success(f"{part.handle_kind} on a {part.width:.2f} x "
                                   f"{part.height:.2f} m face, {part.joint} ({len(out)} parts "
-                                  f"seen), open {part.opening_text()}", part=part)
+                                  f"seen), open {part.opening_text()}"
+                                  + (f"; {lost}" if lost else ""), part=part)
         res.info = {"detect_s": dt, "part": part.to_log(), "seen": len(out)}
         return res

@@ -139,14 +139,22 @@ def sense_part(frame: Frame, part: PartEstimate, q_expected: float,
 
 
 def as_seen_moving(frame: Frame, known: PartEstimate | None) -> PartEstimate | None:
-    """The part an earlier motion of it showed (its hypothesis ``seen sliding/turning``),
-    sensed where it stands in ``frame``; None when there is none or it is not seen.  A
-    detector asked again after a failed attempt starts from this: a door left half open is
-    no closed face to start from."""
-    if known is None or not known.hypothesis.startswith("seen"):
-        return None
+    """The part an earlier motion of it showed (its hypothesis ``seen sliding/turning``, or
+    any hypothesis -- the affordance memory's -- it was moved along, open now), sensed where
+    it stands in ``frame``; None when there is none or it is not seen.  A detector asked again
+    after a motion starts from this: a door left half open is no closed face to start from."""
+    return seen_moving_or_why(frame, known)[0]
+
+
+def seen_moving_or_why(frame: Frame, known: PartEstimate | None
+                       ) -> tuple[PartEstimate | None, str]:
+    """``as_seen_moving`` and, when it finds nothing, why not ('' when nothing moved yet)."""
+    if known is None or not (known.hypothesis.startswith("seen") or abs(known.q) > 0.01):
+        return None, ""
     sensed = sense_part(frame, known, known.q)
-    return None if isinstance(sensed, str) else sensed.part
+    if isinstance(sensed, str):
+        return None, f"the part open {known.opening_text()} before is not seen again: {sensed}"
+    return sensed.part, ""
 
 
 def seen_moving_text(part: PartEstimate) -> str:

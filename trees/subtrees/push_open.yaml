@@ -1,9 +1,10 @@
 # Push a hinged part (a cabinet or microwave door), pulled part of the way open and let go,
-# on round to ``swing`` deg from behind its leaf with the closed hand, then go home: the door
-# is sensed again first (it may have swung on by itself after the let-go: then it is only
-# checked), the hand backs off the leaf along its fingers, and the arm goes home.  A push
-# that fails ends in a safe retreat and the abort ``what`` (the failed action's reason is
-# reported with it).  Starts with the hand empty at ``start``.
+# on round to ``swing`` deg from behind its leaf with the closed hand, then go home.  The door
+# ``part`` is sensed again first (sensePart; detect_part when it is not seen again): it may
+# have swung on by itself after the let-go, and is then only checked.  After the push the hand
+# backs off the leaf along its fingers and the arm goes home.  A push that fails ends in a
+# safe retreat and the abort ``what`` (the failed action's reason is reported with it).
+# Starts with the hand empty at ``start``.
 subtree: push_open
 params: [start, swing, what]
 tree:
@@ -13,13 +14,18 @@ tree:
       - sequence:
           name: push open and go home
           children:
-            - retry:
-                times: 2
+            - fallback:
                 name: sense the part again
-                child:
-                  skill: detect_part
-                  in: {select: "'any'", joint: "'auto'"}
-                  out: {part: part}
+                children:
+                  - skill: sensePart
+                    in: {part: part}
+                    out: {part_now: part}
+                  - retry:
+                      times: 2
+                      child:
+                        skill: detect_part
+                        in: {select: "'any'", joint: "'auto'"}
+                        out: {part: part}
             - skill: updatePartScene
               in: {part: part}
             - fallback:
