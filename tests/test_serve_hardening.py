@@ -115,15 +115,21 @@ def test_malformed_bytes_and_abrupt_disconnects_do_not_end_the_server(listen):
         c.sock.close()
     # the server lives on; the gone connections' handler threads free their slots soon after
     # (on a loaded machine a status asked at once may still be refused as over the limit)
+    reply = None
     for _ in range(100):
-        c = Client(address, family)
-        reply = c.ask("status")
+        c = Client(address, family)         # a dead server refuses the connection: that fails
+        try:
+            reply = c.ask("status")
+        except (BrokenPipeError, ConnectionResetError):
+            c.sock.close()                   # refused over the limit and closed before the
+            time.sleep(0.1)                  # request was written (a loaded machine, CI)
+            continue
         c.close()
         if reply is not None and reply["ok"]:
             break
         assert reply is not None and "too many connections" in reply["error"], reply
         time.sleep(0.1)
-    assert reply["ok"], reply
+    assert reply is not None and reply["ok"], reply
     c.close()
 
 
