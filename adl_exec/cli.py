@@ -142,6 +142,10 @@ def validate_file(f: str, registry: SkillRegistry, roots: AllowedRoots) -> str:
         load_domain(f, registry, roots)
     elif kind == "world":
         load_world(f, roots)
+        from adl_exec.schema.tuning import check_tuning
+        errors = SpecErrors()      # skill_params: as a run checks them, before it starts
+        check_tuning(load_yaml(f, roots), registry, errors)
+        errors.raise_if_any()
     elif kind == "subtree":
         load_subtree(f, registry, roots)
     elif kind == "primitives":

@@ -140,3 +140,20 @@ def test_a_worlds_skill_params_are_checked_at_load_and_reach_the_skill(tmp_path)
     ctx = skill_context(FakeBackend(), spec.world.data, 0, NullEvents())
     assert params_for(HandleDetectParams, ctx, "detect_handle").voxel == 0.02
     assert params_for(HandleDetectParams, ctx, "detect_handle").min_height == 0.3
+
+
+def test_validate_checks_a_world_files_skill_params(tmp_path, capsys):
+    """`adl-exec validate WORLD` checks skill_params as a run does: a misspelt field is exit 2
+    with file:line:col and the fields the skill's tuning has; the shipped world passes."""
+    from adl_exec import cli
+
+    src = Path(__file__).resolve().parents[1] / "worlds" / "cabinet.yaml"
+    assert cli.main(["validate", str(src)]) == 0
+    bad = tmp_path / "cabinet.yaml"
+    bad.write_text(src.read_text().replace("lookahead_revolute_deg", "lookahead_revolute_dg"))
+    assert cli.main(["validate", str(bad), "--allow", str(tmp_path)]) == 2
+    out = capsys.readouterr()
+    text = out.out + out.err
+    line = next(i for i, t in enumerate(bad.read_text().splitlines(), 1)
+                if "lookahead_revolute_dg" in t)
+    assert f"{bad}:{line}:" in text and "lookahead_revolute_deg" in text, text
