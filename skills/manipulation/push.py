@@ -78,6 +78,14 @@ def leaf_frame(part: PartEstimate) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return n, e, (v if v[2] >= 0 else -v)
 
 
+def leaf_now(part: PartEstimate) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The leaf where it stands at its opening now: (centre, n, e, v) of ``leaf_frame``."""
+    c, n, _ = part.face_now()
+    R_q, _ = part.transform(part.q)
+    _, e0, v0 = leaf_frame(part)
+    return c, n, R_q @ e0, R_q @ v0
+
+
 def estimated_edge(part: PartEstimate) -> float:
     """The free edge's distance (m) from the hinge line, by the estimate's face."""
     _, e, _ = leaf_frame(part)
@@ -89,10 +97,7 @@ def seen_edge(frame: Frame, part: PartEstimate, min_points: int = 80) -> float |
     the far end of the points on its plane.  A face the detector saw closed may have merged
     with the object's front beside it (a microwave's door and its panel: 9 cm too wide), and
     the push must go in behind the leaf, not beside it.  None when too little of it is seen."""
-    c, n, u = part.face_now()
-    R_q, _ = part.transform(part.q)
-    _, e0, v0 = leaf_frame(part)
-    e, v = R_q @ e0, R_q @ v0
+    c, n, e, v = leaf_now(part)
     P = pixel_points(frame, strided_pixels(frame, 2))
     along = (P - np.asarray(part.joint_point, float)) @ e
     on = ((np.abs((P - c) @ n) < 0.01) & (np.abs((P - c) @ v) < 0.5 * part.height - 0.02)
@@ -117,10 +122,7 @@ def edge_confirmed(frame: Frame, part: PartEstimate, edge_m: float, beyond_m: fl
     on the leaf's plane at several heights, the camera must see something farther away (what
     stands behind the leaf), not nearer (an arm hiding the rest of the leaf) nor the leaf
     itself; at least half the heights must say so."""
-    c, n, _ = part.face_now()
-    R_q, _ = part.transform(part.q)
-    _, e0, v0 = leaf_frame(part)
-    e, v = R_q @ e0, R_q @ v0
+    c, n, e, v = leaf_now(part)
     foot = np.asarray(part.joint_point, float)
     foot = foot + v * (v @ (c - foot)) + n * (n @ (c - foot))   # the hinge line at the centre
     T_cam_world = np.linalg.inv(frame.T_world_cam)
@@ -172,6 +174,11 @@ def hinge_radius(part: PartEstimate, x: np.ndarray) -> float:
                                          np.asarray(x, float) - part.joint_point)))
 
 
+def lag_angle(part: PartEstimate, T: np.ndarray, gap_m: float) -> float:
+    """The angle (rad) about the hinge that puts the hand at ``T`` ``gap_m`` behind the leaf."""
+    return gap_m / max(hinge_radius(part, T[:3, 3]), 0.05)
+
+
 def lag_pose(part: PartEstimate, T: np.ndarray, angle: float) -> np.ndarray:
     """``T`` turned about the part's hinge by ``angle`` (rad; negative: behind the leaf)."""
     R = rotation_about(unit(np.asarray(part.joint_axis, float)), angle)
@@ -187,14 +194,12 @@ def push_failure(motion: Any, q_start: np.ndarray, part: PartEstimate, lag: floa
     """The joint path of the whole push from ``q_start`` (the hand ``lag`` rad behind the leaf
     at the part's opening now) to ``q_goal`` and the withdrawal after it, or why not."""
     try:
-        with CarriedObstacles(motion.scene, MOVING, keep=False) as rest:
+        with CarriedObstacles(motion.scene, MOVING, keep=False):   # put back on exit
             path, T_end = joint_path(motion, q_start, part, part.q - lag,
                                      q_goal + np.radians(p.beyond_deg), keep_moved=True)
             motion.cartesian_path(path[-1], line_poses(T_end, retreat_pose(T_end,
                                                                            p.withdraw_m)),
                                   kind="retreat", allowed=TOUCH)
-            for name, pose in rest.items():
-                motion.scene.move(name, pose)
     except MotionError as err:
         return str(err)
     return path, T_end
@@ -247,14 +252,12 @@ class IsPushPossible(Skill):
               candidates: list[tuple[np.ndarray, np.ndarray]], seen: str,
               p: PushParams, q_goal: float, swing: float) -> SkillResult:
         q_now, _ = self.ctx.arm.joint_state()
-        lagged = [lag_pose(part, T, -p.gap_m / max(hinge_radius(part, T[:3, 3]), 0.05))
-                  for T, _ in candidates]
+        lagged = [lag_pose(part, T, -lag_angle(part, T, p.gap_m)) for T, _ in candidates]
         options = grasp_postures(motion, [(T, T[:3, 2].copy()) for T in lagged], q_now,
                                  self.ctx.rng, p.pre_m)
         first = ""
         for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures], 1):
-            lag = p.gap_m / max(hinge_radius(part, T[:3, 3]), 0.05)
-            out = push_failure(motion, q, part_plan, lag, q_goal, p)
+            out = push_failure(motion, q, part_plan, lag_angle(part, T, p.gap_m), q_goal, p)
             if isinstance(out, str):
                 first = first or out
                 continue
