@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from skills.motion.errors import JointLimitReached, MotionError, OutOfReach
+from skills.motion.errors import JointLimitReached, OutOfReach, StoppedAtPose
 from skills.motion.kinematics import RobotKinematics
 
 MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is a posture jump
@@ -68,8 +68,8 @@ def follow_poses(kin: RobotKinematics, is_hit: Callable[[np.ndarray], object], q
                              float(np.degrees(res.rotation_error)))
         jump = float(np.max(np.abs(q - path[-1])))
         if jump > max_jump:
-            raise MotionError(f"{kind}: the arm would jump {jump:.2f} rad between poses "
-                              f"{i} and {i + 1} (near a singularity)")
+            raise StoppedAtPose(kind, i + 1, len(poses), f"the arm would jump {jump:.2f} rad "
+                                f"between poses {i} and {i + 1} (near a singularity)")
         if not kin.within_limits(q, LIMIT_BAND_RAD):
             joint = int(np.argmin(kin.limit_margin(q)))
             raise JointLimitReached(kind, i + 1, len(poses), joint, float(q[joint]))
@@ -77,6 +77,7 @@ def follow_poses(kin: RobotKinematics, is_hit: Callable[[np.ndarray], object], q
             before_check(i)
         hit = is_hit(q)
         if hit:
-            raise MotionError(f"{kind}: collision at pose {i + 1}/{len(poses)}: {hit}")
+            raise StoppedAtPose(kind, i + 1, len(poses),
+                                f"collision at pose {i + 1}/{len(poses)}: {hit}")
         path.append(q)
     return np.array(path)

@@ -186,16 +186,18 @@ class MotionService:
     def ik_solutions(self, target: np.ndarray, seeds: list[np.ndarray], *,
                      allowed: frozenset[str] = frozenset(), margin: float = 0.0,
                      max_solutions: int = 3, free_axis: np.ndarray | None = None,
-                     centre_turns: bool = False) -> list[np.ndarray]:
+                     centre_turns: bool = False, fallback: bool = True) -> list[np.ndarray]:
         """Distinct collision-free IK solutions, best first: near the first seed (the current
         posture) and well inside the joint ranges.  ``centre_turns``: multi-turn joints always
         at the turn nearest their range's centre (a turn of freedom either way for a long
         constrained motion that follows, e.g. the level spoon transport); otherwise the
-        cheaper of the IK's turn and the centred one."""
+        cheaper of the IK's turn and the centred one.  ``fallback``: the bounded least-squares
+        IK from the current posture when the plain one fails there (~8x its cost; a search
+        over many candidate poses can do without it)."""
         found: list[tuple[float, np.ndarray]] = []
         for k, seed in enumerate(seeds):
             # the least-squares fallback only from the current posture: other seeds are many
-            res = self.kin.ik(target, seed, free_axis=free_axis, fallback=k == 0)
+            res = self.kin.ik(target, seed, free_axis=free_axis, fallback=fallback and k == 0)
             if not res.success:
                 continue
             # a multi-turn joint's solution, and the same pose with it turned to its range's
@@ -296,6 +298,7 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
                    q_now: np.ndarray, rng: np.random.Generator, pre_distance: float, *,
                    allowed: frozenset[str] = frozenset(), max_solutions: int = 3,
                    width: float | None = None, centre_turns: bool = False,
+                   fallback: bool = True,
                    ) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                    np.ndarray]]:
     """Every reachable posture for the (grasp pose, approach) ``candidates`` with a reachable
@@ -303,7 +306,7 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
     posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach), T the
     tool pose.  An object ``width`` m thick that the gripper holds beyond its tool frame (the
     JACO2's fingertip pinch, GripperDescription.hold_depth) puts the tool that much back along
-    the approach from the candidate pose."""
+    the approach from the candidate pose.  ``fallback``: as ``MotionService.ik_solutions``."""
     desc = getattr(motion.kin, "description", None)
     depth = desc.gripper.hold_depth(width) if desc is not None else 0.0
     options = []
@@ -313,7 +316,8 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
         T_pre = T.copy()
         T_pre[:3, 3] -= approach * pre_distance
         for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng), allowed=allowed,
-                                     max_solutions=max_solutions, centre_turns=centre_turns):
+                                     max_solutions=max_solutions, centre_turns=centre_turns,
+                                     fallback=fallback):
             q_pre = motion.solve_ik(T_pre, [q], margin=0.01)
             if q_pre is None or np.max(np.abs(q_pre - q)) > 1.0:
                 continue
