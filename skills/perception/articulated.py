@@ -15,7 +15,10 @@ hypothesis from the geometry -- the same detector for every such object, no per-
    bar) hangs on a door, which turns about the face's vertical edge farther from the handle
    (hinge axis signed so the handle swings toward the robot); a handle in the middle pulls a
    drawer out along the face's normal.  A part found in front of a parallel plane of its
-   object (an open drawer) is reported open by that distance.
+   object (an open drawer) is reported open by that distance;
+6. a door swung open faces away from the robot: when no face facing it has a handle, faces
+   turned up to ~110 deg are searched, and a door's leaf turned more than ~20 deg is
+   measured against the front of the box it hinges on (skills/perception/articulated_open.py).
 
 Nothing here reads the simulator: the frame (depth + calibration) and the robot's base only.
 """
@@ -68,6 +71,10 @@ class PartDetectParams:
     revolute_offset: float = 0.22                      # share of the face's width off centre
     min_face: tuple[float, float] = (0.12, 0.08)       # m, the smallest part face (w, h)
     max_open_m: float = 0.6                            # a drawer is out at most this far
+    open_facing: float = -0.35                         # a door's leaf swung up to ~110 deg
+    open_facing_closed: float = 0.94                   # a leaf facing the robot within ~20
+    #   deg is taken as closed; one turned further is measured against its box's front
+    open_min_deg: float = 8.0                          # opened less than this: taken closed
     seed: int = 0                                      # RANSAC's draws
 
 
@@ -81,8 +88,11 @@ class _Plane:
     heights: np.ndarray          # (H, W) signed distance of every pixel, NaN = no return
 
 
-def _planes(frame: Frame, base: np.ndarray, p: PartDetectParams) -> list[_Plane]:
-    """Vertical planes facing the robot in the region of interest, largest first."""
+def _planes(frame: Frame, base: np.ndarray, p: PartDetectParams,
+            facing: tuple[float, float] = (0.5, 1.0), n_planes: int | None = None
+            ) -> list[_Plane]:
+    """Vertical planes facing the robot in the region of interest, largest first: the cos of
+    their normal's angle from the way to the robot within ``facing``."""
     sub = strided_pixels(frame, 3)
     P = pixel_points(frame, sub)
     rel = P - base
@@ -93,12 +103,13 @@ def _planes(frame: Frame, base: np.ndarray, p: PartDetectParams) -> list[_Plane]
         return []
     cam = frame.T_world_cam[:3, 3]
     out = []
-    for c, n, k in ransac_planes(pts, p.voxel, p.plane_threshold * 1.2, n_planes=p.n_planes,
-                                 min_inliers=80, seed=p.seed, iterations=400):
+    for c, n, k in ransac_planes(pts, p.voxel, p.plane_threshold * 1.2,
+                                 n_planes=n_planes or p.n_planes, min_inliers=80, seed=p.seed,
+                                 iterations=400):
         if np.dot(n, cam - c) < 0:
             n = -n
         to_robot = unit((base - c) * np.array([1.0, 1.0, 0.0]))
-        if abs(n[2]) > 0.25 or np.dot(n, to_robot) < 0.5:
+        if abs(n[2]) > 0.25 or not facing[0] <= np.dot(n, to_robot) <= facing[1]:
             continue
         p0, n = refine_plane(pts, c, n, (p.plane_threshold * 1.5, p.plane_threshold))
         v = unit(UP - np.dot(UP, n) * n)
@@ -230,16 +241,34 @@ def _fits(pl: _Plane, h: dict, face: tuple, p: PartDetectParams) -> bool:
 def detect_parts(frame: Frame, base: np.ndarray, params: PartDetectParams = PartDetectParams(),
                  joint: str = "auto") -> list[PartEstimate] | str:
     """Every articulated part with a handle in view (see the module docstring), or why none."""
+    from skills.perception.articulated_open import opened_parts
+
     p = params
     planes = _planes(frame, base, p)
-    if not planes:
-        return "no vertical plane facing the robot (no cabinet, drawer or door front in view)"
     P = depth_to_points(frame)
     normals = organized_normals(P.astype(np.float32))
     rel = P - base
     with np.errstate(invalid="ignore"):
         roi = ((rel[..., 0] >= p.roi_ahead[0]) & (rel[..., 0] <= p.roi_ahead[1])
                & (np.abs(rel[..., 1]) <= p.roi_half_width) & (P[..., 2] >= p.min_height))
+    parts = _parts_on(frame, planes, roi, P, normals, p, joint)
+    if parts:
+        return opened_parts(frame, base, parts, p.open_facing_closed, p.open_min_deg)
+    # a door swung open faces away from the robot: its leaf turned sideways, found open
+    turned = _planes(frame, base, p, (p.open_facing, 0.5), p.n_planes + 3)
+    parts = opened_parts(frame, base, _parts_on(frame, turned, roi, P, normals, p, joint),
+                         1.0, p.open_min_deg, only_measured=True)
+    if parts:
+        return parts
+    if not planes + turned:
+        return "no vertical plane facing the robot (no cabinet, drawer or door front in view)"
+    return (f"no handle (bar or knob) protrudes from any of the {len(planes + turned)} "
+            f"vertical faces in view (nor a door's leaf swung open from its box's front)")
+
+
+def _parts_on(frame: Frame, planes: list[_Plane], roi: np.ndarray, P: np.ndarray,
+              normals: np.ndarray, p: PartDetectParams, joint: str) -> list[PartEstimate]:
+    """The parts whose handle stands on a face of one of ``planes``."""
     parts: list[tuple[float, PartEstimate]] = []
     for i, pl in enumerate(planes):
         for h in _handles(frame, pl, roi, P, p):
@@ -254,9 +283,6 @@ def detect_parts(frame: Frame, base: np.ndarray, params: PartDetectParams = Part
                      if np.linalg.norm(h["centre"] - e.handle_centre) >= 0.04]
             parts.append((standoff, _estimate(pl, planes[:i] + planes[i + 1:], h, face, P,
                                               roi, p, joint)))
-    if not parts:
-        return (f"no handle (bar or knob) protrudes from any of the {len(planes)} vertical "
-                f"faces in view")
     return [e for _, e in parts]
 
 
