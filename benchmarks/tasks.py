@@ -6,12 +6,12 @@ the evaluator's measures -- the same scoring for every task of the family, no ta
 ``--task`` is a tree's task name, a tree file or a trigger phrase.  A trial succeeds when the
 run succeeded and the measures say so: for a tree that opens (``openArticulated``) the most
 opened part is out >= 75 % of its travel (prismatic) or >= 60 deg (revolute); for one that
-closes (``closeArticulated``) every part is within 2 cm / 3 deg of closed; in both, every part
-is at rest at the end; for a tree that places an object (the measures' ``target_error_m``) the
-object is within 3 cm of its target, upright within 10 deg, released and nothing is knocked
-over.  Prints a line per seed, the per-sub-task table (perceive, grasp,
-open/close, release, home: attempts and successes), the success rate, the median sim and wall
-time and the failure reasons; writes them to ``--results`` (default
+closes (``closeArticulated``, ``pushClosed``) every part is within 2 cm / 3 deg of closed; in
+both, every part is at rest at the end; for a tree that places an object (the measures'
+``target_error_m``) the object is within 3 cm of its target, upright within 10 deg, released
+and nothing is knocked over.  Prints a line per seed, the per-sub-task table (perceive, grasp,
+open/close, push, place, release, home: attempts and successes), the success rate, the
+median sim and wall time and the failure reasons; writes them to ``--results`` (default
 benchmarks/results/tasks_<task>.json).  A trial that crashes, times out or prints no summary
 is a recorded failure, never an exception.
 """
@@ -34,7 +34,8 @@ CLOSED_M, CLOSED_DEG = 0.02, 3.0
 PLACED_M, UPRIGHT_DEG = 0.03, 10.0   # a placed object: off its target, tilted
 PERCEPTION = ("detect_part", "detect_free_object", "detect_surface")
 SUBTASKS = (("perceive", PERCEPTION), ("grasp", ("grasp", "pick")),
-            ("open/close", ("openArticulated", "closeArticulated")), ("push", ("pushArticulated",)),
+            ("open/close", ("openArticulated", "closeArticulated")),
+            ("push", ("pushArticulated", "pushClosed")),
             ("place", ("place",)),
             ("release", ("letGoPart",)), ("home", ("moveTo",)))
 
@@ -111,7 +112,7 @@ def judge(summary: dict) -> str:
     parts, fractions = parts_of(m), m.get("travel_fraction") or {}
     if not parts:
         return "no articulated part in the measures"
-    if "closeArticulated" in names:
+    if "closeArticulated" in names or "pushClosed" in names:
         bad = [f"{n} open {v:.3f}" for n, (kind, v) in parts.items()
                if v > (CLOSED_M if kind == "prismatic" else CLOSED_DEG)]
         return "; ".join(bad)

@@ -155,6 +155,16 @@ actions:
     defaults: {swing: 80}
     verify: [Opened(part)]
     effects: [Opened(part), not Closed(part), At(gripper, p3), not At(gripper, p1)]
+  # A door left open is pushed closed the same way from in front of its leaf (its outer face,
+  # near the free edge); at its stop it resists, and the contact reflex ends the push there.
+  pushClosed:
+    params: [part, gripper, p1, p2, p3, traj, push, swing]
+    pre: [Empty(gripper), At(gripper, p1)]
+    checks: [isPushPossible(p2, push, p3, part, swing), isMotionPossible(traj, p1, p2)]
+    run: [closeGripper(gripper), execute(traj), pushPart(part, push, part)]
+    defaults: {swing: 0}
+    verify: [Closed(part)]
+    effects: [Closed(part), not Opened(part), At(gripper, p3), not At(gripper, p1)]
   withdraw:
     params: [gripper, p1, p2, traj, distance]
     pre: [Empty(gripper), At(gripper, p1)]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from sim_helpers import ROOT
 
-from skills.manipulation.push import (
+from skills.manipulation.push_geometry import (
     PushParams,
     contact_poses,
     edge_confirmed,

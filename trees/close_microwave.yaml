@@ -1,0 +1,98 @@
+# Close the microwave door left open (worlds/microwave_open.yaml: 50-80 deg), then go home:
+# trees/close_cabinet.yaml with its world, triggers and messages changed.  The camera looks from either side of the arm for the leaf's handle (the side
+# the open door faces sees it); the detector measures the leaf's turn from the cabinet's front
+# (skills/perception/articulated_open.py).  The closed hand pushes the leaf's outer face near
+# its free edge back round its hinge until the door meets its stop (pushClosed of
+# domains/adl.yaml, skills/manipulation/push.py); the door is then sensed closed.
+# Recovery as in open_cabinet.yaml: every attempt starts from a safe pose, perception is
+# retried on its own, three attempts re-perceive (a door the last push moved is sensed where
+# it stands), replan and push again; each phase aborts with its own reason; the cleanup opens
+# the gripper and clears the allowed contacts whatever happens.
+task: close_microwave
+description: Close the microwave door that was left open, pushing it shut.
+triggers: ["close the microwave", "close microwave", "shut the microwave",
+           "close the microwave door", "please close the microwave"]
+domain: ../domains/adl.yaml
+world: ../worlds/microwave_open.yaml
+init: [Empty(gripper), At(gripper, home)]
+tree:
+  cleanup:
+    name: close microwave safely
+    child:
+      sequence:
+        name: close microwave and go home
+        children:
+          - fallback:
+              name: close microwave or abort
+              children:
+                - retry:
+                    times: 3
+                    name: attempts
+                    child:
+                      sequence:
+                        name: attempt
+                        children:
+                          - include: {file: subtrees/safe_retreat.yaml, name: start safe}
+                          - retry:
+                              times: 2
+                              name: perceive
+                              child:
+                                fallback:
+                                  name: look from where the handle shows
+                                  children:
+                                    - skill: detect_part
+                                      in: {select: "'any'", joint: "'auto'"}
+                                      out: {part: part}
+                                    - sequence:
+                                        children:
+                                          - skill: lookAt
+                                            in: {view: "'right'"}
+                                          - skill: detect_part
+                                            in: {select: "'any'", joint: "'auto'"}
+                                            out: {part: part}
+                                    - sequence:
+                                        children:
+                                          - skill: lookAt
+                                            in: {view: "'left'"}
+                                          - skill: detect_part
+                                            in: {select: "'any'", joint: "'auto'"}
+                                            out: {part: part}
+                          - skill: updatePartScene
+                            in: {part: part}
+                          - fallback:
+                              name: push closed unless closed
+                              children:
+                                - skill: partClosed
+                                  in: {part: part}
+                                - sequence:
+                                    name: push closed
+                                    children:
+                                      - action: pushClosed(part, gripper, home, push_pre, push_end, push_in, push_arc, 0)
+                                      - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                - sequence:
+                    name: abort unclosed
+                    children:
+                      - fallback:
+                          children:
+                            - retry:
+                                times: 2
+                                child: {include: {file: subtrees/safe_retreat.yaml}}
+                            - wait: 0
+                      - skill: abort
+                        in: {message: "'the microwave door could not be closed'"}
+          - fallback:
+              name: go home or abort
+              children:
+                - retry:
+                    times: 3
+                    name: retreat home
+                    child: {include: {file: subtrees/safe_retreat.yaml}}
+                - skill: abort
+                  in: {message: "'the arm could not get home after closing the microwave'"}
+    finally:
+      sequence:
+        name: reset gripper and contacts
+        children:
+          - skill: openGripper
+            in: {gripper: gripper}
+          - skill: clearAllowedContacts
