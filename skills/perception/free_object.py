@@ -51,6 +51,9 @@ class FreeObjectParams:
     min_points: int = 60
     max_radius_m: float = 0.08
     max_rms_m: float = 0.004                         # of the circle fit
+    min_rim_m: float = 0.03                          # an open container's rim radius, m
+    max_rim_m: float = 0.15
+    inside_depth_m: float = 0.015                    # its inside this far below the rim
     seed: int = 0
 
 
@@ -126,6 +129,22 @@ def _circle(xy: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray, float, float
     return centre, r, rms
 
 
+def _open_top(pts: np.ndarray, cap: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams
+              ) -> CylinderEstimate | None:
+    """An open container (a bowl): its top a ring (the rim: a circle fits the top's points
+    within ``max_rms_m``) around points seen well below it (its inside).  None otherwise."""
+    centre, r, rms = _circle(cap[:, :2], np.median(cap[:, :2], axis=0))
+    if rms > p.max_rms_m or not p.min_rim_m <= r <= p.max_rim_m:
+        return None
+    top = float(np.max(cap[:, 2]))
+    inside = np.linalg.norm(pts[:, :2] - centre, axis=1) < 0.6 * r
+    below = pts[inside, 2] < top - p.inside_depth_m
+    if np.count_nonzero(below) < p.min_points // 2 or np.count_nonzero(below) < 0.5 * len(below):
+        return None
+    return CylinderEstimate(np.array([centre[0], centre[1], s.z]), r, top - s.z, s, rms,
+                            int(len(pts)), open_top=True)
+
+
 def _cylinder(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams
               ) -> CylinderEstimate | str:
     top = float(np.percentile(pts[:, 2], 99))
@@ -134,6 +153,9 @@ def _cylinder(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams
     at = f"at {np.round(np.median(pts, axis=0), 3).tolist()}, {(top - s.z) * 100:.0f} cm tall"
     if len(cap) < 10 or len(side) < 20:
         return f"{len(cap)} top and {len(side)} side points {at}: no flat-topped object"
+    container = _open_top(pts, cap, s, p)
+    if container is not None:
+        return container
     centre, r, rms = _circle(side[:, :2], np.median(cap[:, :2], axis=0))
     if r > p.max_radius_m or rms > p.max_rms_m:
         return (f"no upright cylinder {at} (radius {r * 1000:.0f} mm, fit rms "

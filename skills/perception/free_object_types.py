@@ -11,8 +11,9 @@ import numpy as np
 VALUE_TYPES: dict[str, str] = {
     "SurfaceEstimate": "a perceived horizontal surface: its top's rectangle and height "
                        "(skills.perception.free_object_types.SurfaceEstimate)",
-    "CylinderEstimate": "a perceived upright cylinder on a surface: base centre, radius, "
-                        "height (skills.perception.free_object_types.CylinderEstimate)",
+    "CylinderEstimate": "a perceived upright cylinder (or open container) on a surface: base "
+                        "centre, radius, height "
+                        "(skills.perception.free_object_types.CylinderEstimate)",
 }
 
 
@@ -50,7 +51,9 @@ class SurfaceEstimate:
 @dataclass(frozen=True)
 class CylinderEstimate:
     """An upright cylinder: ``base`` the centre of its bottom on ``support`` (world, m),
-    ``radius`` and ``height`` (m), the fit's RMS residual ``rms_m`` and the points used."""
+    ``radius`` and ``height`` (m), the fit's RMS residual ``rms_m`` and the points used.
+    ``open_top``: an open container (a bowl) -- the cylinder bounds it, ``radius`` is its
+    rim's, and the camera sees into it below the rim."""
 
     base: np.ndarray
     radius: float
@@ -58,6 +61,7 @@ class CylinderEstimate:
     support: SurfaceEstimate
     rms_m: float = 0.0
     n_points: int = 0
+    open_top: bool = False
 
     @property
     def centre(self) -> np.ndarray:
@@ -67,4 +71,5 @@ class CylinderEstimate:
     def to_log(self) -> dict:
         return {"base": _r(self.base), "radius": round(self.radius, 4),
                 "height": round(self.height, 4), "rms_mm": round(self.rms_m * 1000, 2),
-                "n_points": self.n_points, "support": self.support.to_log()}
+                "n_points": self.n_points, "open_top": self.open_top,
+                "support": self.support.to_log()}

@@ -1,10 +1,14 @@
-"""isPickPossible: a side grasp of an upright cylinder at mid height, and the whole pick
-planned before the arm moves -- the free motion to the pre-grasp, the straight approach and
-the lift off the support.  A grasp the arm cannot lift the object from is no grasp.
+"""isPickPossible: a side grasp of an upright cylinder at mid height -- or, for an open
+container wider than the hand opens (a bowl), a pinch of its rim from above -- and the whole
+pick planned before the arm moves: the free motion to the pre-grasp, the straight approach
+and the lift off the support.  A grasp the arm cannot lift the object from is no grasp.
 
-Candidates: the hand approaches horizontally (or pitched down a little) toward the axis,
+Side grasps: the hand approaches horizontally (or pitched down a little) toward the axis,
 from the robot's side of the object and turned up to 60 deg either way about it; the
 fingers close across the object (the finger axis horizontal).  The TCP sits on the axis.
+Rim grasps: the hand comes down onto the rim where it faces the robot (or up to 90 deg round
+it either way), the fingers closing across the wall (the finger axis radial), the TCP on the
+wall ``rim_depth_m`` below the rim's top.
 """
 
 from __future__ import annotations
@@ -42,6 +46,11 @@ class PickParams:
     max_postures: int = 12
     far_m: float = 0.03                              # the straight grasps this far beyond
     #   reach: the object is out of reach (no search over the other candidates)
+    rim_turns_deg: tuple[float, ...] = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0)
+    rim_depth_m: float = 0.012                       # the pads this far below the rim's top
+    rim_tilts_deg: tuple[float, ...] = (0.0, 20.0)   # the approach tilted in over the rim,
+    #                                                  toward the container's axis
+    rim_wall_m: float = 0.006                        # prior: the wall the fingers close on
 
 
 def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
@@ -66,6 +75,29 @@ def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
             for y in (y0, -y0):
                 T = np.eye(4)
                 T[:3, :3] = np.column_stack([np.cross(y, a), y, a])
+                T[:3, 3] = point
+                out.append((T, a))
+    return out
+
+
+def rim_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams
+                   ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(grasp pose 4x4, approach) pinches of an open container's rim from above, where the
+    rim faces the robot first; the fingers close across the wall (along the radius)."""
+    to_robot = (base - obj.base) * np.array([1.0, 1.0, 0.0])
+    d0 = unit(to_robot)
+    z = obj.base[2] + obj.height - p.rim_depth_m
+    out = []
+    for turn in p.rim_turns_deg:
+        d = rotation_about(UP, np.radians(turn)) @ d0            # from the axis to the rim
+        point = np.array([obj.base[0], obj.base[1], z]) + d * obj.radius
+        t = np.cross(UP, d)                                      # along the rim
+        for tilt in p.rim_tilts_deg:     # the hand outside the rim, leaning in over it
+            a = rotation_about(t, np.radians(tilt)) @ -UP
+            for y in (d, -d):
+                y_perp = unit(y - a * (a @ y))
+                T = np.eye(4)
+                T[:3, :3] = np.column_stack([np.cross(y_perp, a), y_perp, a])
                 T[:3, 3] = point
                 out.append((T, a))
     return out
@@ -106,17 +138,22 @@ class IsPickPossible(Skill):
         q_now, _ = self.ctx.arm.joint_state()
         q0 = start_config(inputs.get("start"), q_now)
         width = 2 * obj.radius
-        if width + p.finger_margin_m > self.ctx.gripper.max_width:
+        rim = obj.open_top and width + p.finger_margin_m > self.ctx.gripper.max_width
+        if width + p.finger_margin_m > self.ctx.gripper.max_width and not rim:
             return SkillResult.failure(
                 f"the object is {width * 100:.1f} cm across: the hand opens "
                 f"{self.ctx.gripper.max_width * 100:.1f} cm (needs {p.finger_margin_m * 1000:.0f}"
                 f" mm to spare)")
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
         # ``height``: the grasp's share of the object's height when a subclass takes one
-        candidates = pick_candidates(obj, base, p, inputs.get("height"))
+        candidates = (rim_candidates(obj, base, p) if rim
+                      else pick_candidates(obj, base, p, inputs.get("height")))
+        if rim:
+            width = p.rim_wall_m
         # the straightest grasps first: when even they are well beyond reach, so is the rest
         # (and the search over every candidate and IK seed would take long to say so)
-        miss = nearest_miss(motion, candidates[:len(p.pitches_deg) * 2], q0, self.ctx.rng)
+        miss = nearest_miss(motion, candidates[:len(p.rim_tilts_deg if rim else p.pitches_deg)
+                                               * 2], q0, self.ctx.rng)
         far = miss >= p.far_m
         options = [] if far else grasp_postures(motion, candidates, q0, self.ctx.rng,
                                                 p.pre_grasp_m, allowed=TOUCH_OBJECT)

@@ -17,6 +17,36 @@ WALL = 0.006     # m
 N_SEGMENTS = 24
 
 
+def bowl_shapes(ctx: Any, R: float, H: float, colour: tuple[float, ...]) -> list:
+    """The bowl's shapes in its base frame (z up from its foot): the smooth mesh as the visual,
+    a foot disc and a ring of thin boxes along the wall's profile as the collision."""
+    import pybullet as p
+
+    from skills.sim.objects import bowl_mesh, write_obj
+    from skills.sim.urdf import Shape
+
+    verts, faces = bowl_mesh(R, H, thickness=WALL)
+    mesh = write_obj(ctx.assets.file(f"pbowl_{R:.3f}_{H:.3f}.obj"), verts, faces)
+    t = np.linspace(0.0, 1.0, 5)
+    prof = np.column_stack([R * (0.45 + 0.55 * np.sin(t * math.pi / 2)), H * t])
+    shapes = [Shape("box", (1e-3, 1e-3, 1e-3), rgba=colour, collide=False, mesh=str(mesh)),
+              Shape("cylinder", (0.45 * R, WALL), (0, 0, WALL / 2), visual=False)]
+    for k in range(N_SEGMENTS):
+        a = 2 * math.pi * k / N_SEGMENTS
+        for (r0, z0), (r1, z1) in zip(prof[:-1], prof[1:], strict=True):
+            seg = math.hypot(r1 - r0, z1 - z0)
+            slope = math.atan2(z1 - z0, r1 - r0)          # wall angle from the horizontal
+            rm, zm = (r0 + r1) / 2, (z0 + z1) / 2
+            width = 2 * math.pi * max(r0, r1) / N_SEGMENTS * 1.08
+            # box: local x along the profile, y tangential, z through the wall
+            rc, zc = rm - math.sin(slope) * WALL / 2, zm + math.cos(slope) * WALL / 2
+            rpy = p.getEulerFromQuaternion(p.getQuaternionFromEuler([0.0, -slope, a]))
+            shapes.append(Shape("box", (seg + 0.002, width, WALL),
+                                (rc * math.cos(a), rc * math.sin(a), zc),
+                                (rpy[0], rpy[1], rpy[2]), visual=False))
+    return shapes
+
+
 class BowlSection(EntitySection):
     """The bowl's base centre on the table and its size (drawn per seed, in this order)."""
 
@@ -47,32 +77,9 @@ class Bowl(Entity):
     def _build(self, ctx: Any) -> int:
         import pybullet as p
 
-        from skills.sim.objects import bowl_mesh, write_obj
-        from skills.sim.urdf import Link, Robot, Shape, load
+        from skills.sim.urdf import Inertial, Link, Robot, load
 
-        R, H = self.radius, self.height
-        verts, faces = bowl_mesh(R, H, thickness=WALL)
-        mesh = write_obj(ctx.assets.file(f"pbowl_{R:.3f}_{H:.3f}.obj"), verts, faces)
-        t = np.linspace(0.0, 1.0, 5)
-        prof = np.column_stack([R * (0.45 + 0.55 * np.sin(t * math.pi / 2)), H * t])
-        shapes = [Shape("box", (1e-3, 1e-3, 1e-3), rgba=tuple(self.colour), collide=False,
-                        mesh=str(mesh)),
-                  Shape("cylinder", (0.45 * R, WALL), (0, 0, WALL / 2), visual=False)]
-        for k in range(N_SEGMENTS):
-            a = 2 * math.pi * k / N_SEGMENTS
-            for (r0, z0), (r1, z1) in zip(prof[:-1], prof[1:], strict=True):
-                seg = math.hypot(r1 - r0, z1 - z0)
-                slope = math.atan2(z1 - z0, r1 - r0)          # wall angle from the horizontal
-                rm, zm = (r0 + r1) / 2, (z0 + z1) / 2
-                width = 2 * math.pi * max(r0, r1) / N_SEGMENTS * 1.08
-                # box: local x along the profile, y tangential, z through the wall
-                rc, zc = rm - math.sin(slope) * WALL / 2, zm + math.cos(slope) * WALL / 2
-                rpy = p.getEulerFromQuaternion(p.getQuaternionFromEuler([0.0, -slope, a]))
-                shapes.append(Shape("box", (seg + 0.002, width, WALL),
-                                    (rc * math.cos(a), rc * math.sin(a), zc),
-                                    (rpy[0], rpy[1], rpy[2]), visual=False))
-        from skills.sim.urdf import Inertial
-
+        shapes = bowl_shapes(ctx, self.radius, self.height, tuple(self.colour))
         robot = Robot("bowl", [Link("bowl", shapes, Inertial(0.0, (0, 0, 0), (0, 0, 0)))])
         body = load(ctx.client, robot, self.centre.tolist())
         p.changeDynamics(body, -1, lateralFriction=0.5, physicsClientId=ctx.client)

@@ -1,7 +1,8 @@
-"""Kind ``placeable``: a free upright cylinder to pick and place (a mug, a bottle, a can) with
-a seeded radius and height and the soft-finger grip model of skills/sim/kinds/grip.py, and --
-when it names a ``target_on`` entity -- the evaluator's placement measures: where it ended up
-against a spot on that entity's top.
+"""Kind ``placeable``: a free upright object to pick and place -- a cylinder (a mug, a bottle,
+a can) or an open bowl (``shape: bowl``: the wall of skills/sim/kinds/bowl.py, ``radius`` its
+rim's) -- with a seeded radius and height and the soft-finger grip model of
+skills/sim/kinds/grip.py, and -- when it names a ``target_on`` entity -- the evaluator's
+placement measures: where it ended up against a spot on that entity's top.
 
 Measures (evaluator only, never seen by skills): ``<name>_position_m`` and ``<name>_tilt_deg``
 for every placeable; for the one with a target also ``target_error_m`` (m, its base centre to
@@ -15,7 +16,7 @@ greatest rise above its start while the hand held it) and ``<name>_released``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
@@ -27,9 +28,11 @@ from skills.sim.kinds.base import Entity, draw_placement
 
 
 class PlaceableSection(EntitySection):
-    """An upright cylinder standing with its base centre at ``pose``; optionally a target."""
+    """An upright cylinder or bowl standing with its base centre at ``pose``; optionally a
+    target."""
 
-    radius: drawn(gt=0.005, le=0.5)                       # m
+    shape: Literal["cylinder", "bowl"] = "cylinder"
+    radius: drawn(gt=0.005, le=0.5)                       # m (a bowl: its rim)
     height: drawn(gt=0.01, le=1.0)                        # m
     pose: Placement                                       # base centre, on its support
     mass: float = Field(0.25, gt=0.0, le=20.0)            # kg
@@ -64,13 +67,7 @@ class Placeable(Entity):
         self.radius = draw(section.radius, ctx.rng)
         self.height = draw(section.height, ctx.rng)
         pose = draw_placement(section.pose, ctx.rng)
-        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=self.radius, height=self.height,
-                                     physicsClientId=ctx.client)
-        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=self.radius, length=self.height,
-                                  rgbaColor=list(section.colour), physicsClientId=ctx.client)
-        centre = pose.position + np.array([0.0, 0.0, self.height / 2])
-        self.body = p.createMultiBody(section.mass, col, vis, centre.tolist(), pose.quat.tolist(),
-                                      physicsClientId=ctx.client)
+        self.body, self.com_height = self._build(section, ctx, pose)
         p.changeDynamics(self.body, -1, lateralFriction=section.friction,
                          spinningFriction=0.002, rollingFriction=0.0005,
                          physicsClientId=ctx.client)
@@ -97,6 +94,29 @@ class Placeable(Entity):
                                     (lo_xyz[1] + hi_xyz[1]) / 2 + section.target_at[1],
                                     hi_xyz[2]])
 
+    def _build(self, section: PlaceableSection, ctx: Any, pose: Any) -> tuple[int, float]:
+        """The body, and its centre of mass's height above its base (pybullet reports a
+        body's pose at its centre of mass)."""
+        import pybullet as p
+
+        if section.shape == "bowl":
+            from skills.sim.kinds.bowl import bowl_shapes
+            from skills.sim.urdf import Link, Robot, inertial_of, load
+
+            shapes = bowl_shapes(ctx, self.radius, self.height, tuple(section.colour))
+            inertial = inertial_of(shapes, section.mass)
+            body = load(ctx.client, Robot(self.name, [Link(self.name, shapes, inertial)]),
+                        pose.position.tolist(), pose.quat.tolist(), fixed=False)
+            return body, float(inertial.com[2])
+        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=self.radius, height=self.height,
+                                     physicsClientId=ctx.client)
+        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=self.radius, length=self.height,
+                                  rgbaColor=list(section.colour), physicsClientId=ctx.client)
+        centre = pose.position + np.array([0.0, 0.0, self.height / 2])
+        body = p.createMultiBody(section.mass, col, vis, centre.tolist(), pose.quat.tolist(),
+                                 physicsClientId=ctx.client)
+        return body, self.height / 2
+
     def after_step(self, t: float) -> None:
         if self.grip is not None:
             self.grip.step()
@@ -108,12 +128,12 @@ class Placeable(Entity):
             self.max_lift = lift
 
     def base_centre(self) -> np.ndarray:
-        """The centre of the cylinder's bottom face, world m."""
+        """The centre of the object's bottom face, world m."""
         import pybullet as p
 
         pos, quat = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
         R = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
-        return np.asarray(pos, float) - R[:, 2] * self.height / 2
+        return np.asarray(pos, float) - R[:, 2] * self.com_height
 
     def released(self) -> bool:
         import pybullet as p
@@ -156,4 +176,5 @@ def build(section: PlaceableSection, ctx: Any) -> Placeable:
 
 KIND = WorldKind("placeable", PlaceableSection, "skills.sim.kinds.placeable:build",
                  refs={"target_on": ("primitive", "table", "placeable", "urdf")},
-                 doc="a free upright cylinder to pick and place, with the placement measures")
+                 doc="a free upright cylinder or bowl to pick and place, with the placement "
+                     "measures")
