@@ -54,6 +54,7 @@ tree:
                             children:
                               - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.08)
                               - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.04)
+                              - action: letGoPart(part, gripper, pose3, pose4, here, traj3, 0.02)
                         - action: moveTo(gripper, pose4, home, traj4)
                   - retry:
                       times: 3
