@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -52,3 +55,14 @@ def entity(world: dict, name: str) -> dict:
             return section
     raise KeyError(f"no entity {name!r} in the world (has "
                    f"{[s.get('name') for s in world['entities']]})")
+
+
+def run_task(phrase: str, seed: int, out: Path) -> dict:
+    """``adl-exec run PHRASE --seed SEED`` in a fresh process: its summary.json, which must
+    say success (else the assertion shows the reason and the run's stderr)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "adl_exec.cli", "run", phrase, "--seed", str(seed), "--out",
+         str(out), "--quiet"], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["outcome"] == "success", (summary.get("reason"), proc.stderr[-2000:])
+    return summary

@@ -5,14 +5,10 @@ evaluator's measures: on target, upright, released, the bottle still standing)."
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 import yaml
-from sim_helpers import ROOT, make_backend
+from sim_helpers import ROOT, make_backend, run_task
 
 from skills.perception.free_object import detect_cylinders, detect_surfaces, select_object
 from skills.perception.free_object_types import CylinderEstimate, SurfaceEstimate
@@ -83,13 +79,7 @@ def test_the_bowl_goes_on_the_shelf_upright(tmp_path):
     """trees/put_bowl_on_shelf.yaml on one seed: the rim is pinched from above, the bowl set
     down on the shelf's perceived centre within 3 cm of the target, upright within 10 deg,
     released, the bottle still standing."""
-    out = tmp_path / "run"
-    proc = subprocess.run(
-        [sys.executable, "-m", "adl_exec.cli", "run", "put the bowl on the shelf", "--seed",
-         "100", "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=600,
-        cwd=ROOT)
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["outcome"] == "success", (summary.get("reason"), proc.stderr[-2000:])
+    summary = run_task("put the bowl on the shelf", 100, tmp_path / "run")
     m = summary["measures"]
     assert m["placed"] and m["target_error_m"] < 0.03 and m["tilt_deg"] < 10.0, m
     assert m["released"] and not m["knocked_over"], m

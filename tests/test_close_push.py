@@ -4,15 +4,12 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import yaml
-from sim_helpers import ROOT, entity, make_backend
+from sim_helpers import ROOT, entity, make_backend, run_task
 from test_push import cabinet_door
 
 from adl_exec.geometry import rotation_about
@@ -137,12 +134,7 @@ def test_the_open_cabinet_is_pushed_closed(tmp_path):
     """trees/close_cabinet.yaml on one seed: the door left open is found, pushed closed from in
     front of its leaf and sensed closed; the evaluator measures it within 3 deg of closed, at
     rest, with no unsafe contact, the arm home."""
-    out = tmp_path / "run"
-    proc = subprocess.run(
-        [sys.executable, "-m", "adl_exec.cli", "run", "close the cabinet", "--seed", "100",
-         "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=600, cwd=ROOT)
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["outcome"] == "success", (summary.get("reason"), proc.stderr[-2000:])
+    summary = run_task("close the cabinet", 100, tmp_path / "run")
     m = summary["measures"]
     assert abs(m["door_angle_deg"]) <= 3.0 and m["door_max_angle_deg"] > 45.0, m
     assert m["at_rest"], m

@@ -3,13 +3,9 @@ fingertips go, how the hand trails the leaf, and the cabinet task that pulls, th
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-
 import numpy as np
 import pytest
-from sim_helpers import ROOT
+from sim_helpers import run_task
 
 from skills.manipulation.push_geometry import (
     PushParams,
@@ -95,12 +91,7 @@ def test_the_cabinet_is_pulled_part_of_the_way_then_pushed_past_60_degrees(tmp_p
     """trees/open_cabinet.yaml on one seed: the door is pulled to ~35 deg by its handle, let
     go and pushed on from behind its leaf; the evaluator measures it past 60 deg, at rest,
     with no unsafe contact."""
-    out = tmp_path / "run"
-    proc = subprocess.run(
-        [sys.executable, "-m", "adl_exec.cli", "run", "open the cabinet", "--seed", "105",
-         "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=600, cwd=ROOT)
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["outcome"] == "success", (summary.get("reason"), proc.stderr[-2000:])
+    summary = run_task("open the cabinet", 105, tmp_path / "run")
     m = summary["measures"]
     assert m["door_angle_deg"] > 60.0 and m["at_rest"], m
     assert not summary["safety"]["violations"], summary["safety"]
