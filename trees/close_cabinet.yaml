@@ -3,7 +3,11 @@
 # the open door faces sees it); the detector measures the leaf's turn from the cabinet's front
 # (skills/perception/articulated_open.py).  The closed hand pushes the leaf's outer face near
 # its free edge back round its hinge until the door meets its stop (pushClosed of
-# domains/adl.yaml, skills/manipulation/push.py); the door is then sensed closed.
+# domains/adl.yaml, skills/manipulation/push.py); the door is then sensed closed.  A push that
+# ends short (a stroke, a failed verify) first backs the hand off the leaf it touches (a safe
+# retreat may not touch it) and looks again: closed after all, or on to the next attempt,
+# which senses the part where it stands (sensePart: a safe retreat clears the world model,
+# and a door a few degrees ajar detected afresh would look closed).
 # Recovery as in open_cabinet.yaml: every attempt starts from a safe pose, perception is
 # retried on its own, three attempts re-perceive (a door the last push moved is sensed where
 # it stands), replan and push again; each phase aborts with its own reason; the cleanup opens
@@ -25,50 +29,58 @@ tree:
           - fallback:
               name: close cabinet or abort
               children:
-                - retry:
-                    times: 3
-                    name: attempts
-                    child:
-                      sequence:
-                        name: attempt
-                        children:
-                          - include: {file: subtrees/safe_retreat.yaml, name: start safe}
-                          - retry:
-                              times: 2
-                              name: perceive
-                              child:
-                                fallback:
-                                  name: look from where the handle shows
-                                  children:
-                                    - skill: detect_part
-                                      in: {select: "'any'", joint: "'auto'"}
-                                      out: {part: part}
-                                    - sequence:
-                                        children:
-                                          - skill: lookAt
-                                            in: {view: "'right'"}
-                                          - skill: detect_part
-                                            in: {select: "'any'", joint: "'auto'"}
-                                            out: {part: part}
-                                    - sequence:
-                                        children:
-                                          - skill: lookAt
-                                            in: {view: "'left'"}
-                                          - skill: detect_part
-                                            in: {select: "'any'", joint: "'auto'"}
-                                            out: {part: part}
-                          - skill: updatePartScene
-                            in: {part: part}
-                          - fallback:
-                              name: push closed unless closed
+                - sequence:
+                    name: find the door, then close it
+                    children:
+                      - include: {file: subtrees/safe_retreat.yaml, name: start safe}
+                      - retry:
+                          times: 2
+                          name: perceive
+                          child: {include: {file: subtrees/find_open_door.yaml}}
+                      - retry:
+                          times: 3
+                          name: attempts
+                          child:
+                            sequence:
+                              name: attempt
                               children:
-                                - skill: partClosed
-                                  in: {part: part}
-                                - sequence:
-                                    name: push closed
+                                - include: {file: subtrees/safe_retreat.yaml, name: start safe}
+                                - fallback:
+                                    name: sense the door again
                                     children:
-                                      - action: pushClosed(part, gripper, home, push_pre, push_end, push_in, push_arc, 0)
-                                      - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                                      - skill: sensePart       # where the last attempt left it
+                                        in: {part: part}
+                                        out: {part_now: part}
+                                      - retry:
+                                          times: 2
+                                          child: {include: {file: subtrees/find_open_door.yaml}}
+                                - skill: updatePartScene
+                                  in: {part: part}
+                                - fallback:
+                                    name: push closed unless closed
+                                    children:
+                                      - skill: partClosed
+                                        in: {part: part}
+                                      - sequence:
+                                          name: push closed
+                                          children:
+                                            - action: pushClosed(part, gripper, home, push_pre, push_end, push_in, push_arc, 0)
+                                            - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                                      - sequence:
+                                          name: back the hand off the leaf, then look
+                                          children:
+                                            - fallback:
+                                                children:
+                                                  - condition: ArmAt(home)
+                                                  - sequence:
+                                                      children:
+                                                        - skill: isWithdrawPossible
+                                                          in: {distance: 0.06}
+                                                          out: {traj: push_back, end: push_off}
+                                                        - skill: execute
+                                                          in: {traj: push_back}
+                                                  - wait: 0
+                                            - condition: Closed(part)
                 - sequence:
                     name: abort unclosed
                     children:
