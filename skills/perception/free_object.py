@@ -54,6 +54,8 @@ class FreeObjectParams:
     min_rim_m: float = 0.03                          # an open container's rim radius, m
     max_rim_m: float = 0.15
     inside_depth_m: float = 0.015                    # its inside this far below the rim
+    min_inside: int = 12                             # points seen there (a small deep bowl
+    #   seen from the side shows ~20)
     seed: int = 0
 
 
@@ -139,8 +141,8 @@ def _open_top(pts: np.ndarray, cap: np.ndarray, s: SurfaceEstimate, p: FreeObjec
     top = float(np.max(cap[:, 2]))
     inside = np.linalg.norm(pts[:, :2] - centre, axis=1) < 0.6 * r
     below = pts[inside, 2] < top - p.inside_depth_m
-    if np.count_nonzero(below) < p.min_points // 2 or np.count_nonzero(below) < 0.5 * len(below):
-        return None
+    if np.count_nonzero(below) < p.min_inside or np.count_nonzero(below) < 0.25 * len(below):
+        return None    # a solid top has none below it; a deep bowl seen obliquely, few
     return CylinderEstimate(np.array([centre[0], centre[1], s.z]), r, top - s.z, s, rms,
                             int(len(pts)), open_top=True)
 

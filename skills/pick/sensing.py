@@ -5,7 +5,7 @@ object stands where it was seen."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -25,6 +25,7 @@ class PlacedParams:
     spot_m: float = 0.03          # the object's base this near the surface's spot
     surface_m: float = 0.015      # standing on the surface: its base this near its height
     size_m: float = 0.01          # radius and height as perceived before, within this
+    above_object_m: float = 0.03  # points this far above the object's top are not its
 
 
 class ObjectPlaced(Skill):
@@ -43,6 +44,9 @@ class ObjectPlaced(Skill):
             return SkillResult.failure(f"the hand still feels the object (pads {left:.1f} N / "
                                        f"{right:.1f} N)")
         fp = params_for(FreeObjectParams, self.ctx, "detect_free_object")
+        # nothing higher than the object stands on it: the hand that let go of a rim from
+        # above still hovers there, and with it in the cluster no cylinder fits
+        fp = replace(fp, above=(fp.above[0], min(fp.above[1], obj.height + P.above_object_m)))
         frame = self.ctx.camera.capture()
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
         found, rejected = detect_cylinders(frame, base, detect_surfaces(frame, base, fp), fp)
