@@ -117,13 +117,16 @@ def test_the_open_cabinet_is_found_open_from_the_side_its_handle_faces():
     for seed, q_deg in ((104, 40.0), (101, 65.0), (102, 80.0)):
         entity(world, "cabinet")["parts"][0]["initial"] = q_deg
         backend, ctx = make_backend(seed, world)
-        backend.advance(0.2)
-        found = []
-        for name, view in ctx.camera.views().items():
-            ctx.camera.point_at(view)
-            out = detect_parts(ctx.camera.capture(), BASE)
-            if not isinstance(out, str):
-                found += [(name, e) for e in out]
+        try:
+            backend.advance(0.2)
+            found = []
+            for name, view in ctx.camera.views().items():
+                ctx.camera.point_at(view)
+                out = detect_parts(ctx.camera.capture(), BASE)
+                if not isinstance(out, str):
+                    found += [(name, e) for e in out]
+        finally:
+            backend.close()
         assert found, (seed, q_deg)
         for name, e in found:
             assert e.joint == "revolute", (seed, name, e.joint)

@@ -23,7 +23,8 @@ def test_food_rests_in_the_bowl_and_the_spoon_leans_in_it():
         assert len(pts) == f.spec.food_count >= 40
         assert f.in_bowl(pts).all(), "every food piece starts inside the bowl"
         # nothing attaches food to anything: every piece is a free body with mass
-        assert all(p.getDynamicsInfo(b, -1)[0] > 0 for b in f.food)
+        assert all(p.getDynamicsInfo(b, -1, physicsClientId=backend.client)[0] > 0
+                   for b in f.food)
         assert p.getNumConstraints(physicsClientId=backend.client) == 0
         T = f.spoon_frame()
         assert np.linalg.norm((T[:3, 3] - f.bowl["centre"])[:2]) < f.bowl["radius"]
