@@ -213,8 +213,9 @@ class IsPushPossible(Skill):
 
 class PushPart(Skill):
     name = "pushPart"
-    description = ("Push a hinged part open along the planned arc (contact reflex on, braking "
-                   "when it resists), then sense where it came to rest.")
+    description = ("Push a hinged part open or closed along the planned arc (contact reflex "
+                   "on, braking when it resists; a hit at the closed stop ends a closing push), "
+                   "then sense where it came to rest.")
     params = (Param("part_now", "PartEstimate", "out", "the part as sensed at the end"),
               Param("push", "Trajectory", "in", "the check's arc"),
               Param("part", "PartEstimate", "in", "the part as perceived before the push"))
