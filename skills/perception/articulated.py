@@ -49,7 +49,8 @@ from skills.perception.cloud import (
     unit,
 )
 from skills.perception.frame import Frame, depth_to_points
-from skills.perception.handle_shapes import _fit_circle, _fit_sphere, _largest_run
+from skills.perception.front_rect import connected_span
+from skills.perception.handle_shapes import _fit_circle, _fit_sphere
 
 SELECTIONS = ("any", "top", "bottom", "left", "right", "nearest")
 JOINTS = ("auto", "prismatic", "revolute")
@@ -282,7 +283,8 @@ def _parts_on(frame: Frame, planes: list[_Plane], roi: np.ndarray, P: np.ndarray
             parts = [(s, e) for s, e in parts
                      if np.linalg.norm(h["centre"] - e.handle_centre) >= 0.04]
             parts.append((standoff, _estimate(pl, planes[:i] + planes[i + 1:], h, face, P,
-                                              roi, p, joint)))
+                                              roi & (np.abs(normals @ pl.n) > 0.9), p,
+                                              joint)))
     return [e for _, e in parts]
 
 
@@ -303,12 +305,14 @@ def _estimate(pl: _Plane, others: list[_Plane], h: dict, face: tuple, P: np.ndar
         axis = pl.v if np.cross(pl.v, hc - point) @ pl.n > 0 else -pl.v
     else:
         point, axis = hc.copy(), pl.n.copy()
-    # the object's front this face lies in: the plane's largest contiguous run of points
+    # the object's front this face lies in: the plane's points facing its way (not the line
+    # a table top meets it in) connected to the face (skills/perception/front_rect.py)
     with np.errstate(invalid="ignore"):
         on = np.flatnonzero(roi & (np.abs(pl.heights) < p.plane_threshold))
     pts = P.reshape(-1, 3)[on[:: max(1, len(on) // 20000)]]
-    a_run = _largest_run((pts - pl.p0) @ pl.u, 0.01, 0.10)
-    b_run = _largest_run((pts - pl.p0) @ pl.v, 0.01, 0.10)
+    c_ab = np.array([(centre - pl.p0) @ pl.u, (centre - pl.p0) @ pl.v])
+    a_run, b_run = connected_span(np.column_stack([(pts - pl.p0) @ pl.u,
+                                                   (pts - pl.p0) @ pl.v]), c_ab)
     body_point = pl.p0 + 0.5 * sum(a_run) * pl.u + 0.5 * sum(b_run) * pl.v
     body_half = (0.5 * (a_run[1] - a_run[0]), 0.5 * (b_run[1] - b_run[0]))
     conf = min(1.0, h["n_points"] / 150.0)

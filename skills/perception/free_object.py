@@ -6,7 +6,8 @@ generic, no per-task code, nothing read from a simulator.
    surface is its points that face up, rasterised on a 1 cm grid, the largest connected patch
    and its minimum-area rectangle (OpenCV);
 2. the points above a surface (over its rectangle, 6 mm to 35 cm above it, not on the sides of
-   a higher surface standing on it), clustered (open3d DBSCAN);
+   a higher surface standing on it, nor over a higher surface and above it: those stand on
+   that one), clustered (open3d DBSCAN) -- what stands under a roof (in a cabinet) is kept;
 3. a cluster is an upright cylinder when its top is flat: the centre from a least-squares
    circle fit (scipy) of its side points started at its top cap's centroid, the radius from
    that fit, the height from its top to the surface.  A cluster too wide or too ragged for a
@@ -47,6 +48,7 @@ class FreeObjectParams:
     min_surface_m2: float = 0.01                     # smaller patches are not surfaces
     above: tuple[float, float] = (0.006, 0.35)       # m above a surface: an object's points
     side_clearance_m: float = 0.015                  # off a higher surface's rectangle
+    side_band_m: float = 0.03                        # its sides: this far inside its edges
     cluster_eps_m: float = 0.012
     min_points: int = 60
     max_radius_m: float = 0.08
@@ -180,8 +182,13 @@ def detect_cylinders(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstim
         with np.errstate(invalid="ignore"):
             m = (s.contains(pts[:, :2]) & (pts[:, 2] > s.z + p.above[0])
                  & (pts[:, 2] < s.z + p.above[1]))
-        for h in higher:      # the sides of a surface standing on this one
-            m &= ~(h.contains(pts[:, :2], -p.side_clearance_m) & (pts[:, 2] < h.z + 0.01))
+        for h in higher:
+            over = h.contains(pts[:, :2], -p.side_clearance_m)
+            # the sides of a surface standing on this one: near its rectangle's edges (a
+            # solid block shows nothing further in below its top; a roof, a cabinet's top,
+            # covers what stands under it, which is kept)
+            side = over & ~h.contains(pts[:, :2], p.side_band_m)
+            m &= ~((side & (pts[:, 2] < h.z + 0.01)) | (over & (pts[:, 2] >= h.z - 0.01)))
         cand = pts[m]
         if len(cand) < p.min_points:
             continue
