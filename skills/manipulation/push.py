@@ -55,7 +55,7 @@ from skills.perception.articulated_sense import PartSenseParams, sense_part
 from skills.perception.articulated_types import PartEstimate
 
 TOUCH = frozenset({"handle", "part:face"})    # what the pushing hand may touch
-CLOSING_NEAR = frozenset({"part:body"})      # a leaf pushed flush: the hand ends at its box
+CLOSING_NEAR = frozenset({"part:body", "carcass"})   # a leaf pushed flush: the hand ends at its box
 
 
 def touch_for(closing: bool) -> frozenset[str]:

@@ -2,7 +2,9 @@
 closed face, a prior depth), the part's face where it stands now (for a drawer also what
 it has pulled out of the carcass) and its handle.  Obstacle names: ``part:body``,
 ``part:face`` and ``handle:part`` (the gripper may touch ``handle``-named obstacles in the
-approach and retreat checks of skills/motion)."""
+approach and retreat checks of skills/motion).  A hinged door open far enough shows the
+carcass's inside: the carcass is then hollow (``carcass:side0|side1|top|bottom|back``), so
+the hand may reach in for what stands there."""
 
 from __future__ import annotations
 
@@ -21,6 +23,9 @@ BODY_DEPTH = 0.30          # m, prior: how deep the object behind its front is
 FACE_THICKNESS = 0.02      # m, prior: a drawer front or a door leaf
 CLEARANCE = 0.004          # m the boxes keep off the perceived faces (perception noise)
 PART = Entry("part", "PartEstimate", "the articulated part where the planning scene has it")
+HOLLOW_FROM = np.radians(50.0)   # rad: a hinged door open this far shows the carcass's
+#   inside to the camera, and the hand may reach in (what stands there is perceived)
+WALL_M = 0.03              # m, prior: the carcass's rim round an overlay door's opening
 OBSTACLES = ("part:body", "part:face", "handle:part")
 
 
@@ -33,14 +38,59 @@ def _frame(n: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def place_part(motion: Any, part: PartEstimate, q: float | None = None) -> None:
-    """Put (or move) the part's obstacles to opening ``q`` (default: the estimate's)."""
-    q = part.q if q is None else q
+def hollow(part: PartEstimate, q: float) -> bool:
+    """Whether the carcass is held hollow: a hinged door open ``HOLLOW_FROM`` or more."""
+    return part.joint == "revolute" and q >= HOLLOW_FROM
+
+
+def carcass_boxes(part: PartEstimate) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The carcass behind a hinged door as boxes (name: centre, half sizes in the frame of
+    ``_frame``): the front's rectangle round the closed leaf shrunk by ``WALL_M`` (the rim
+    an overlay door covers), ``BODY_DEPTH`` deep, and a back wall.  World m."""
     n0, u0 = unit(part.normal), unit(part.u)
     R0 = _frame(n0, u0)
+    front = np.asarray(part.body_point, float) - n0 * CLEARANCE
+    a_c, b_c = ((part.face_now(0.0)[0] - front) @ R0[:, k] for k in (1, 2))
+    wa, wb = part.width / 2 - WALL_M, part.height / 2 - WALL_M
+    a_lo, a_hi = min(-part.body_half[0], a_c - part.width / 2), max(part.body_half[0],
+                                                                   a_c + part.width / 2)
+    b_lo, b_hi = min(-part.body_half[1], b_c - part.height / 2), max(part.body_half[1],
+                                                                    b_c + part.height / 2)
+    spans = {"carcass:side0": ((a_lo, a_c - wa), (b_lo, b_hi)),
+             "carcass:side1": ((a_c + wa, a_hi), (b_lo, b_hi)),
+             "carcass:bottom": ((a_c - wa, a_c + wa), (b_lo, b_c - wb)),
+             "carcass:top": ((a_c - wa, a_c + wa), (b_c + wb, b_hi))}
+    boxes = {}
+    for name, ((a0, a1), (b0, b1)) in spans.items():
+        centre = front + R0 @ np.array([BODY_DEPTH / 2, (a0 + a1) / 2, (b0 + b1) / 2])
+        boxes[name] = (centre, np.array([BODY_DEPTH / 2, (a1 - a0) / 2, (b1 - b0) / 2]))
+    back = front + R0 @ np.array([BODY_DEPTH - WALL_M / 2, (a_lo + a_hi) / 2,
+                                  (b_lo + b_hi) / 2])
+    boxes["carcass:back"] = (back, np.array([WALL_M / 2, (a_hi - a_lo) / 2,
+                                             (b_hi - b_lo) / 2]))
+    return boxes
+
+
+def place_body(motion: Any, part: PartEstimate, q: float) -> None:
+    """The object behind the part's front: a solid box, or hollow (``hollow``)."""
+    n0, u0 = unit(part.normal), unit(part.u)
+    R0 = _frame(n0, u0)
+    for name in [n for n in motion.scene.obstacles if n.startswith("carcass:")]:
+        motion.scene.remove(name)
+    if hollow(part, q):
+        motion.scene.remove("part:body")
+        for name, (centre, half) in carcass_boxes(part).items():
+            motion.scene.add_box(name, Pose.from_rotation(centre, R0), half)
+        return
     body_centre = np.asarray(part.body_point) - n0 * (BODY_DEPTH / 2 + CLEARANCE)
     motion.scene.add_box("part:body", Pose.from_rotation(body_centre, R0),
                          np.array([BODY_DEPTH / 2, part.body_half[0], part.body_half[1]]))
+
+
+def place_part(motion: Any, part: PartEstimate, q: float | None = None) -> None:
+    """Put (or move) the part's obstacles to opening ``q`` (default: the estimate's)."""
+    q = part.q if q is None else q
+    place_body(motion, part, q)
     c, n, u = part.face_now(q)
     thick = FACE_THICKNESS + (max(q, 0.0) if part.joint == "prismatic" else 0.0)
     centre = c - unit(n) * (thick / 2 + CLEARANCE)

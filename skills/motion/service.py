@@ -298,7 +298,7 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
                    q_now: np.ndarray, rng: np.random.Generator, pre_distance: float, *,
                    allowed: frozenset[str] = frozenset(), max_solutions: int = 3,
                    width: float | None = None, centre_turns: bool = False,
-                   fallback: bool = True,
+                   fallback: bool = True, n_random: int = 4,
                    ) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                    np.ndarray]]:
     """Every reachable posture for the (grasp pose, approach) ``candidates`` with a reachable
@@ -306,7 +306,8 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
     posture and clear of the joint limits.  Rows: (cost, T, T_pre, q, q_pre, approach), T the
     tool pose.  An object ``width`` m thick that the gripper holds beyond its tool frame (the
     JACO2's fingertip pinch, GripperDescription.hold_depth) puts the tool that much back along
-    the approach from the candidate pose.  ``fallback``: as ``MotionService.ik_solutions``."""
+    the approach from the candidate pose.  ``fallback``: as ``MotionService.ik_solutions``;
+    ``n_random``: random IK seeds per candidate beside the current and facing postures."""
     desc = getattr(motion.kin, "description", None)
     depth = desc.gripper.hold_depth(width) if desc is not None else 0.0
     options = []
@@ -315,7 +316,8 @@ def grasp_postures(motion: MotionService, candidates: list[tuple[np.ndarray, np.
         T[:3, 3] -= np.asarray(approach, float) * depth
         T_pre = T.copy()
         T_pre[:3, 3] -= approach * pre_distance
-        for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng), allowed=allowed,
+        for q in motion.ik_solutions(T, motion.ik_seeds(T, q_now, rng, n_random),
+                                     allowed=allowed,
                                      max_solutions=max_solutions, centre_turns=centre_turns,
                                      fallback=fallback):
             q_pre = motion.solve_ik(T_pre, [q], margin=0.01)

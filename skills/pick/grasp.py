@@ -22,6 +22,7 @@ from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.grasp import reach_shortfall
+from skills.motion.errors import StoppedAtPose
 from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
 from skills.motion.skills import concatenate
 from skills.motion.values import ArmPose, Grasp, start_config
@@ -39,11 +40,16 @@ class PickParams:
     grasp_height: float = 0.5                        # share of the object's height: at its
     #   centre of mass (a uniform object), where gravity does not turn it in the fingers
     min_grasp_z_m: float = 0.035                     # m above the support, at least
-    turns_deg: tuple[float, ...] = (0.0, 25.0, -25.0, 50.0, -50.0)
+    turns_deg: tuple[float, ...] = (0.0, 12.0, -12.0, 25.0, -25.0, 50.0, -50.0)
     pitches_deg: tuple[float, ...] = (0.0, 15.0)     # approach pitched down
     lift_m: float = 0.12                             # m straight up after the grasp
+    min_lift_m: float = 0.03                         # m: a lift cut short, at least
+    withdraw_m: float = 0.0                          # m drawn straight back after the lift
+    #   (a world whose objects stand in cabinets sets it)
     finger_margin_m: float = 0.008                   # the open hand this much wider
     max_postures: int = 12
+    cramped_seeds: int = 16                          # random IK seeds per grasp pose when
+    #   the usual 4 find no posture
     far_m: float = 0.03                              # the straight grasps this far beyond
     #   reach: the object is out of reach (no search over the other candidates)
     rim_turns_deg: tuple[float, ...] = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0)
@@ -119,6 +125,33 @@ def lift_poses(T: np.ndarray, lift_m: float) -> list[np.ndarray]:
     return line_poses(T, T1)
 
 
+def withdraw_path(motion: Any, q: np.ndarray, approach: np.ndarray, distance: float
+                  ) -> np.ndarray:
+    """The joint path drawing the lifted hand ``distance`` m straight back along the
+    approach's level direction (out of a cabinet, before the free motion: the planner then
+    starts in the open)."""
+    T = motion.kin.fk(q)
+    back = T.copy()
+    back[:3, 3] -= unit(np.asarray(approach, float) * np.array([1.0, 1.0, 0.0])) * distance
+    return np.asarray(motion.cartesian_path(q, line_poses(T, back), kind="lift",
+                                            allowed=TOUCH_OBJECT))[1:]
+
+
+def lift_path(motion: Any, q: np.ndarray, T: np.ndarray, p: PickParams) -> np.ndarray:
+    """The joint path lifting the grasped object ``p.lift_m`` straight up -- or as far as
+    the arm gets, when that is ``p.min_lift_m`` or more (a mug in a cabinet: the wrist meets
+    a limit first; the free motion carries it on).  Raises the full lift's error otherwise."""
+    try:
+        return motion.cartesian_path(q, lift_poses(T, p.lift_m), kind="lift",
+                                     allowed=TOUCH_OBJECT)
+    except StoppedAtPose as err:
+        got = p.lift_m * (err.pose - 2) / max(err.poses - 1, 1)
+        if got < p.min_lift_m:
+            raise
+        return motion.cartesian_path(q, lift_poses(T, got), kind="lift",
+                                     allowed=TOUCH_OBJECT)
+
+
 class IsPickPossible(Skill):
     name = "isPickPossible"
     description = ("Plan a side grasp of an upright object at mid height and the whole pick: "
@@ -157,6 +190,10 @@ class IsPickPossible(Skill):
         far = miss >= p.far_m
         options = [] if far else grasp_postures(motion, candidates, q0, self.ctx.rng,
                                                 p.pre_grasp_m, allowed=TOUCH_OBJECT)
+        if not options and not far:     # in reach but cramped (inside a cabinet): the few
+            #   postures that fit are found by a wider random search
+            options = grasp_postures(motion, candidates, q0, self.ctx.rng, p.pre_grasp_m,
+                                     allowed=TOUCH_OBJECT, n_random=p.cramped_seeds)
         if not options:
             why = (f"the nearest grasp pose is {miss:.2f} m beyond reach" if far
                    else reach_shortfall(motion, candidates, q0, self.ctx.rng))
@@ -166,8 +203,9 @@ class IsPickPossible(Skill):
         first = ""
         for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures], 1):
             try:
-                up = motion.cartesian_path(q, lift_poses(T, p.lift_m), kind="lift",
-                                           allowed=TOUCH_OBJECT)
+                up = lift_path(motion, q, T, p)
+                if p.withdraw_m > 0:
+                    up = np.vstack([up, withdraw_path(motion, up[-1], approach, p.withdraw_m)])
                 back = motion.cartesian_path(q, line_poses(T, T_pre), kind="approach",
                                              allowed=TOUCH_OBJECT)
                 free, _ = motion.plan_free(q0, back[-1])
