@@ -8,10 +8,11 @@ run succeeded and the measures say so: for a tree that opens (``openArticulated`
 opened part is out >= 75 % of its travel (prismatic) or >= 60 deg (revolute); for one that
 closes (``closeArticulated``, ``pushClosed``) every part is within 2 cm / 3 deg of closed; in
 both, every part is at rest at the end; for a tree that places an object (the measures'
-``target_error_m``) the object is within 3 cm of its target, upright within 10 deg, released
-and nothing is knocked over.  Prints a line per seed, the per-sub-task table (perceive, grasp,
-open/close, push, place, release, home: attempts and successes), the success rate, the
-median sim and wall time and the failure reasons; writes them to ``--results`` (default
+``target_error_m``) the object is within 3 cm of its target, upright within 10 deg,
+released and nothing is knocked over (and, when it also acts on a part, that part as above).
+Prints a line per seed, the per-sub-task table (perceive, grasp, open/close, push, place,
+release, home: attempts and successes), the success rate, the median sim and wall time and
+the failure reasons; writes them to ``--results`` (default
 benchmarks/results/tasks_<task>.json).  A trial that crashes, times out or prints no summary
 is a recorded failure, never an exception.
 """
@@ -105,7 +106,9 @@ def judge(summary: dict) -> str:
         return "unsafe: " + (hits[0] if hits else "a safety violation")
     m = summary.get("measures") or {}
     if "target_error_m" in m:
-        return placed_failure(m)
+        why = placed_failure(m)
+        if why or not parts_of(m):    # a fetch from a cabinet: placed, and the door shut
+            return why
     if not m.get("at_rest", False):
         return "a part is still moving at the end"
     names = [a.get("name", "").split("(")[0] for a in summary.get("actions") or []]

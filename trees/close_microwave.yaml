@@ -1,5 +1,6 @@
 # Close the microwave door left open (worlds/microwave_open.yaml: 50-80 deg), then go home:
-# trees/close_cabinet.yaml with its world, triggers and messages changed.  The camera looks from either side of the arm for the leaf's handle (the side
+# trees/close_cabinet.yaml with its world, triggers and messages changed.  The camera looks
+# from either side of the arm for the leaf's handle (the side
 # the open door faces sees it); the detector measures the leaf's turn from the cabinet's front
 # (skills/perception/articulated_open.py).  The closed hand pushes the leaf's outer face near
 # its free edge back round its hinge until the door meets its stop (pushClosed of
@@ -8,6 +9,7 @@
 # retreat may not touch it) and looks again: closed after all, or on to the next attempt,
 # which senses the part where it stands (sensePart: a safe retreat clears the world model,
 # and a door a few degrees ajar detected afresh would look closed).
+# The pushing is trees/subtrees/close_hinged.yaml (shared with get_mug_from_cabinet.yaml).
 # Recovery as in open_cabinet.yaml: every attempt starts from a safe pose, perception is
 # retried on its own, three attempts re-perceive (a door the last push moved is sensed where
 # it stands), replan and push again; each phase aborts with its own reason; the cleanup opens
@@ -27,62 +29,17 @@ tree:
         name: close microwave and go home
         children:
           - fallback:
-              name: close microwave or abort
+              name: find the door or abort
               children:
                 - sequence:
-                    name: find the door, then close it
                     children:
                       - include: {file: subtrees/safe_retreat.yaml, name: start safe}
                       - retry:
                           times: 2
                           name: perceive
                           child: {include: {file: subtrees/find_open_door.yaml}}
-                      - retry:
-                          times: 3
-                          name: attempts
-                          child:
-                            sequence:
-                              name: attempt
-                              children:
-                                - include: {file: subtrees/safe_retreat.yaml, name: start safe}
-                                - fallback:
-                                    name: sense the door again
-                                    children:
-                                      - skill: sensePart       # where the last attempt left it
-                                        in: {part: part}
-                                        out: {part_now: part}
-                                      - retry:
-                                          times: 2
-                                          child: {include: {file: subtrees/find_open_door.yaml}}
-                                - skill: updatePartScene
-                                  in: {part: part}
-                                - fallback:
-                                    name: push closed unless closed
-                                    children:
-                                      - skill: partClosed
-                                        in: {part: part}
-                                      - sequence:
-                                          name: push closed
-                                          children:
-                                            - action: pushClosed(part, gripper, home, push_pre, push_end, push_in, push_arc, 0)
-                                            - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
-                                      - sequence:
-                                          name: back the hand off the leaf, then look
-                                          children:
-                                            - fallback:
-                                                children:
-                                                  - condition: ArmAt(home)
-                                                  - sequence:
-                                                      children:
-                                                        - skill: isWithdrawPossible
-                                                          in: {distance: 0.06}
-                                                          out: {traj: push_back, end: push_off}
-                                                        - skill: execute
-                                                          in: {traj: push_back}
-                                                  - wait: 0
-                                            - condition: Closed(part)
                 - sequence:
-                    name: abort unclosed
+                    name: abort unfound
                     children:
                       - fallback:
                           children:
@@ -92,15 +49,9 @@ tree:
                             - wait: 0
                       - skill: abort
                         in: {message: "'the microwave door could not be closed'"}
-          - fallback:
-              name: go home or abort
-              children:
-                - retry:
-                    times: 3
-                    name: retreat home
-                    child: {include: {file: subtrees/safe_retreat.yaml}}
-                - skill: abort
-                  in: {message: "'the arm could not get home after closing the microwave'"}
+          - include:
+              file: subtrees/close_hinged.yaml
+              params: {what: "'the microwave door could not be closed'"}
     finally:
       sequence:
         name: reset gripper and contacts

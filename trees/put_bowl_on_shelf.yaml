@@ -1,15 +1,14 @@
 # Put the bowl standing on the table on the shelf (worlds/shelf_bowl.yaml), upright, then go
 # home: trees/put_mug_on_shelf.yaml with its world, triggers and names changed.  The bowl is
 # wider than the hand opens; detect_free_object sees its open top and isPickPossible pinches
-# its rim from above (skills/pick/grasp.py).
-# Everything task-specific is here and in the world file; the skills are generic
-# (detect_free_object, detect_surface, updatePickScene; pick / place / moveTo of
-# domains/adl.yaml).  The target is perceived: the highest horizontal surface in view, its
-# top's centre the spot.
-# Recovery as in open_drawer.yaml: every attempt starts from a safe pose with an empty hand
-# (in the planning scene too), perception is retried on its own, three attempts re-perceive
-# (a bowl the hand nudged is seen where it stands now), replan and re-grasp; the place is
-# planned again once if its check fails; each phase aborts with its own reason; the cleanup
+# its rim from above (skills/pick/grasp.py). Everything task-specific is here and in the world
+# file; the skills are generic (detect_free_object, detect_surface, updatePickScene; pick /
+# place / moveTo of domains/adl.yaml).  The target is perceived: the highest horizontal
+# surface in view, its top's centre the spot. Recovery as in open_drawer.yaml: every attempt
+# starts from a safe pose with an empty hand (in the planning scene too), perception is
+# retried on its own, three attempts re-perceive (a bowl the hand nudged is seen where it
+# stands now), replan and re-grasp; the place is planned again once, from where the arm stands
+# (a failed carry stops it on the way); each phase aborts with its own reason; the cleanup
 # opens the gripper and forgets the held object whatever happens.
 task: put_bowl_on_shelf
 description: Pick the bowl up from the table and put it upright on the shelf.
@@ -70,7 +69,11 @@ tree:
                     times: 2
                     name: place
                     child:
-                      action: place(bowl, shelf, gripper, pose2, pose3, traj2, lower2, retreat2)
+                      sequence:
+                        children:
+                          - skill: currentPose     # where a failed carry stopped the arm
+                            out: {pose: pose2}
+                          - action: place(bowl, shelf, gripper, pose2, pose3, traj2, lower2, retreat2)
                 - skill: abort
                   in: {message: "'the bowl could not be put on the shelf'"}
           - fallback:

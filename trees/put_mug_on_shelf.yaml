@@ -2,12 +2,12 @@
 # Everything task-specific is here and in the world file; the skills are generic
 # (detect_free_object, detect_surface, updatePickScene; pick / place / moveTo of
 # domains/adl.yaml).  The target is perceived: the highest horizontal surface in view, its
-# top's centre the spot.
-# Recovery as in open_drawer.yaml: every attempt starts from a safe pose with an empty hand
-# (in the planning scene too), perception is retried on its own, three attempts re-perceive
-# (a mug the hand nudged is seen where it stands now), replan and re-grasp; the place is
-# planned again once if its check fails; each phase aborts with its own reason; the cleanup
-# opens the gripper and forgets the held object whatever happens.
+# top's centre the spot. Recovery as in open_drawer.yaml: every attempt starts from a safe
+# pose with an empty hand (in the planning scene too), perception is retried on its own, three
+# attempts re-perceive (a mug the hand nudged is seen where it stands now), replan and re-grasp;
+# the place is planned again once, from where the arm stands (a failed carry stops it
+# on the way); each phase aborts with its own reason; the cleanup opens the gripper and
+# forgets the held object whatever happens.
 task: put_mug_on_shelf
 description: Pick the mug up from the table and put it upright on the shelf.
 triggers: ["put the mug on the shelf", "put mug on shelf", "place the mug on the shelf",
@@ -67,7 +67,11 @@ tree:
                     times: 2
                     name: place
                     child:
-                      action: place(mug, shelf, gripper, pose2, pose3, traj2, lower2, retreat2)
+                      sequence:
+                        children:
+                          - skill: currentPose     # where a failed carry stopped the arm
+                            out: {pose: pose2}
+                          - action: place(mug, shelf, gripper, pose2, pose3, traj2, lower2, retreat2)
                 - skill: abort
                   in: {message: "'the mug could not be put on the shelf'"}
           - fallback:
