@@ -1,6 +1,7 @@
 # Get the mug from the cabinet (worlds/cabinet_mug.yaml): open the cabinet's door past 60
-# degrees (pulled by its handle to 35, let go, pushed on to 65 from behind its leaf, as in
-# open_cabinet.yaml), take the mug standing inside out through the opening, put it upright
+# degrees (pulled by its handle to 25, let go, pushed on to 65 from behind its leaf, as in
+# open_cabinet.yaml; this cabinet stands nearer the arm than the floor cabinet, and a knob
+# pulled to 35 deg put the wrist at its limit on dev seed 111), take the mug standing inside out through the opening, put it upright
 # on the table in front of the user (the lowest surface in view), go home and push the door
 # shut (as in close_cabinet.yaml).  Only generic skills: the door is the part detect_part
 # finds, the mug the object detect_free_object finds inside (a cabinet's top covers it,
@@ -44,7 +45,7 @@ tree:
                           - skill: updatePartScene
                             in: {part: part}
                           - action: grasp(part, gripper, home, pose2, traj1)
-                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 35)
+                          - action: openArticulated(part, gripper, pose2, pose3, traj2, 0.30, 25)
                 - sequence:
                     name: abort unopened
                     children:

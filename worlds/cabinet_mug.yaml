@@ -1,7 +1,9 @@
 # "Get me the mug from the cabinet": a small cabinet standing on a counter in front of the
-# arm, its door hinged on the robot's left (+y; the seed mirrors it to the right half the
-# time), a mug standing inside it, and a low side table on the robot's right -- the table in
-# front of the user, where the mug is to go.  The cabinet's frame: origin at the centre of
+# arm, its door hinged on the robot's left (+y), a mug standing inside it, and a low side
+# table on the robot's right -- the table in front of the user, where the mug is to go.  The
+# door opens away from the table: swung open over it, the leaf would stand between the table
+# and the hand that pushes it shut (worlds/variants/cabinet_mug_mirrored.yaml is this world
+# mirrored: hinged on the right, the table on the left).  The cabinet's frame: origin at the centre of
 # the bottom edge of the carcass's front, x into it, y to the robot's left, z up; the door
 # hangs 2 cm in front of the carcass.  The carcass is hollow (floor, sides, back, top): the
 # mug stands 32 cm below its top, 5-11 cm behind its front.  The seed draws the cabinet's
@@ -28,7 +30,6 @@ entities:
     base:
       position: [{nominal: 0.66, range: 0.02}, {nominal: 0.05, range: 0.03}, 0.55]
       yaw_deg: {nominal: 0.0, range: 6.0}
-    mirror: {one_of: [false, true]}
     body:                                  # plinth and floor, sides, back, top
       - {box: [0.32, 0.40, 0.06], at: [0.16, 0.0, 0.03], colour: [0.85, 0.85, 0.80, 1]}
       - {box: [0.32, 0.02, 0.40], at: [0.16, 0.19, 0.20], colour: [0.85, 0.85, 0.80, 1]}
@@ -79,5 +80,5 @@ entities:
       depth_quantum_at_1m: 0.001
       dropout_edge_px: 1
 skill_params:                 # the pull takes the door part of the way, the push the rest
-  isGraspPossible.part: {lookahead_revolute_deg: 35.0}
+  isGraspPossible.part: {lookahead_revolute_deg: 25.0}
   isPickPossible: {withdraw_m: 0.15}   # the mug is drawn out of the cabinet after the lift

@@ -5,7 +5,9 @@
 # attempts starts from a safe pose with an empty hand, senses the door where it stands (a
 # safe retreat clears the world model; the planning scene holds the carcass hollow behind
 # it and its leaf where it is), looks for the object and the surface, and plans the whole
-# pick again.  The place is planned again once, from where a failed carry stopped the arm.
+# pick again.  The door is sensed again before the carry (a pick may nudge it, a pushed door
+# may swing on); the place is planned again once, from where a failed carry stopped the arm,
+# and a place whose retreat failed after letting go is checked by sensing: placed after all.
 # Each phase aborts with its own reason.
 subtree: fetch_from_part
 params: [obj, surface, where, view, unpicked, unplaced]
@@ -68,7 +70,23 @@ tree:
                     children:
                       - skill: currentPose     # where a failed carry stopped the arm
                         out: {pose: pose2}
+                      - fallback:
+                          name: sense the door again
+                          children:
+                            - sequence:
+                                children:
+                                  - skill: lookAt
+                                    in: {view: "'default'"}
+                                  - skill: sensePart
+                                    in: {part: part}
+                                    out: {part_now: part}
+                                  - skill: updatePartScene
+                                    in: {part: part}
+                            - wait: 0
+                      - skill: lookAt
+                        in: {view: view}
                       - action: place(obj, surface, gripper, pose2, pose3, traj2, lower2, retreat2)
+            - condition: Placed(obj, surface)      # let go, and only the retreat failed
             - skill: abort
               in: {message: unplaced}
       - fallback:
