@@ -81,12 +81,26 @@ def push_path(motion: Any, q_start: np.ndarray, part: PartEstimate, lag: float,
             path, T_end = joint_path(motion, q_start, part, part.q - lag, q_end,
                                      keep_moved=True, turn_share=turn_share,
                                      near=CLOSING_NEAR if closing else frozenset())
-            motion.cartesian_path(path[-1], line_poses(T_end, retreat_pose(T_end,
-                                                                           p.withdraw_m)),
-                                  kind="retreat", allowed=touch_for(closing))
+            withdrawal(motion, path[-1], T_end, p, touch_for(closing))
     except MotionError as err:
         return err
     return path, T_end
+
+
+def withdrawal(motion: Any, q: np.ndarray, T_end: np.ndarray, p: PushParams,
+               allowed: frozenset[str]) -> None:
+    """Check the hand can back ``p.withdraw_m`` off the leaf along its fingers after the
+    push -- or ``p.min_withdraw_m`` (the tree's shorter withdraw) when an elbow folded at the
+    push's end meets its limit first.  Raises the full withdrawal's error otherwise."""
+    try:
+        motion.cartesian_path(q, line_poses(T_end, retreat_pose(T_end, p.withdraw_m)),
+                              kind="retreat", allowed=allowed)
+    except StoppedAtPose as err:
+        got = p.withdraw_m * (err.pose - 2) / max(err.poses - 1, 1)
+        if got < p.min_withdraw_m:
+            raise
+        motion.cartesian_path(q, line_poses(T_end, retreat_pose(T_end, p.min_withdraw_m)),
+                              kind="retreat", allowed=allowed)
 
 
 def stroke_end(err: MotionError, part: PartEstimate, lag: float, q_end: float,

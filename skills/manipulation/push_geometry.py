@@ -48,6 +48,7 @@ class PushParams:
     min_close_deg: float = 3.0        # a leaf open less than this is closed already
     stop_window_deg: float = 6.0      # contact this near the closed stop: the part is there
     withdraw_m: float = 0.06          # backing off the leaf afterwards
+    min_withdraw_m: float = 0.03      # ... at least (trees/subtrees/push_open.yaml tries both)
     max_postures: int = 12            # the cheapest this many are tried with the whole arc
     reflex_n: float = 15.0            # N: the contact reflex while pushing
     force_error_rad: float = 0.05     # rad of tracking error: the part resists

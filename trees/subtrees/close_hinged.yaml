@@ -43,7 +43,10 @@ tree:
                                 name: push closed
                                 children:
                                   - action: pushClosed(part, gripper, home, push_pre, push_end, push_in, push_arc, 0)
-                                  - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                                  - fallback:
+                                      children:
+                                        - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                                        - action: withdraw(gripper, push_end, push_off, push_back, 0.03)
                             - sequence:
                                 name: back the hand off the leaf, then look
                                 children:

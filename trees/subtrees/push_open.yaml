@@ -2,8 +2,9 @@
 # on round to ``swing`` deg from behind its leaf with the closed hand, then go home.  The door
 # ``part`` is sensed again first (sensePart; detect_part when it is not seen again): it may
 # have swung on by itself after the let-go, and is then only checked.  After the push the hand
-# backs off the leaf along its fingers and the arm goes home.  A push that fails ends in a
-# safe retreat and the abort ``what`` (the failed action's reason is reported with it).
+# backs off the leaf along its fingers (6 cm, or 3 when the folded elbow meets its limit) and
+# the arm goes home.  A push that fails ends in a safe retreat and the abort ``what`` (the
+# failed action's reason is reported with it).
 # Starts with the hand empty at ``start``.
 subtree: push_open
 params: [start, swing, what]
@@ -35,7 +36,11 @@ tree:
                       name: push
                       children:
                         - action: pushArticulated(part, gripper, start, push_pre, push_end, push_in, push_arc, swing)
-                        - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                        - fallback:
+                            name: back off the leaf
+                            children:
+                              - action: withdraw(gripper, push_end, push_off, push_back, 0.06)
+                              - action: withdraw(gripper, push_end, push_off, push_back, 0.03)
                   - skill: partOpened
                     in: {part: part}
             - retry:
