@@ -1,10 +1,11 @@
-# Get the mug from the cabinet (worlds/cabinet_mug.yaml): open the cabinet's door past 60
-# degrees (pulled by its handle to 25, let go, pushed on to 65 from behind its leaf, as in
-# open_cabinet.yaml; this cabinet stands nearer the arm than the floor cabinet, and a knob
-# pulled to 35 deg put the wrist at its limit on dev seed 111), take the mug standing inside out through the opening, put it upright
-# on the table in front of the user (the lowest surface in view), go home and push the door
-# shut (as in close_cabinet.yaml).  Only generic skills: the door is the part detect_part
-# finds, the mug the object detect_free_object finds inside (a cabinet's top covers it,
+# Get the mug from the cabinet (worlds/cabinet_mug.yaml): open the cabinet's door (pulled by
+# its handle to 25 deg, let go, pushed on to 60 from behind its leaf, as in open_cabinet.yaml:
+# this cabinet stands nearer the arm than the floor cabinet; a knob pulled to 35 deg put the
+# wrist at its limit, and a push to 65 folded the elbow to its limit), take the mug standing
+# inside out through the opening, put it upright on the table in front of the user (the
+# lowest surface in view from the camera's `table` view), go home and push the door shut (as
+# in close_cabinet.yaml).  Only generic skills: the door is the part detect_part finds, the
+# mug the object detect_free_object finds inside (a cabinet's top covers it,
 # skills/perception/free_object.py), and the planning scene holds the open carcass hollow
 # (skills/manipulation/scene.py), so the hand may reach in.
 # Recovery: each phase as in its own task's tree -- three attempts, each from a safe pose
@@ -75,7 +76,7 @@ tree:
                         in: {message: "'letting go of the cabinet handle failed'"}
           - include:
               file: subtrees/push_open.yaml
-              params: {start: pose4, swing: 65, what: "'the cabinet door could not be pushed open'"}
+              params: {start: pose4, swing: 60, what: "'the cabinet door could not be pushed open'"}
           - include:
               file: subtrees/fetch_from_part.yaml
               params: {obj: mug, surface: table, where: "'lowest'", view: "'table'",
