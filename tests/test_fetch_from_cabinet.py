@@ -95,3 +95,11 @@ def test_get_me_the_mug_from_the_cabinet(tmp_path) -> None:
     assert m["placed"] and m["target_error_m"] < 0.03 and m["released"]
     assert m["door_max_angle_deg"] > 55.0          # opened for the hand to reach in
     assert m["door_angle_deg"] < 3.0 and m["at_rest"]    # and shut again
+
+
+def test_a_stopped_straight_motion_got_to_the_pose_before_its_stop() -> None:
+    """13 poses 5 mm apart over 6 cm, stopped at the 7th: the 6th, 2.5 cm along, was met."""
+    from skills.motion.errors import StoppedAtPose, reached_m
+
+    assert reached_m(StoppedAtPose("retreat", 7, 13, "joint 4"), 0.06) == pytest.approx(0.025)
+    assert reached_m(StoppedAtPose("lift", 1, 25, "collision"), 0.12) < 0.0    # none met

@@ -47,7 +47,7 @@ from skills.manipulation.push_geometry import (
 from skills.manipulation.scene import PART, place_part
 from skills.manipulation.views import choose_view
 from skills.motion.carried import CarriedObstacles
-from skills.motion.errors import StoppedAtPose
+from skills.motion.errors import StoppedAtPose, reached_m
 from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
 from skills.motion.skills import retreat_pose
 from skills.motion.values import ArmPose, Grasp
@@ -96,8 +96,7 @@ def withdrawal(motion: Any, q: np.ndarray, T_end: np.ndarray, p: PushParams,
         motion.cartesian_path(q, line_poses(T_end, retreat_pose(T_end, p.withdraw_m)),
                               kind="retreat", allowed=allowed)
     except StoppedAtPose as err:
-        got = p.withdraw_m * (err.pose - 2) / max(err.poses - 1, 1)
-        if got < p.min_withdraw_m:
+        if reached_m(err, p.withdraw_m) < p.min_withdraw_m:
             raise
         motion.cartesian_path(q, line_poses(T_end, retreat_pose(T_end, p.min_withdraw_m)),
                               kind="retreat", allowed=allowed)

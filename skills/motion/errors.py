@@ -16,6 +16,12 @@ class StoppedAtPose(MotionError):
         self.kind, self.pose, self.poses = kind, pose, poses
 
 
+def reached_m(err: StoppedAtPose, full_m: float) -> float:
+    """How far (m) a straight motion of ``full_m`` m, stopped by ``err``, got: to the last of
+    its evenly spaced poses before the one it stopped at."""
+    return full_m * (err.pose - 2) / max(err.poses - 1, 1)
+
+
 class OutOfReach(StoppedAtPose):
     """A Cartesian motion's pose ``pose`` of ``poses`` that no joint configuration reaches:
     the IK's remaining position error (m) says by how much."""

@@ -22,7 +22,7 @@ from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.grasp import reach_shortfall
-from skills.motion.errors import StoppedAtPose
+from skills.motion.errors import StoppedAtPose, reached_m
 from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
 from skills.motion.skills import concatenate
 from skills.motion.values import ArmPose, Grasp, start_config
@@ -145,7 +145,7 @@ def lift_path(motion: Any, q: np.ndarray, T: np.ndarray, p: PickParams) -> np.nd
         return motion.cartesian_path(q, lift_poses(T, p.lift_m), kind="lift",
                                      allowed=TOUCH_OBJECT)
     except StoppedAtPose as err:
-        got = p.lift_m * (err.pose - 2) / max(err.poses - 1, 1)
+        got = reached_m(err, p.lift_m)
         if got < p.min_lift_m:
             raise
         return motion.cartesian_path(q, lift_poses(T, got), kind="lift",
