@@ -27,6 +27,7 @@ HOLLOW_FROM = np.radians(50.0)   # rad: a hinged door open this far shows the ca
 #   inside to the camera, and the hand may reach in (what stands there is perceived)
 WALL_M = 0.03              # m, prior: the carcass's rim round an overlay door's opening
 OBSTACLES = ("part:body", "part:face", "handle:part")
+CUT_M = 0.002              # m: a sensed part deeper in the arm than this is not believed
 
 
 def _frame(n: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -110,12 +111,26 @@ class UpdatePartScene(Skill):
     name = "updatePartScene"
     description = "Put the perceived articulated part (front, face, handle) in the planning scene."
     params = (Param("part", "PartEstimate", "in", "the perceived part"),)
+    reads = ("part",)
     writes = (PART,)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         motion = motion_service(self.ctx)
         part = inputs["part"]
+        before = self.world.get("part")
         place_part(motion, part)
+        q_now, _ = self.ctx.arm.joint_state()
+        cuts = [c for c in motion.scene.collisions(np.asarray(q_now, float))
+                if (c.other in OBSTACLES or c.other.startswith("carcass:"))
+                and c.distance < -CUT_M]
+        if cuts and before is not None:
+            # the arm hides part of the leaf from the camera, or rests against it: a leaf
+            # placed through the arm would leave every motion from here starting in collision
+            place_part(motion, before)
+            return SkillResult.failure(
+                f"the part as sensed cuts {-cuts[0].distance * 1000:.0f} mm into the arm "
+                f"(link {cuts[0].link} vs {cuts[0].other}): the scene keeps it where it was "
+                f"({before.opening_text()})")
         forget_stale_marks(motion, float("inf"))    # a fresh look starts a new attempt
         self.world.set("part", part)
         return SkillResult.success(f"scene: {part.width:.2f} x {part.height:.2f} m face, "
