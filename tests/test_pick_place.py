@@ -46,7 +46,9 @@ def perceive(seed: int, world: dict | None = None):
     return backend, ctx, surfaces, objs, rejected
 
 
-@pytest.mark.parametrize("seed", [0, 5, 11])
+# seed 179: a RANSAC plane tilted within the level bound had no level band: detect_surfaces
+# raised on an empty patch (benchmark 150-199, before the guard)
+@pytest.mark.parametrize("seed", [0, 5, 11, 179])
 def test_the_mug_and_the_shelf_are_found_in_depth(seed):
     backend, _, surfaces, objs, rejected = perceive(seed)
     try:

@@ -113,9 +113,11 @@ def detect_surfaces(frame: Frame, base: np.ndarray, p: FreeObjectParams = FreeOb
         if abs(n[2]) < 0.97:
             continue
         near = np.abs(pts[:, 2] - c[2]) < 2 * p.plane_threshold
+        if not near.any():      # a plane tilted within the 0.97 bound: no level band at c
+            continue
         z = float(np.median(pts[near, 2]))
         on = pts[np.abs(pts[:, 2] - z) < p.plane_threshold]
-        if any(abs(s.z - z) < 0.02 for s in found):
+        if len(on) < 10 or any(abs(s.z - z) < 0.02 for s in found):
             continue
         s = _surface(on[:, :2], z, p)
         if s is not None:
