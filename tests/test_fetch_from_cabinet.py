@@ -103,3 +103,17 @@ def test_a_stopped_straight_motion_got_to_the_pose_before_its_stop() -> None:
 
     assert reached_m(StoppedAtPose("retreat", 7, 13, "joint 4"), 0.06) == pytest.approx(0.025)
     assert reached_m(StoppedAtPose("lift", 1, 25, "collision"), 0.12) < 0.0    # none met
+
+
+def test_a_part_left_open_may_be_grasped_to_close_it_alone() -> None:
+    """Closed: the grasp must open it by the look-ahead.  Open: back to closed and a little
+    further open, or else back to closed alone (a drawer far out, its handle near the arm)."""
+    from skills.manipulation.grasp import PartGraspParams, task_ends
+
+    p = PartGraspParams()
+    drawer = dataclasses.replace(_door(0.0), joint="prismatic",
+                                 joint_axis=np.array([-1.0, 0.0, 0.0]), q=0.0)
+    assert task_ends(drawer, p) == [[pytest.approx(p.lookahead_prismatic_m)]]
+    ends = task_ends(dataclasses.replace(drawer, q=0.2), p)
+    assert ends[0] == [0.0, pytest.approx(0.2 + 0.3 * p.lookahead_prismatic_m)]
+    assert ends[1] == [0.0]

@@ -79,14 +79,23 @@ def retreat_failure(motion: Any, q: np.ndarray, distances: tuple[float, ...]) ->
                 raise
 
 
-def part_task_failure(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
-                      p: PartGraspParams) -> str | None:
-    """From this grasp, can the arm move the part by the look-ahead and back off?  None if
-    so, else why not."""
+def task_ends(part: PartEstimate, p: PartGraspParams) -> list[list[float]]:
+    """The openings a grasp must be able to move the part to, in order of preference.
+    Closed: opened by the look-ahead.  Open already (a task that closes it, or an attempt
+    that left it half open): back to closed and a little further open -- or, failing that,
+    back to closed alone (a task that opens it further then finds its own motion refused by
+    its check, before the arm moves; a drawer far out brings its handle so near the arm that
+    pulling it further meets the pedestal or a joint limit, close-drawer seeds 150 and 155)."""
     look = goal_q(part, p.lookahead_prismatic_m, p.lookahead_revolute_deg)
-    # closed: it is to be opened by the look-ahead; open already (a task that closes it, or
-    # an attempt that left it half open): the way back to closed and a little further open
-    ends = [part.q + look] if part.q < 0.2 * look else [0.0, part.q + 0.3 * look]
+    if part.q < 0.2 * look:
+        return [[part.q + look]]
+    return [[0.0, part.q + 0.3 * look], [0.0]]
+
+
+def part_task_failure(motion: Any, q_grasp: np.ndarray, part: PartEstimate,
+                      p: PartGraspParams, ends: list[float]) -> str | None:
+    """From this grasp, can the arm move the part to each of ``ends`` and back off?  None if
+    so, else why not."""
     scene = motion.scene
     try:
         with CarriedObstacles(scene, MOVING, keep=False) as rest:
@@ -108,15 +117,19 @@ def part_handle_grasp(ctx: SkillContext, world: WorldView, part: PartEstimate) -
     candidates = part_grasp_candidates(part, p)
     options = grasp_postures(motion, candidates, q_now, ctx.rng, p.pre_grasp_m, allowed=HELD)
     first = ""
-    for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures],
-                                                             start=1):
-        failure = part_task_failure(motion, q, part, p)
-        first = first or (failure or "")
-        if failure is None:
-            grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q), approach,
-                          width=2 * float(part.handle_radius))
-            return SkillResult.success(f"grasp posture {rank} of {len(options)} "
-                                       f"({len(candidates)} grasp poses)", grasp=grasp)
+    for ends in task_ends(part, p):
+        for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures],
+                                                                 start=1):
+            failure = part_task_failure(motion, q, part, p, ends)
+            first = first or (failure or "")
+            if failure is None:
+                grasp = Grasp("handle", ArmPose(T_pre, q_pre), ArmPose(T, q), approach,
+                              width=2 * float(part.handle_radius))
+                only = "; from it the part can be closed, not opened further" \
+                    if ends == [0.0] else ""
+                return SkillResult.success(f"grasp posture {rank} of {len(options)} "
+                                           f"({len(candidates)} grasp poses){only}",
+                                           grasp=grasp)
     return SkillResult.failure(
         f"no grasp on the {part.handle_kind} at {np.round(part.handle_now()[0], 3).tolist()} "
         f"lets the arm move the part along its {part.joint} joint: the cheapest "
