@@ -14,10 +14,9 @@ from adl_exec.geometry import rotation_about, unit
 from adl_exec.skill import SkillContext, SkillResult
 from adl_exec.skillparams import params_for
 from adl_exec.worldmodel import WorldView
-from skills.manipulation.paths import HELD, MOVING, goal_q, joint_path
+from skills.manipulation.paths import HELD, MOVING, goal_q, joint_path, retreat_failure
 from skills.motion.carried import CarriedObstacles
-from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
-from skills.motion.skills import retreat_pose
+from skills.motion.service import MotionError, grasp_postures, motion_service
 from skills.motion.values import ArmPose, Grasp
 from skills.perception.articulated_types import PartEstimate
 
@@ -63,20 +62,6 @@ def part_grasp_candidates(part: PartEstimate, p: PartGraspParams) -> list[tuple[
                     T[:3, 3] = point
                     out.append((T, a))
     return out
-
-
-def retreat_failure(motion: Any, q: np.ndarray, distances: tuple[float, ...]) -> None:
-    """Back off the handle from ``q`` by the first of ``distances`` (m) that is free; raises
-    the MotionError of the last when none is."""
-    T = motion.kin.fk(q)
-    for i, d in enumerate(distances):
-        try:
-            motion.cartesian_path(q, line_poses(T, retreat_pose(T, d)), kind="retreat",
-                                  allowed=HELD)
-            return
-        except MotionError:
-            if i == len(distances) - 1:
-                raise
 
 
 def task_ends(part: PartEstimate, p: PartGraspParams) -> list[list[float]]:

@@ -10,8 +10,9 @@ import numpy as np
 
 from adl_exec.geometry import Pose, rotation_about
 from skills.motion.carried import CarriedObstacles
-from skills.motion.errors import StoppedAtPose
+from skills.motion.errors import MotionError, StoppedAtPose
 from skills.motion.service import arc_poses, line_poses
+from skills.motion.skills import retreat_pose
 from skills.perception.articulated_types import PartEstimate
 
 HELD = frozenset({"handle"})              # the gripper may touch the handle it holds
@@ -83,3 +84,19 @@ def joint_path(motion: Any, q_start: np.ndarray, part: PartEstimate, q_from: flo
                                     f"{d * 1000:.0f} mm from an obstacle (< "
                                     f"{CLEARANCE_M * 100:.1f} cm) at pose {i + 1}/{len(poses)}")
     return path, poses[-1]
+
+
+def retreat_failure(motion: Any, q: np.ndarray, distances: tuple[float, ...], *,
+                    allowed: frozenset[str] = HELD, T: np.ndarray | None = None) -> None:
+    """Back the hand off along its fingers from ``q`` (its TCP at ``T``, default the forward
+    kinematics of ``q``) by the first of ``distances`` (m) that is free, touching only
+    ``allowed``; raises the MotionError of the last when none is."""
+    T = motion.kin.fk(q) if T is None else T
+    for i, d in enumerate(distances):
+        try:
+            motion.cartesian_path(q, line_poses(T, retreat_pose(T, d)), kind="retreat",
+                                  allowed=allowed)
+            return
+        except MotionError:
+            if i == len(distances) - 1:
+                raise

@@ -33,7 +33,7 @@ from adl_exec.interfaces import ReflexSettings
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.manipulation.follow import GOAL_DEG, GOAL_M
-from skills.manipulation.paths import MOVING, joint_path
+from skills.manipulation.paths import MOVING, joint_path, retreat_failure
 from skills.manipulation.push_geometry import (
     PushParams,
     contact_poses,
@@ -47,8 +47,8 @@ from skills.manipulation.push_geometry import (
 from skills.manipulation.scene import PART, place_part
 from skills.manipulation.views import choose_view
 from skills.motion.carried import CarriedObstacles
-from skills.motion.errors import StoppedAtPose, reached_m
-from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
+from skills.motion.errors import StoppedAtPose
+from skills.motion.service import MotionError, grasp_postures, motion_service
 from skills.motion.skills import retreat_pose
 from skills.motion.values import ArmPose, Grasp
 from skills.perception.articulated_sense import PartSenseParams, sense_part
@@ -81,25 +81,13 @@ def push_path(motion: Any, q_start: np.ndarray, part: PartEstimate, lag: float,
             path, T_end = joint_path(motion, q_start, part, part.q - lag, q_end,
                                      keep_moved=True, turn_share=turn_share,
                                      near=CLOSING_NEAR if closing else frozenset())
-            withdrawal(motion, path[-1], T_end, p, touch_for(closing))
+            # the hand backs off the leaf 6 cm, or 3 when the elbow folded at the push's end
+            # meets its limit first (the trees withdraw by the same two distances)
+            retreat_failure(motion, path[-1], (p.withdraw_m, p.min_withdraw_m),
+                            allowed=touch_for(closing), T=T_end)
     except MotionError as err:
         return err
     return path, T_end
-
-
-def withdrawal(motion: Any, q: np.ndarray, T_end: np.ndarray, p: PushParams,
-               allowed: frozenset[str]) -> None:
-    """Check the hand can back ``p.withdraw_m`` off the leaf along its fingers after the
-    push -- or ``p.min_withdraw_m`` (the tree's shorter withdraw) when an elbow folded at the
-    push's end meets its limit first.  Raises the full withdrawal's error otherwise."""
-    try:
-        motion.cartesian_path(q, line_poses(T_end, retreat_pose(T_end, p.withdraw_m)),
-                              kind="retreat", allowed=allowed)
-    except StoppedAtPose as err:
-        if reached_m(err, p.withdraw_m) < p.min_withdraw_m:
-            raise
-        motion.cartesian_path(q, line_poses(T_end, retreat_pose(T_end, p.min_withdraw_m)),
-                              kind="retreat", allowed=allowed)
 
 
 def stroke_end(err: MotionError, part: PartEstimate, lag: float, q_end: float,
