@@ -18,8 +18,9 @@ SETTLE_LIMIT_S = 5.0       # s of sim time to reach a standstill after a brake
 def skill_context(backend: Any, world: dict[str, Any], seed: int,
                   events: Any) -> SkillContext:
     """The skills' context: the devices the backend offers (``backend.devices()``), the run's
-    seed and generator, per-skill parameters from the world's ``skill_params:``; never the
-    backend itself, so no skill reaches the simulator's truth."""
+    seed and generator, per-skill parameters from the world's ``skill_params:``, the object
+    models the devices bring (``devices.object_models``); never the backend itself, so no
+    skill reaches the simulator's truth."""
     devices = backend.devices() if callable(getattr(backend, "devices", None)) else None
     return SkillContext(clock=getattr(devices, "clock", None), arm=getattr(devices, "arm", None),
                         gripper=getattr(devices, "gripper", None),
@@ -28,6 +29,7 @@ def skill_context(backend: Any, world: dict[str, Any], seed: int,
                         base=getattr(devices, "base", None),
                         params={str(k): dict(v) for k, v in
                                 (world.get("skill_params") or {}).items()},
+                        object_models=dict(getattr(devices, "object_models", None) or {}),
                         rng=np.random.default_rng(seed), seed=seed, events=events)
 
 

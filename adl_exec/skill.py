@@ -11,6 +11,7 @@ they are built with -- no globals -- and never read the simulator's ground truth
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
@@ -112,6 +113,9 @@ class SkillContext:
     reachable from here.
 
     ``params`` are per-skill parameter overrides from YAML (skill name -> field -> value).
+    ``object_models`` are what the robot was given offline to know objects by sight (name ->
+    model, e.g. a keypoint model built from views of the object alone): read-only, and not
+    part of the world model, which a reset clears.
     ``user_events`` is the inbox of what the user said that is not a control command (e.g.
     ``{"event": "done", "t": 12.3, "source": "the user (serve)"}``, ``t`` in sim seconds): the
     runner appends, skills only read -- so several skills may wait on the same event.
@@ -126,6 +130,7 @@ class SkillContext:
     motion: Any = None     # skills.motion.service.MotionService, made on first use
     world_model: WorldModel = field(default_factory=WorldModel)
     params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    object_models: Mapping[str, Any] = field(default_factory=dict)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     seed: int = 0
     events: EventSink = field(default_factory=NullEvents)

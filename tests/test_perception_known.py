@@ -83,13 +83,19 @@ def test_mean_shift_separates_clusters():
     assert labels[0] != labels[30]
 
 
-def test_skill_uses_the_world_models_object_models(assets, model):
+def test_skill_uses_the_contexts_object_models(assets, model):
+    """The skill finds the box by its model and reports it as an upright box on the table
+    (its footprint and height the model's, its base on the table's top)."""
     sc = bench.known_scene(2, assets)
     camera = SimpleNamespace(capture=lambda: sc["frame"])
-    ctx = SkillContext(camera=camera)   # type: ignore[arg-type]
-    ctx.world_model.set("object_models", {"textured_box": model})
+    robot = SimpleNamespace(T_world_base=np.eye(4))
+    ctx = SkillContext(camera=camera, model=robot,    # type: ignore[arg-type]
+                       object_models={"textured_box": model})
     skill = DetectObject(ctx)
     res = skill.start({"object": "textured_box"})
     assert res.status is Status.SUCCESS, res.reason
     assert isinstance(res.outputs["pose"], ObjectPose)
+    box, truth = res.outputs["obj"], sc["truth"]["instances"][0]
+    assert abs(box.height * box.half[0] * box.half[1] * 4 - np.prod(bench.KNOWN_SIZE)) < 1e-6
+    assert np.linalg.norm(box.base[:2] - truth[:2, 3]) < 0.01
     assert skill.start({"object": "mug"}).status is Status.FAILURE

@@ -62,30 +62,10 @@ tree:
                             - wait: 0
                       - skill: abort
                         in: {message: "'the bowl could not be picked up'"}
-          - fallback:
-              name: place the bowl or abort
-              children:
-                - retry:
-                    times: 2
-                    name: place
-                    child:
-                      sequence:
-                        children:
-                          - skill: currentPose     # where a failed carry stopped the arm
-                            out: {pose: pose2}
-                          - action: place(bowl, shelf, gripper, pose2, pose3, traj2, lower2, retreat2)
-                - skill: abort
-                  in: {message: "'the bowl could not be put on the shelf'"}
-          - fallback:
-              name: go home or abort
-              children:
-                - action: moveTo(gripper, pose3, home, traj3)
-                - retry:
-                    times: 3
-                    name: retreat home
-                    child: {include: {file: subtrees/safe_retreat.yaml}}
-                - skill: abort
-                  in: {message: "'returning home failed after the bowl was placed'"}
+          - include:
+              file: subtrees/place_and_go_home.yaml
+              params: {obj: bowl, surface: shelf, unplaced: "'the bowl could not be put on the shelf'",
+                       unhomed: "'returning home failed after the bowl was placed'"}
     finally:
       sequence:
         name: reset gripper, held object and contacts

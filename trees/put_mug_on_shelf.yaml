@@ -60,30 +60,10 @@ tree:
                             - wait: 0
                       - skill: abort
                         in: {message: "'the mug could not be picked up'"}
-          - fallback:
-              name: place the mug or abort
-              children:
-                - retry:
-                    times: 2
-                    name: place
-                    child:
-                      sequence:
-                        children:
-                          - skill: currentPose     # where a failed carry stopped the arm
-                            out: {pose: pose2}
-                          - action: place(mug, shelf, gripper, pose2, pose3, traj2, lower2, retreat2)
-                - skill: abort
-                  in: {message: "'the mug could not be put on the shelf'"}
-          - fallback:
-              name: go home or abort
-              children:
-                - action: moveTo(gripper, pose3, home, traj3)
-                - retry:
-                    times: 3
-                    name: retreat home
-                    child: {include: {file: subtrees/safe_retreat.yaml}}
-                - skill: abort
-                  in: {message: "'returning home failed after the mug was placed'"}
+          - include:
+              file: subtrees/place_and_go_home.yaml
+              params: {obj: mug, surface: shelf, unplaced: "'the mug could not be put on the shelf'",
+                       unhomed: "'returning home failed after the mug was placed'"}
     finally:
       sequence:
         name: reset gripper, held object and contacts

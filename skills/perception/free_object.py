@@ -10,8 +10,9 @@ generic, no per-task code, nothing read from a simulator.
    that one), clustered (open3d DBSCAN) -- what stands under a roof (in a cabinet) is kept;
 3. a cluster is an upright cylinder when its top is flat: the centre from a least-squares
    circle fit (scipy) of its side points started at its top cap's centroid, the radius from
-   that fit, the height from its top to the surface.  A cluster too wide or too ragged for a
-   cylinder is left out.
+   that fit, the height from its top to the surface -- or, when a circle does not fit its
+   sides (or a rectangle fits them better), an upright box (skills/perception/box_fit.py).
+   A cluster too wide or too ragged for either is left out.
 """
 
 from __future__ import annotations
@@ -27,9 +28,10 @@ from scipy.optimize import least_squares
 
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
+from skills.perception.box_fit import fit_box
 from skills.perception.cloud import organized_normals, ransac_planes
 from skills.perception.frame import Frame, depth_to_points
-from skills.perception.free_object_types import CylinderEstimate, SurfaceEstimate
+from skills.perception.free_object_types import BoxEstimate, CylinderEstimate, SurfaceEstimate
 
 SURFACE_SELECT = ("highest", "lowest", "largest", "empty")
 OBJECT_SELECT = ("nearest", "largest", "any")
@@ -45,7 +47,9 @@ class FreeObjectParams:
     plane_threshold: float = 0.006                   # m
     n_planes: int = 4
     grid_m: float = 0.01                             # surface raster, m
-    min_surface_m2: float = 0.01                     # smaller patches are not surfaces
+    min_surface_m2: float = 0.02                     # smaller patches are not surfaces: a
+    #   place to set things on is ~14 x 14 cm at least; a smaller flat top is an object's
+    #   (a packet's top, 7 x 12 cm, counts ~100 cells of 1 cm)
     above: tuple[float, float] = (0.006, 0.35)       # m above a surface: an object's points
     side_clearance_m: float = 0.015                  # off a higher surface's rectangle
     side_band_m: float = 0.03                        # its sides: this far inside its edges
@@ -58,6 +62,9 @@ class FreeObjectParams:
     inside_depth_m: float = 0.015                    # its inside this far below the rim
     min_inside: int = 12                             # points seen there (a small deep bowl
     #   seen from the side shows ~20)
+    max_box_half_m: float = 0.15                     # a box's side, half of it at most
+    max_box_rms_m: float = 0.005                     # its side points off the rectangle
+    #   (the nearest 90 %: flying pixels at its edges are left out)
     seed: int = 0
 
 
@@ -151,6 +158,22 @@ def _open_top(pts: np.ndarray, cap: np.ndarray, s: SurfaceEstimate, p: FreeObjec
                             int(len(pts)), open_top=True)
 
 
+Upright = CylinderEstimate | BoxEstimate
+
+
+def _upright(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams) -> Upright | str:
+    """The cluster as a cylinder (an open container first), else as a box, or why neither."""
+    cylinder = _cylinder(pts, s, p)
+    if isinstance(cylinder, CylinderEstimate) and cylinder.open_top:
+        return cylinder
+    box = fit_box(pts, s, p)
+    if isinstance(box, str):
+        return cylinder if isinstance(cylinder, CylinderEstimate) else f"{cylinder}; {box}"
+    if isinstance(cylinder, CylinderEstimate) and cylinder.rms_m <= box.rms_m:
+        return cylinder
+    return box
+
+
 def _cylinder(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams
               ) -> CylinderEstimate | str:
     top = float(np.percentile(pts[:, 2], 99))
@@ -174,10 +197,21 @@ def detect_cylinders(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstim
                      p: FreeObjectParams = FreeObjectParams()
                      ) -> tuple[list[CylinderEstimate], list[str]]:
     """The upright cylinders standing on the surfaces, and why the other clusters are not."""
+    found, rejected = detect_upright(frame, base, surfaces, p)
+    boxes = [o for o in found if isinstance(o, BoxEstimate)]
+    rejected += [f"a box at {np.round(b.base, 3).tolist()}, not a cylinder" for b in boxes]
+    return [o for o in found if isinstance(o, CylinderEstimate)], rejected
+
+
+def detect_upright(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstimate],
+                   p: FreeObjectParams = FreeObjectParams()
+                   ) -> tuple[list[Upright], list[str]]:
+    """The upright cylinders and boxes standing on the surfaces, and why the other clusters
+    are neither."""
     P = depth_to_points(frame)
     roi = _roi(P, base, p)
     pts = P[roi]
-    found: list[CylinderEstimate] = []
+    found: list[Upright] = []
     rejected: list[str] = []
     for k, s in enumerate(surfaces):
         higher = surfaces[k + 1:]
@@ -200,7 +234,7 @@ def detect_cylinders(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstim
             c = cand[labels == lab]
             if len(c) < p.min_points:
                 continue
-            out = _cylinder(c, s, p)
+            out = _upright(c, s, p)
             if isinstance(out, str):
                 rejected.append(out)
             else:
@@ -208,17 +242,24 @@ def detect_cylinders(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstim
     return found, rejected
 
 
-def select_object(objs: list[CylinderEstimate], select: str, base: np.ndarray
-                  ) -> CylinderEstimate:
+def select_object(objs: list[Any], select: str, base: np.ndarray) -> Any:
+    """nearest (its middle to ``base``), largest (by volume) or any (most points seen)."""
     if select == "nearest":
         return min(objs, key=lambda o: float(np.linalg.norm(o.centre - base)))
     if select == "largest":
-        return max(objs, key=lambda o: o.radius ** 2 * o.height)
+        return max(objs, key=lambda o: volume(o))
     return max(objs, key=lambda o: o.n_points)
 
 
+def volume(o: Upright) -> float:
+    """m^3 of the cylinder or box."""
+    if isinstance(o, BoxEstimate):
+        return 4.0 * o.half[0] * o.half[1] * o.height
+    return float(np.pi * o.radius ** 2 * o.height)
+
+
 def select_surface(surfaces: list[SurfaceEstimate], select: str,
-                   objs: list[CylinderEstimate]) -> SurfaceEstimate:
+                   objs: list[Any]) -> SurfaceEstimate:
     """highest / lowest / largest, or ``empty``: the largest with no object on it."""
     if select == "highest":
         return max(surfaces, key=lambda s: s.z)

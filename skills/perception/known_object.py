@@ -215,8 +215,9 @@ def detect_objects(frame: Frame, model: ObjectModel, *, ratio: float = 0.8,
 class DetectObject(Skill):
     """Skill plug-in: detect a modelled object (MOPED-style) in the head camera's frame.
 
-    The model comes from the world model's ``object_models`` entry (name -> model, built
-    offline and put there by whoever loads the models).
+    The model comes from the context's ``object_models`` (name -> model, built offline: the
+    world file's ``model: true`` objects, skills/sim/object_models.py).  ``obj`` is the most
+    confident instance as an upright box on the surface seen under it (skills/pick takes it).
     """
 
     name = "detect_object"
@@ -225,12 +226,16 @@ class DetectObject(Skill):
         Param("object", "Symbol", "in", "the modelled object's name"),
         Param("pose", "ObjectPose", "out", "the most confident instance's pose"),
         Param("poses", "Any", "out", "all instances found (list of ObjectPose)"),
+        Param("obj", "BoxEstimate", "out", "that instance as an upright box on its support"),
     )
-    reads_optional = ("object_models",)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
+        from adl_exec.skillparams import params_for
+        from skills.perception.free_object import FreeObjectParams, detect_surfaces
+        from skills.perception.known_box import box_on_surface
+
         name = str(inputs.get("object", ""))
-        models = self.world.get("object_models") or {}
+        models = self.ctx.object_models
         if name not in models:
             return SkillResult.failure(f"no model of {name!r} (known: {sorted(models)})")
         frame = self.ctx.camera.capture()
@@ -240,6 +245,15 @@ class DetectObject(Skill):
         if isinstance(out, str):
             return SkillResult.failure(out, detect_s=round(dt, 4))
         best = max(out, key=lambda o: o.confidence)
-        res = SkillResult.success(pose=best, poses=out)
-        res.info = {"detect_s": round(dt, 4), "instances": [o.to_log() for o in out]}
+        base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
+        box = box_on_surface(best.T_world_obj, models[name].size,
+                             detect_surfaces(frame, base, params_for(
+                                 FreeObjectParams, self.ctx, "detect_free_object")))
+        if isinstance(box, str):
+            return SkillResult.failure(f"{name!r} seen at {np.round(best.position, 3).tolist()}"
+                                       f": {box}", detect_s=round(dt, 4))
+        res = SkillResult.success(f"{name!r} at {np.round(box.base, 3).tolist()} "
+                                  f"({len(out)} seen)", pose=best, poses=out, obj=box)
+        res.info = {"detect_s": round(dt, 4), "instances": [o.to_log() for o in out],
+                    "obj": box.to_log()}
         return res

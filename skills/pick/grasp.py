@@ -6,6 +6,7 @@ and the lift off the support.  A grasp the arm cannot lift the object from is no
 Side grasps: the hand approaches horizontally (or pitched down a little) toward the axis,
 from the robot's side of the object and turned up to 60 deg either way about it; the
 fingers close across the object (the finger axis horizontal).  The TCP sits on the axis.
+Boxes: skills/pick/box_grasp.py (the fingers across the narrower side).
 Rim grasps: the hand comes down onto the rim where it faces the robot (or up to 90 deg round
 it either way), the fingers closing across the wall (the finger axis radial), the TCP on the
 wall ``rim_depth_m`` below the rim's top.
@@ -26,8 +27,9 @@ from skills.motion.errors import StoppedAtPose, reached_m
 from skills.motion.service import MotionError, grasp_postures, line_poses, motion_service
 from skills.motion.skills import concatenate
 from skills.motion.values import ArmPose, Grasp, start_config
-from skills.perception.free_object_types import CylinderEstimate
-from skills.pick.scene import TOUCH_OBJECT
+from skills.perception.free_object_types import BoxEstimate, CylinderEstimate
+from skills.pick.box_grasp import box_candidates
+from skills.pick.scene import TOUCH_OBJECT, UPRIGHT
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -57,6 +59,8 @@ class PickParams:
     rim_tilts_deg: tuple[float, ...] = (0.0, 20.0)   # the approach tilted in over the rim,
     #                                                  toward the container's axis
     rim_wall_m: float = 0.006                        # prior: the wall the fingers close on
+    box_grip_depth_m: float = 0.03                   # a box: the TCP this far in from the
+    #   end face the hand comes to (the pads' middle; the palm ~5 cm behind it stays clear)
 
 
 def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
@@ -160,17 +164,18 @@ class IsPickPossible(Skill):
               Param("traj", "Trajectory", "out", "from the start to the grasp"),
               Param("lift", "Trajectory", "out", "the lift off the support after closing"),
               Param("end", "Pose", "out", "the arm pose after the lift"),
-              Param("obj", "CylinderEstimate", "in", "the object to pick"),
+              Param("obj", UPRIGHT, "in", "the object to pick"),
               Param("start", "Any", "in", "where the arm starts"))
     tuning: ClassVar[type] = PickParams
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         p = params_for(PickParams, self.ctx, self.name)
-        obj: CylinderEstimate = inputs["obj"]
+        obj: CylinderEstimate | BoxEstimate = inputs["obj"]
         motion = motion_service(self.ctx)
         q_now, _ = self.ctx.arm.joint_state()
         q0 = start_config(inputs.get("start"), q_now)
-        width = 2 * obj.radius
+        box = isinstance(obj, BoxEstimate)
+        width = 2 * (obj.half[1] if isinstance(obj, BoxEstimate) else obj.radius)
         rim = obj.open_top and width + p.finger_margin_m > self.ctx.gripper.max_width
         if width + p.finger_margin_m > self.ctx.gripper.max_width and not rim:
             return SkillResult.failure(
@@ -179,14 +184,19 @@ class IsPickPossible(Skill):
                 f" mm to spare)")
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
         # ``height``: the grasp's share of the object's height when a subclass takes one
-        candidates = (rim_candidates(obj, base, p) if rim
-                      else pick_candidates(obj, base, p, inputs.get("height")))
+        if isinstance(obj, BoxEstimate):
+            candidates = box_candidates(obj, base, p, inputs.get("height"))
+        elif rim:
+            candidates = rim_candidates(obj, base, p)
+        else:
+            candidates = pick_candidates(obj, base, p, inputs.get("height"))
         if rim:
             width = p.rim_wall_m
         # the straightest grasps first: when even they are well beyond reach, so is the rest
         # (and the search over every candidate and IK seed would take long to say so)
-        miss = nearest_miss(motion, candidates[:len(p.rim_tilts_deg if rim else p.pitches_deg)
-                                               * 2], q0, self.ctx.rng)
+        straight = len(p.rim_tilts_deg if rim else p.pitches_deg) * 2
+        miss = nearest_miss(motion, candidates[:straight * (2 if box else 1)], q0,
+                            self.ctx.rng)
         far = miss >= p.far_m
         options = [] if far else grasp_postures(motion, candidates, q0, self.ctx.rng,
                                                 p.pre_grasp_m, allowed=TOUCH_OBJECT)

@@ -15,23 +15,29 @@ from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.worldmodel import Entry
 from skills.motion.service import motion_service
 from skills.motion.values import HeldObject
-from skills.pick.scene import HELD, HELD_NAME, OBJECT, add_object, attach_object
+from skills.pick.scene import (
+    HELD,
+    HELD_NAME,
+    OBJECT,
+    UPRIGHT,
+    add_object,
+    attach_object,
+    object_frame,
+)
 
 
 class HoldPicked(Skill):
     name = "holdPicked"
     description = "After a verified grasp: the object joins the robot in the planning scene."
     params = (Param("grasp", "Grasp", "in", "the grasp that was executed"),
-              Param("obj", "CylinderEstimate", "in", "the object grasped"))
+              Param("obj", UPRIGHT, "in", "the object grasped"))
     writes: ClassVar[tuple[Entry, ...]] = (HELD,)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         obj = inputs["obj"]
         motion = motion_service(self.ctx)
         T_tcp = self.ctx.arm.tcp_pose()          # where the hand closed (encoders)
-        T_world_obj = np.eye(4)
-        T_world_obj[:3, 3] = obj.base
-        held = HeldObject("object", np.linalg.inv(T_tcp) @ T_world_obj)
+        held = HeldObject("object", np.linalg.inv(T_tcp) @ object_frame(obj))
         motion.scene.remove(OBJECT)
         attach_object(motion, obj, held.T_tcp_obj)
         self.world.set("held_object", held)
@@ -42,7 +48,7 @@ class ReleasePlaced(Skill):
     name = "releasePlaced"
     description = ("The hand has let go: the object leaves the hand in the planning scene and "
                    "stands where it was let go of.")
-    params = (Param("obj", "CylinderEstimate", "in", "the object let go of"),)
+    params = (Param("obj", UPRIGHT, "in", "the object let go of"),)
     writes: ClassVar[tuple[Entry, ...]] = (HELD,)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
@@ -51,8 +57,9 @@ class ReleasePlaced(Skill):
         motion.scene.detach(HELD_NAME)
         if held is None:
             return SkillResult.success("nothing was held in the planning scene")
-        base = held.frame_at(self.ctx.arm.tcp_pose())[:3, 3]
-        add_object(motion, inputs["obj"], base)
+        T_world_obj = held.frame_at(self.ctx.arm.tcp_pose())
+        base = T_world_obj[:3, 3]
+        add_object(motion, inputs["obj"], T_world_obj=T_world_obj)
         return SkillResult.success(f"the object left at {np.round(base, 3).tolist()}")
 
 

@@ -24,8 +24,10 @@ from skills.pick.scene import (
     OBJECT,
     SET_DOWN,
     TOUCH_OBJECT,
+    UPRIGHT,
     add_object,
     attach_object,
+    object_frame,
 )
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -46,11 +48,13 @@ class PlaceParams:
     #   about the finger axis when the hand swings it (24 deg at the free-motion speed)
 
 
-def place_tcp(T_tcp_obj: np.ndarray, spot: np.ndarray, turn: float) -> np.ndarray:
+def place_tcp(T_tcp_obj: np.ndarray, spot: np.ndarray, turn: float,
+              R_grasp: np.ndarray | None = None) -> np.ndarray:
     """The TCP pose that puts the object's base centre on ``spot``, turned by ``turn`` rad
-    about the vertical from how the hand holds it (the object's frame is upright)."""
+    about the vertical from how it stood when grasped (``R_grasp``, its frame's axes then;
+    default the world's: the object's frame is upright)."""
     T_obj = np.eye(4)
-    T_obj[:3, :3] = rotation_about(UP, turn)
+    T_obj[:3, :3] = rotation_about(UP, turn) @ (np.eye(3) if R_grasp is None else R_grasp)
     T_obj[:3, 3] = spot
     return T_obj @ np.linalg.inv(T_tcp_obj)
 
@@ -63,7 +67,7 @@ class IsPlacePossible(Skill):
               Param("lower", "Trajectory", "out", "down until the object is on the surface"),
               Param("retreat", "Trajectory", "out", "the hand backing off the object"),
               Param("end", "Pose", "out", "the arm pose after the retreat"),
-              Param("obj", "CylinderEstimate", "in", "the object in the hand"),
+              Param("obj", UPRIGHT, "in", "the object in the hand"),
               Param("surface", "SurfaceEstimate", "in", "where to put it"),
               Param("start", "Any", "in", "where the arm starts"))
     reads = ("held_object",)
@@ -87,8 +91,9 @@ class IsPlacePossible(Skill):
                        key=lambda t: abs(t - bearing))
         why: list[str] = []
         tries = 0
+        R_grasp = object_frame(obj)[:3, :3]
         for turn in turns:
-            T_place = place_tcp(held.T_tcp_obj, spot, turn)
+            T_place = place_tcp(held.T_tcp_obj, spot, turn, R_grasp)
             T_above = T_place.copy()
             T_above[:3, 3] += UP * p.above_m
             seeds = motion.ik_seeds(T_above, q0, self.ctx.rng)
@@ -128,9 +133,8 @@ class IsPlacePossible(Skill):
                  p: PlaceParams) -> np.ndarray:
         """The retreat's joint path with the object left standing (the scene restored)."""
         T = motion.kin.fk(q_place)
-        base = (T @ T_tcp_obj)[:3, 3]
         motion.scene.detach(HELD_NAME)
-        add_object(motion, obj, base)
+        add_object(motion, obj, T_world_obj=T @ T_tcp_obj)
         try:
             return motion.cartesian_path(q_place, line_poses(T, retreat_pose(T, p.retreat_m)),
                                          kind="retreat", allowed=TOUCH_OBJECT)

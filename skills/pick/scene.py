@@ -1,8 +1,8 @@
 """A perceived table top in the planning scene: each support surface a box from its top down
-to the floor (``support:<role>``), the free object a cylinder (``handle:object``) and, once
-grasped, the object attached to the hand (``held:object``).
+to the floor (``support:<role>``), the free object as perceived -- a cylinder or a box
+(``handle:object``) -- and, once grasped, the object attached to the hand (``held:object``).
 
-The other upright objects in view are cylinders too (``other:k``).  Obstacle names carry
+The other upright objects in view are cylinders or boxes too (``other:k``).  Obstacle names carry
 what may touch them: the gripper may touch ``handle`` (the object it grasps or lets go of);
 the held object may touch ``support`` while it is set down (``held~support`` in an allowed
 set)."""
@@ -21,7 +21,10 @@ from adl_exec.worldmodel import Entry
 from skills.motion.contact_marks import forget_stale_marks
 from skills.motion.service import motion_service
 from skills.motion.values import HeldObject
-from skills.perception.free_object_types import CylinderEstimate, SurfaceEstimate
+from skills.perception.free_object_types import BoxEstimate, CylinderEstimate, SurfaceEstimate
+
+Upright = CylinderEstimate | BoxEstimate
+UPRIGHT = "CylinderEstimate|BoxEstimate"              # the port type of a pickable object
 
 # the object to grasp is named as a handle is: the gripper may touch ``handle`` obstacles in
 # every approach and retreat check (skills/motion), so the generic safe retreat backs the
@@ -49,32 +52,58 @@ def add_surface(motion: Any, name: str, s: SurfaceEstimate) -> None:
                                    top / 2]))
 
 
-def add_object(motion: Any, obj: CylinderEstimate, base: np.ndarray | None = None) -> None:
-    """The object as a cylinder standing at ``base`` (default: where it was seen)."""
-    b = np.asarray(obj.base if base is None else base, float)
-    centre = b + np.array([0.0, 0.0, obj.height / 2 + 0.002])
-    motion.scene.add_cylinder(OBJECT, Pose(centre, np.array([0, 0, 0, 1.0])),
-                              obj.radius + 0.002, obj.height)
+def object_frame(obj: Upright, base: np.ndarray | None = None) -> np.ndarray:
+    """The object's frame in the world (4x4): its base centre (default: where it was seen),
+    z up, x along a box's ``u`` (a cylinder's: the world's x)."""
+    T = np.eye(4)
+    if isinstance(obj, BoxEstimate):
+        T[:3, :3] = obj.R_world_box
+    T[:3, 3] = obj.base if base is None else base
+    return T
 
 
-def attach_object(motion: Any, obj: CylinderEstimate, T_tcp_obj: np.ndarray) -> None:
+def add_shape(motion: Any, name: str, obj: Upright, pad: float, T_world_obj: np.ndarray
+              ) -> None:
+    """An obstacle of the object's shape, ``pad`` m larger sideways and on top, standing in
+    ``T_world_obj`` (its base-centre frame)."""
+    centre = T_world_obj[:3, 3] + T_world_obj[:3, 2] * (obj.height / 2 + pad / 2)
+    if isinstance(obj, BoxEstimate):
+        pose = Pose.from_rotation(centre, T_world_obj[:3, :3])
+        motion.scene.add_box(name, pose, np.array([obj.half[0] + pad, obj.half[1] + pad,
+                                                   obj.height / 2 + pad / 2]))
+    else:
+        motion.scene.add_cylinder(name, Pose(centre, np.array([0, 0, 0, 1.0])),
+                                  obj.radius + pad, obj.height + pad)
+
+
+def add_object(motion: Any, obj: Upright, base: np.ndarray | None = None,
+               T_world_obj: np.ndarray | None = None) -> None:
+    """The object standing at ``base`` or in ``T_world_obj`` (default: where it was seen)."""
+    add_shape(motion, OBJECT, obj, 0.002,
+              object_frame(obj, base) if T_world_obj is None else T_world_obj)
+
+
+def attach_object(motion: Any, obj: Upright, T_tcp_obj: np.ndarray) -> None:
     """The object joins the robot in the planning scene (its frame: the base centre, z up),
     HELD_PAD_M larger all round: the scene keeps only ~1 mm off a held part, and the
     estimate of where the hand holds it is a few mm off."""
     T = np.asarray(T_tcp_obj, float).copy()
-    T[:3, 3] = T[:3, 3] + T[:3, 2] * (obj.height / 2)          # the cylinder's middle
-    motion.scene.attach(HELD_NAME, p.GEOM_CYLINDER,
-                        [obj.radius + HELD_PAD_M, obj.height + 2 * HELD_PAD_M], T)
+    T[:3, 3] = T[:3, 3] + T[:3, 2] * (obj.height / 2)          # the object's middle
+    if isinstance(obj, BoxEstimate):
+        motion.scene.attach(HELD_NAME, p.GEOM_BOX, [obj.half[0] + HELD_PAD_M,
+                                                    obj.half[1] + HELD_PAD_M,
+                                                    obj.height / 2 + HELD_PAD_M], T)
+    else:
+        motion.scene.attach(HELD_NAME, p.GEOM_CYLINDER,
+                            [obj.radius + HELD_PAD_M, obj.height + 2 * HELD_PAD_M], T)
 
 
-def add_others(motion: Any, others: list[CylinderEstimate]) -> int:
+def add_others(motion: Any, others: list[Upright]) -> int:
     """The other objects seen (``other:k``), replacing those of an earlier look."""
     for name in [n for n in motion.scene.obstacles if n.startswith("other:")]:
         motion.scene.remove(name)
     for k, o in enumerate(others):
-        centre = np.asarray(o.base, float) + np.array([0.0, 0.0, o.height / 2 + 0.002])
-        motion.scene.add_cylinder(f"other:{k}", Pose(centre, np.array([0, 0, 0, 1.0])),
-                                  o.radius + 0.005, o.height + 0.004)
+        add_shape(motion, f"other:{k}", o, 0.005, object_frame(o))
     return len(others)
 
 
@@ -82,7 +111,7 @@ class UpdatePickScene(Skill):
     name = "updatePickScene"
     description = ("Put a perceived object, the surface it stands on, the surface it is to go "
                    "to and the other objects in view (a fresh look) in the planning scene.")
-    params = (Param("obj", "CylinderEstimate", "in", "the object and its support"),
+    params = (Param("obj", UPRIGHT, "in", "the object and its support"),
               Param("surface", "SurfaceEstimate", "in", "the target surface"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
@@ -98,18 +127,18 @@ class UpdatePickScene(Skill):
                                    f"the target surface at {target.z:.2f} m, {n} other "
                                    f"objects")
 
-    def others(self, obj: CylinderEstimate) -> list[CylinderEstimate]:
+    def others(self, obj: Upright) -> list[Upright]:
         """Every upright object in a fresh frame but ``obj`` (its base 3 cm off)."""
         from skills.perception.free_object import (
             FreeObjectParams,
-            detect_cylinders,
             detect_surfaces,
+            detect_upright,
         )
 
         p = params_for(FreeObjectParams, self.ctx, "detect_free_object")
         frame = self.ctx.camera.capture()
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
-        found, _ = detect_cylinders(frame, base, detect_surfaces(frame, base, p), p)
+        found, _ = detect_upright(frame, base, detect_surfaces(frame, base, p), p)
         return [o for o in found if np.linalg.norm(o.base - obj.base) > 0.03]
 
 

@@ -162,6 +162,7 @@ class Devices:
     camera: SimCamera | None
     model: RobotKinematics
     base: SimBase | None = None     # a wheelchair that drives (skills/sim/base_drive.py)
+    object_models: dict[str, Any] | None = None   # name -> keypoint model, built offline
 
 
 def make_devices(backend: Any) -> Devices:
@@ -184,4 +185,17 @@ def make_devices(backend: Any) -> Devices:
         camera = SimCamera(backend.camera, clock, {"default": own, **(cfg.get("views") or {})})
     drive = getattr(getattr(backend, "_arm", None), "drive", None)
     return Devices(clock, SimArm(robot), SimGripper(robot), camera, model,
-                   SimBase(drive) if drive is not None else None)
+                   SimBase(drive) if drive is not None else None, object_models(backend))
+
+
+def object_models(backend: Any) -> dict[str, Any]:
+    """The keypoint models of the world file's ``model: true`` objects, built from their
+    sections (print and stated size), not from the seeded scene."""
+    from skills.sim.object_models import box_model
+
+    modelled = [e.section for e in getattr(backend, "entities", {}).values()
+                if getattr(getattr(e, "section", None), "model", False)]
+    if not modelled:
+        return {}
+    return {s.name: box_model(s.name, s.model_size(), int(s.texture_seed))
+            for s in modelled}

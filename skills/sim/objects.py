@@ -233,6 +233,25 @@ def add_spoon(client: int, scoop_centre, axis, handle_length: float = 0.13,
             "scoop_centre": c}
 
 
+def textured_box_obj(assets: AssetDir, size, texture_seed: int) -> Path:
+    """A box mesh (centred at the origin) with its material's texture: the print of
+    ``feature_texture(seed)`` -- an OBJ + MTL pair, so the EGL renderer shows it too (a texture
+    set with changeVisualShape reaches only the TinyRenderer)."""
+    tag = "_".join(f"{s:.3f}" for s in size) + f"_{texture_seed}"
+    obj = assets.file(f"pbox_{tag}.obj")
+    if obj.exists():
+        return obj
+    png = assets.file(f"pbox_tex_{texture_seed}.png")
+    if not png.exists():
+        tex = feature_texture(np.random.default_rng(texture_seed))
+        cv2.imwrite(str(png), cv2.cvtColor(tex, cv2.COLOR_RGB2BGR))
+    assets.file(f"pbox_{tag}.mtl").write_text(f"newmtl print\nKd 1 1 1\nmap_Kd {png.name}\n")
+    verts, faces, uvs = box_mesh_uv(size)
+    mesh = write_obj(assets.file(f"pbox_{tag}.tmp"), verts, faces, uvs)
+    mesh.write_text(f"mtllib pbox_{tag}.mtl\nusemtl print\n" + mesh.read_text())
+    return mesh.replace(obj)
+
+
 def add_textured_box(client: int, assets: AssetDir, size, position, R: np.ndarray,
                      texture_seed: int = 7) -> dict:
     """A box whose six faces carry distinct feature-rich prints (the MOPED test object)."""

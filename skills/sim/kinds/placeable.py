@@ -1,6 +1,9 @@
 """Kind ``placeable``: a free upright object to pick and place -- a cylinder (a mug, a bottle,
-a can) or an open bowl (``shape: bowl``: the wall of skills/sim/kinds/bowl.py, ``radius`` its
-rim's) -- with a seeded radius and height and the soft-finger grip model of
+a can), an open bowl (``shape: bowl``: the wall of skills/sim/kinds/bowl.py, ``radius`` its
+rim's) or a box (``shape: box``: ``size`` its footprint along its own x and y, turned by the
+pose's yaw; ``texture_seed`` prints its faces with a feature-rich pattern, a packet's;
+``model: true`` gives the robot that print's keypoint model, as a product's is built offline:
+skills/sim/object_models.py) -- with a seeded radius and height and the soft-finger grip model of
 skills/sim/kinds/grip.py, and -- when it names a ``target_on`` entity -- the evaluator's
 placement measures: where it ended up against a spot on that entity's top.
 
@@ -10,8 +13,9 @@ the spot), ``tilt_deg`` (its axis from vertical), ``released`` (no contact with 
 ``knocked_over`` (the other placeables, built before it, tilted beyond ``knocked_deg``) and
 ``placed`` (within ``success_m`` and ``upright_deg``, released, nothing knocked over).  For
 every placeable too (a pick's): ``<name>_start_m`` (its base centre at the first physics
-step), ``<name>_size_m`` ([radius, height] as drawn), ``<name>_max_lift_m`` (its base's
-greatest rise above its start while the hand held it) and ``<name>_released``.
+step), ``<name>_size_m`` ([radius, height] as drawn; a box's [x, y, height]),
+``<name>_max_lift_m`` (its base's greatest rise above its start while the hand held it) and
+``<name>_released``.
 """
 
 from __future__ import annotations
@@ -19,21 +23,34 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from adl_exec.worlds.fields import Ident, draw, drawn, vector
+from adl_exec.worlds.fields import (
+    Ident,
+    Problem,
+    Randomised,
+    draw,
+    draw_all,
+    drawn,
+    drawn_vector,
+    problems,
+    vector,
+)
 from adl_exec.worlds.kinds import EntitySection, WorldKind
 from adl_exec.worlds.sections import Placement
 from skills.sim.kinds.base import Entity, draw_placement
 
 
 class PlaceableSection(EntitySection):
-    """An upright cylinder or bowl standing with its base centre at ``pose``; optionally a
-    target."""
+    """An upright cylinder, bowl or box standing with its base centre at ``pose``; optionally
+    a target."""
 
-    shape: Literal["cylinder", "bowl"] = "cylinder"
-    radius: drawn(gt=0.005, le=0.5)                       # m (a bowl: its rim)
+    shape: Literal["cylinder", "bowl", "box"] = "cylinder"
+    radius: drawn(gt=0.005, le=0.5) | None = None         # m (a bowl: its rim); not a box's
+    size: drawn_vector(2, ge=0.01, le=1.0) | None = None  # m, a box's footprint (x, y)
     height: drawn(gt=0.01, le=1.0)                        # m
+    texture_seed: int | None = Field(None, ge=0, le=2**31 - 1)   # a box's printed faces
+    model: bool = False          # the robot knows it by sight: a printed box of one size
     pose: Placement                                       # base centre, on its support
     mass: float = Field(0.25, gt=0.0, le=20.0)            # kg
     friction: float = Field(0.9, ge=0.0, le=10.0)         # lateral
@@ -43,6 +60,44 @@ class PlaceableSection(EntitySection):
     success_m: float = Field(0.03, gt=0.0, le=1.0)
     upright_deg: float = Field(10.0, gt=0.0, le=90.0)
     knocked_deg: float = Field(30.0, gt=0.0, le=90.0)
+
+    @model_validator(mode="after")
+    def _dimensions(self) -> PlaceableSection:
+        box = self.shape == "box"
+        if box and self.size is None:
+            raise problems([Problem(("size",), "a box without a size",
+                                    "size: [x, y] (m), its footprint")])
+        if not box and self.radius is None:
+            raise problems([Problem(("radius",), f"a {self.shape} without a radius",
+                                    "radius: a number (m)")])
+        wrong = [k for k, v in (("radius", self.radius if box else None),
+                                ("size", None if box else self.size),
+                                ("texture_seed", None if box else self.texture_seed))
+                 if v is not None]
+        if wrong:
+            raise problems([Problem((wrong[0],), f"{wrong[0]} for a {self.shape}",
+                                    "radius for a cylinder or bowl; size and texture_seed "
+                                    "for a box")])
+        if self.model:
+            self._modelled()
+        return self
+
+    def _modelled(self) -> None:
+        """A modelled object is a printed box of one size (its model's)."""
+        if self.shape != "box" or self.texture_seed is None:
+            raise problems([Problem(("model",), f"model: true for a {self.shape}"
+                                    + ("" if self.shape != "box" else " without a print"),
+                                    "a box with a texture_seed (what its model is made of)")])
+        drawn_ = [k for k, v in (("size", self.size), ("height", [self.height]))
+                  if any(isinstance(x, Randomised) and x.range > 0 for x in v or [])]
+        if drawn_:
+            raise problems([Problem((drawn_[0],), f"a randomised {drawn_[0]} for a modelled "
+                                    "object", "fixed numbers: a model is of one size")])
+
+    def model_size(self) -> list[float]:
+        """The modelled box's size (x, y, z m) as the file states it."""
+        assert self.size is not None
+        return [draw(v, None) for v in (*self.size, self.height)]
 
 
 def tilt_deg(client: int, body: int) -> float:
@@ -64,7 +119,10 @@ class Placeable(Entity):
 
         super().__init__(section.name)
         self.client = ctx.client
-        self.radius = draw(section.radius, ctx.rng)
+        self.size = (draw_all(list(section.size), ctx.rng) if section.size is not None
+                     else None)                    # a box's footprint, m
+        self.radius = (draw(section.radius, ctx.rng) if section.radius is not None
+                       else 0.5 * float(np.hypot(*self.size)))   # a box's: round its corners
         self.height = draw(section.height, ctx.rng)
         pose = draw_placement(section.pose, ctx.rng)
         self.body, self.com_height = self._build(section, ctx, pose)
@@ -108,6 +166,8 @@ class Placeable(Entity):
             body = load(ctx.client, Robot(self.name, [Link(self.name, shapes, inertial)]),
                         pose.position.tolist(), pose.quat.tolist(), fixed=False)
             return body, float(inertial.com[2])
+        if section.shape == "box":
+            return self._box(section, ctx, pose), self.height / 2
         col = p.createCollisionShape(p.GEOM_CYLINDER, radius=self.radius, height=self.height,
                                      physicsClientId=ctx.client)
         vis = p.createVisualShape(p.GEOM_CYLINDER, radius=self.radius, length=self.height,
@@ -116,6 +176,27 @@ class Placeable(Entity):
         body = p.createMultiBody(section.mass, col, vis, centre.tolist(), pose.quat.tolist(),
                                  physicsClientId=ctx.client)
         return body, self.height / 2
+
+    def _box(self, section: PlaceableSection, ctx: Any, pose: Any) -> int:
+        """A box body; its faces printed (an OBJ with a texture, which every renderer shows)
+        when ``texture_seed`` is set."""
+        import pybullet as p
+
+        from skills.sim.objects import textured_box_obj
+
+        assert self.size is not None
+        dims = [self.size[0], self.size[1], self.height]
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[d / 2 for d in dims],
+                                     physicsClientId=ctx.client)
+        if section.texture_seed is None:
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[d / 2 for d in dims],
+                                      rgbaColor=list(section.colour), physicsClientId=ctx.client)
+        else:
+            vis = p.createVisualShape(p.GEOM_MESH, physicsClientId=ctx.client, fileName=str(
+                textured_box_obj(ctx.assets, dims, section.texture_seed)))
+        centre = pose.position + np.array([0.0, 0.0, self.height / 2])
+        return int(p.createMultiBody(section.mass, col, vis, centre.tolist(),
+                                     pose.quat.tolist(), physicsClientId=ctx.client))
 
     def after_step(self, t: float) -> None:
         if self.grip is not None:
@@ -147,7 +228,8 @@ class Placeable(Entity):
         out: dict[str, Any] = {
             f"{self.name}_position_m": [round(float(v), 4) for v in self.base_centre()],
             f"{self.name}_tilt_deg": round(tilt, 2),
-            f"{self.name}_size_m": [round(self.radius, 4), round(self.height, 4)],
+            f"{self.name}_size_m": [round(v, 4) for v in (*(self.size or [self.radius]),
+                                                              self.height)],
             f"{self.name}_max_lift_m": round(self.max_lift, 4),
             f"{self.name}_released": self.released()}
         if self.start is not None:
@@ -176,5 +258,5 @@ def build(section: PlaceableSection, ctx: Any) -> Placeable:
 
 KIND = WorldKind("placeable", PlaceableSection, "skills.sim.kinds.placeable:build",
                  refs={"target_on": ("primitive", "table", "placeable", "urdf")},
-                 doc="a free upright cylinder or bowl to pick and place, with the placement "
+                 doc="a free upright cylinder, bowl or box to pick and place, with the placement "
                      "measures")
