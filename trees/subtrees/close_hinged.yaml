@@ -23,17 +23,7 @@ tree:
                     name: attempt
                     children:
                       - include: {file: safe_retreat.yaml, name: start safe}
-                      - fallback:
-                          name: sense the door again
-                          children:
-                            - skill: sensePart       # where the last attempt left it
-                              in: {part: part}
-                              out: {part_now: part}
-                            - retry:
-                                times: 2
-                                child: {include: {file: find_open_door.yaml}}
-                      - skill: updatePartScene
-                        in: {part: part}
+                      - include: {file: sense_door_again.yaml}
                       - fallback:
                           name: push closed unless closed
                           children:

@@ -27,17 +27,7 @@ tree:
                     children:
                       - include: {file: safe_retreat.yaml, name: start safe}
                       - skill: forgetHeld
-                      - fallback:
-                          name: sense the door again
-                          children:
-                            - skill: sensePart
-                              in: {part: part}
-                              out: {part_now: part}
-                            - retry:
-                                times: 2
-                                child: {include: {file: find_open_door.yaml}}
-                      - skill: updatePartScene
-                        in: {part: part}
+                      - include: {file: sense_door_again.yaml}
                       - retry:
                           times: 2
                           name: perceive
