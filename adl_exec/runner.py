@@ -33,6 +33,7 @@ from adl_exec.events import EventLog
 from adl_exec.faults import FaultInjector
 from adl_exec.faultspec import Fault
 from adl_exec.outcome import classify
+from adl_exec.reach import infeasible_from_here, infeasible_reason
 from adl_exec.registry import SkillRegistry, load_backend_factory
 from adl_exec.rundevices import (
     come_to_rest,
@@ -384,6 +385,10 @@ def run_task(tree_path: str | Path, world_path: str | Path | None = None, seed: 
         stall.stop()
         success = root.status == PT.SUCCESS and not reason
         reason = _with_last_failed_action(reason, rt.actions)
+        infeasible = infeasible_from_here(success, rt.actions, rt.out_of_reach)
+        if infeasible is not None:
+            summary["infeasible_from_here"] = infeasible
+            reason = infeasible_reason(infeasible, reason or "the tree failed")
         summary.update(success=success, reason="" if success else (reason or "the tree failed"),
                        actions=list(rt.actions), sim_s=round(clock()[0], 4),
                        state=rt.state.describe(), stop=run.stop)

@@ -18,6 +18,7 @@ from typing import Any
 from adl_exec.faults import InjectedFault, perturb_outputs
 from adl_exec.faultspec import Fault
 from adl_exec.grammar import Arg, Lit, Sym
+from adl_exec.reach import reach_record
 from adl_exec.registry import SkillRegistry
 from adl_exec.skill import Param, Skill, SkillContext, SkillResult, Status
 from adl_exec.spec import Domain
@@ -37,6 +38,7 @@ class Runtime:
     actions: list[dict[str, Any]] = field(default_factory=list)
     deadlines: DeadlineRunner | None = None     # None: call skills on the tick thread
     active: list[SkillCall] = field(default_factory=list)    # calls that answered RUNNING
+    out_of_reach: list[dict[str, Any]] = field(default_factory=list)   # adl_exec/reach.py
     pending_cleanups: list[Any] = field(default_factory=list)  # Cleanup nodes not yet run
     # the runner's side, never handed to skills: the backend (brake) and its evaluator
     backend: Any = None
@@ -239,6 +241,11 @@ class SkillCall:
         self._log(status, result.reason, result.outputs, result.info)
         reason = result.reason or ("" if result.status == Status.SUCCESS
                                    else f"{self.cls.name} failed without a reason")
+        if result.status == Status.FAILURE:
+            rec = reach_record(self.cls.name, self.label, reason, result.info,
+                               self.rt.sim_time())
+            if rec is not None:
+                self.rt.out_of_reach.append(rec)
         return result.status, reason
 
     def _log(self, status: str, reason: str, outputs: dict[str, Any], info: dict[str, Any],

@@ -57,6 +57,20 @@ def _median(values: list[float], digits: int) -> float | None:
     return round(statistics.median(values), digits) if values else None
 
 
+def angle_spread(results: list[dict]) -> dict:
+    """The door's greatest opening over the runs (deg): min, quartiles, max and a histogram in
+    20-deg bins (the issue asks for its distribution)."""
+    a = sorted(float(r["measures"]["door_max_angle_deg"]) for r in results
+               if "door_max_angle_deg" in (r.get("measures") or {}))
+    if not a:
+        return {}
+    q = [a[min(len(a) - 1, int(f * len(a)))] for f in (0.25, 0.5, 0.75)]
+    bins = {f"{lo}-{lo + 20}": sum(lo <= x < lo + 20 for x in a) for lo in range(0, 100, 20)}
+    bins["100+"] = sum(x >= 100 for x in a)
+    return {"min": round(a[0], 1), "q25": round(q[0], 1), "median": round(q[1], 1),
+            "q75": round(q[2], 1), "max": round(a[-1], 1), "histogram": bins}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="100-149")
@@ -95,6 +109,9 @@ def main() -> int:
         "door_angle_deg_median": _median([
             r["measures"]["door_angle_deg"] for r in results
             if "door_angle_deg" in (r.get("measures") or {})], 1),
+        "door_max_angle_deg": angle_spread(results),
+        "infeasible_from_here": [{"seed": r["seed"], **r["infeasible_from_here"]}
+                                 for r in results if r.get("infeasible_from_here")],
         "sub_tasks": table,
         "failures": [{"seed": r["seed"], "outcome": r.get("outcome"),
                       "reason": r.get("reason", "") or "; ".join(
@@ -110,6 +127,12 @@ def main() -> int:
         print(f"{name:12s} {row['done']:4d}/{n} {row['first_attempt']:4d}/{n}")
     print(f"\nsuccess {len(ok)}/{len(results)} ({100 * report['success_rate']:.0f}%), median sim "
           f"{report['sim_s_median']} s, median wall {report['wall_s_median']} s")
+    spread = report["door_max_angle_deg"]
+    print(f"door's greatest opening (deg): {spread}")
+    infeasible = report["infeasible_from_here"]
+    print(f"infeasible from here: {len(infeasible)}"
+          + "".join(f"\n  seed {r['seed']}: the hand {r['shortfall_m']:.2f} m short ({r['skill']})"
+                    for r in infeasible))
     results_file = Path(args.results)
     results_file.parent.mkdir(parents=True, exist_ok=True)
     results_file.write_text(json.dumps(report, indent=1))

@@ -81,6 +81,13 @@ class LookaheadFailure:
         return f"{err} (in reach, but not in a posture the joints allow)" \
             if isinstance(err, OutOfReach) else str(err)
 
+    def shortfall_m(self) -> float | None:
+        """How far beyond reach the hand had to go (m), or None when that is not why."""
+        err = self.error
+        if isinstance(err, OutOfReach) and err.position_error_m >= REACH_SHORTFALL_M:
+            return float(err.position_error_m)
+        return None
+
 
 def lever_task_failure(motion: MotionService, q_grasp: np.ndarray, handle: Any,
                        door: Any | None) -> LookaheadFailure | None:
@@ -152,11 +159,10 @@ class IsGraspPossible(Skill):
         return strategy(self.ctx, self.world, obj)
 
 
-def reach_shortfall(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
-                    q_now: np.ndarray, rng: np.random.Generator) -> str:
-    """Why no grasp pose has a posture, as the IK's best miss over the candidates and the usual
-    seeds: the hand short of the pose (m), or at it but turned (deg), or neither (then the
-    postures collide or meet the joint limits)."""
+def ik_best_miss(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
+                 q_now: np.ndarray, rng: np.random.Generator
+                 ) -> tuple[float, float, np.ndarray | None]:
+    """The IK's best miss over the candidates and the usual seeds: (m, deg, its posture)."""
     best: tuple[float, float, np.ndarray | None] = (np.inf, np.inf, None)
     for T, _ in candidates:
         for k, seed in enumerate(motion.ik_seeds(T, q_now, rng)):
@@ -164,6 +170,19 @@ def reach_shortfall(motion: MotionService, candidates: list[tuple[np.ndarray, np
             miss = (float(res.position_error), float(np.degrees(res.rotation_error)))
             if miss < best[:2]:
                 best = (*miss, res.q)
+    return best
+
+
+def reach_shortfall(motion: MotionService, candidates: list[tuple[np.ndarray, np.ndarray]],
+                    q_now: np.ndarray, rng: np.random.Generator) -> str:
+    """Why no grasp pose has a posture, as the IK's best miss over the candidates and the usual
+    seeds: the hand short of the pose (m), or at it but turned (deg), or neither (then the
+    postures collide or meet the joint limits)."""
+    return miss_reason(motion, ik_best_miss(motion, candidates, q_now, rng))
+
+
+def miss_reason(motion: MotionService, best: tuple[float, float, np.ndarray | None]) -> str:
+    """``reach_shortfall``'s words for an IK best miss."""
     pos, rot, q = best
     if pos >= REACH_SHORTFALL_M:
         return f"the nearest grasp pose is {pos:.2f} m beyond reach"
@@ -199,9 +218,13 @@ def lever_handle_grasp(ctx: SkillContext, world: WorldView, handle: Any) -> Skil
             furthest = failure
     if furthest is not None:
         why = f"; the furthest got {furthest.progress:.0%} of the way: {furthest.describe()}"
+        short = furthest.shortfall_m()
     else:
-        why = f"; {reach_shortfall(motion, candidates, q_now, ctx.rng)}"
+        best = ik_best_miss(motion, candidates, q_now, ctx.rng)
+        why = f"; {miss_reason(motion, best)}"
+        short = best[0] if best[0] >= REACH_SHORTFALL_M else None
+    info = {} if short is None else {"out_of_reach_m": round(short, 4)}  # adl_exec/reach.py
     return SkillResult.failure(
         f"no grasp on the handle at {np.round(handle.pivot, 3).tolist()} lets the arm turn it "
         f"and open the door: {len(options)} reachable postures of {len(candidates)} grasp "
-        f"poses, none feasible for the whole task{why}")
+        f"poses, none feasible for the whole task{why}", **info)

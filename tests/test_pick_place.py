@@ -151,6 +151,8 @@ def test_the_task_with_the_mug_out_of_reach_fails_safe(tmp_path):
     assert not s["success"]
     assert "the mug could not be picked up" in s["reason"], s["reason"]
     assert "beyond reach" in json.dumps(s["actions"]), s["actions"]
+    assert s["reason"].startswith("infeasible from here"), s["reason"]
+    assert s["infeasible_from_here"]["skill"] == "isPickPossible", s["infeasible_from_here"]
     m = s["measures"]
     assert m["mug_tilt_deg"] < 2.0 and m["released"] is True, m      # never touched
     assert s["safety"]["violations"] == []

@@ -207,9 +207,10 @@ class IsPickPossible(Skill):
         if not options:
             why = (f"the nearest grasp pose is {miss:.2f} m beyond reach" if far
                    else reach_shortfall(motion, candidates, q0, self.ctx.rng))
+            info = {"out_of_reach_m": round(miss, 4)} if far else {}   # adl_exec/reach.py
             return SkillResult.failure(
                 f"no grasp on the object at {np.round(obj.base, 3).tolist()} is reachable: "
-                f"{why} ({len(candidates)} grasp poses)", reach_miss_m=round(miss, 3))
+                f"{why} ({len(candidates)} grasp poses)", reach_miss_m=round(miss, 3), **info)
         first = ""
         for rank, (_, T, T_pre, q, q_pre, approach) in enumerate(options[:p.max_postures], 1):
             try:
