@@ -12,6 +12,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from skills.perception.cluster_parts import cap_and_side
 from skills.perception.free_object_types import BoxEstimate, SurfaceEstimate
 
 
@@ -29,10 +30,7 @@ def fit_box(pts: np.ndarray, s: SurfaceEstimate, p: Any) -> BoxEstimate | str:
     """The box the cluster ``pts`` (N, 3, world m) is, standing on ``s``, or why it is none.
 
     ``p`` holds ``max_box_half_m`` (a side's half length, at most) and ``max_box_rms_m``."""
-    top = float(np.percentile(pts[:, 2], 99))
-    cap = pts[pts[:, 2] > top - 0.006]
-    side = pts[(pts[:, 2] < top - 0.012) & (pts[:, 2] > s.z + 0.01)]
-    at = f"at {np.round(np.median(pts, axis=0), 3).tolist()}, {(top - s.z) * 100:.0f} cm tall"
+    top, cap, side, at = cap_and_side(pts, s)
     if len(cap) < 10 or len(side) < 20:
         return f"{len(cap)} top and {len(side)} side points {at}: no flat-topped box"
     xy = np.vstack([cap[:, :2], side[:, :2]])

@@ -30,6 +30,7 @@ from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.perception.box_fit import fit_box
 from skills.perception.cloud import organized_normals, ransac_planes
+from skills.perception.cluster_parts import cap_and_side
 from skills.perception.frame import Frame, depth_to_points
 from skills.perception.free_object_types import BoxEstimate, CylinderEstimate, SurfaceEstimate
 
@@ -176,10 +177,7 @@ def _upright(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams) -> Uprigh
 
 def _cylinder(pts: np.ndarray, s: SurfaceEstimate, p: FreeObjectParams
               ) -> CylinderEstimate | str:
-    top = float(np.percentile(pts[:, 2], 99))
-    cap = pts[pts[:, 2] > top - 0.006]
-    side = pts[(pts[:, 2] < top - 0.012) & (pts[:, 2] > s.z + 0.01)]
-    at = f"at {np.round(np.median(pts, axis=0), 3).tolist()}, {(top - s.z) * 100:.0f} cm tall"
+    top, cap, side, at = cap_and_side(pts, s)
     if len(cap) < 10 or len(side) < 20:
         return f"{len(cap)} top and {len(side)} side points {at}: no flat-topped object"
     container = _open_top(pts, cap, s, p)
@@ -274,15 +272,40 @@ def select_surface(surfaces: list[SurfaceEstimate], select: str,
 class _FreeObjectSkill(Skill):
     tuning: ClassVar[type] = FreeObjectParams
 
-    def perceive(self) -> tuple[list[SurfaceEstimate], list[CylinderEstimate], list[str],
-                                np.ndarray, float]:
+    def perceive(self, boxes: bool = False) -> tuple[list[SurfaceEstimate], list[Any],
+                                                     list[str], np.ndarray, float]:
+        """(surfaces, the cylinders -- or with ``boxes`` the boxes -- on them, why the other
+        clusters are not, the robot's base, seconds)."""
         p = params_for(FreeObjectParams, self.ctx, "detect_free_object")
         frame = self.ctx.camera.capture()
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
         t0 = time.perf_counter()
         surfaces = detect_surfaces(frame, base, p)
-        objs, rejected = detect_cylinders(frame, base, surfaces, p)
+        if boxes:
+            found, rejected = detect_upright(frame, base, surfaces, p)
+            rejected += [f"a cylinder at {np.round(o.base, 3).tolist()}, not a box"
+                         for o in found if isinstance(o, CylinderEstimate)]
+            objs: list[Any] = [o for o in found if isinstance(o, BoxEstimate)]
+        else:
+            objs, rejected = detect_cylinders(frame, base, surfaces, p)
         return surfaces, objs, rejected, base, round(time.perf_counter() - t0, 4)
+
+
+    def detect(self, select: str, boxes: bool) -> SkillResult:
+        """detect_free_object's and detect_box's result: the ``select``-ed cylinder or box."""
+        if select not in OBJECT_SELECT:
+            return SkillResult.failure(f"select {select!r}: expected one of {OBJECT_SELECT}")
+        surfaces, objs, rejected, base, dt = self.perceive(boxes)
+        if not surfaces:
+            return SkillResult.failure("no horizontal surface in view", detect_s=dt)
+        if not objs:
+            why = f" ({'; '.join(rejected[:3])})" if rejected else ""
+            return SkillResult.failure(f"no upright {'box' if boxes else 'object'} on the "
+                                       f"{len(surfaces)} surfaces in view{why}", detect_s=dt)
+        obj = select_object(objs, select, base)
+        res = SkillResult.success(f"{seen_words(obj)} ({len(objs)} seen)", obj=obj)
+        res.info = {"detect_s": dt, "obj": obj.to_log(), "seen": len(objs)}
+        return res
 
 
 class DetectFreeObject(_FreeObjectSkill):
@@ -293,22 +316,16 @@ class DetectFreeObject(_FreeObjectSkill):
               Param("select", "str", "in", "which object: nearest, largest, any"))
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        select = str(inputs["select"])
-        if select not in OBJECT_SELECT:
-            return SkillResult.failure(f"select {select!r}: expected one of {OBJECT_SELECT}")
-        surfaces, objs, rejected, base, dt = self.perceive()
-        if not surfaces:
-            return SkillResult.failure("no horizontal surface in view", detect_s=dt)
-        if not objs:
-            why = f" ({'; '.join(rejected[:3])})" if rejected else ""
-            return SkillResult.failure(f"no upright object on the {len(surfaces)} surfaces "
-                                       f"in view{why}", detect_s=dt)
-        obj = select_object(objs, select, base)
-        res = SkillResult.success(f"a {obj.radius * 200:.1f} cm wide, {obj.height * 100:.1f} cm "
-                                  f"tall object at {np.round(obj.base, 3).tolist()} "
-                                  f"({len(objs)} seen)", obj=obj)
-        res.info = {"detect_s": dt, "obj": obj.to_log(), "seen": len(objs)}
-        return res
+        return self.detect(str(inputs["select"]), boxes=False)
+
+
+def seen_words(obj: Upright) -> str:
+    """An object's size and place, for a skill's reason."""
+    where = np.round(obj.base, 3).tolist()
+    if isinstance(obj, BoxEstimate):
+        return (f"a {200 * obj.half[0]:.1f} x {200 * obj.half[1]:.1f} cm box, "
+                f"{obj.height * 100:.1f} cm tall at {where}")
+    return f"a {obj.radius * 200:.1f} cm wide, {obj.height * 100:.1f} cm tall object at {where}"
 
 
 class DetectSurface(_FreeObjectSkill):

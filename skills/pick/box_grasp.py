@@ -9,10 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from adl_exec.geometry import rotation_about, unit
+from adl_exec.geometry import unit
 from skills.perception.free_object_types import BoxEstimate
-
-UP = np.array([0.0, 0.0, 1.0])
+from skills.pick.side_grasp import grasp_z, level_grasps
 
 
 def box_candidates(obj: BoxEstimate, base: np.ndarray, p: Any, height: float | None = None
@@ -21,24 +20,12 @@ def box_candidates(obj: BoxEstimate, base: np.ndarray, p: Any, height: float | N
 
     ``p`` holds the pick's ``grasp_height``, ``min_grasp_z_m``, ``pitches_deg`` and
     ``box_grip_depth_m``; ``height`` the grasp's share of the box's height."""
-    share = p.grasp_height if height is None else float(height)
-    z = obj.base[2] + float(np.clip(share * obj.height, p.min_grasp_z_m,
-                                    max(obj.height - 0.015, p.min_grasp_z_m)))
     R = obj.R_world_box
     long_axis, across = R[:, 0], R[:, 1]          # half[0] along u (the longer side)
-    middle = np.array([obj.base[0], obj.base[1], z])
+    middle = np.array([obj.base[0], obj.base[1], grasp_z(obj, p, height)])
     toward = unit((middle - base) * np.array([1.0, 1.0, 0.0]))
     inset = max(0.0, obj.half[0] - p.box_grip_depth_m)
     out = []
     for a_flat in sorted((long_axis, -long_axis), key=lambda a: -float(a @ toward)):
-        point = middle - a_flat * inset
-        for pitch in p.pitches_deg:
-            a = rotation_about(across, np.radians(pitch)) @ a_flat
-            if a[2] > 0:
-                a = rotation_about(across, -np.radians(pitch)) @ a_flat
-            for y in (across, -across):
-                T = np.eye(4)
-                T[:3, :3] = np.column_stack([np.cross(y, a), y, a])
-                T[:3, 3] = point
-                out.append((T, a))
+        out += level_grasps(middle - a_flat * inset, a_flat, across, p.pitches_deg)
     return out

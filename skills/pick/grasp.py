@@ -30,6 +30,7 @@ from skills.motion.values import ArmPose, Grasp, start_config
 from skills.perception.free_object_types import BoxEstimate, CylinderEstimate
 from skills.pick.box_grasp import box_candidates
 from skills.pick.scene import TOUCH_OBJECT, UPRIGHT
+from skills.pick.side_grasp import grasp_z, level_grasps
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -67,26 +68,14 @@ def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
                     height: float | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """(grasp pose 4x4, approach) candidates, the straightest from the robot first;
     ``height`` the grasp's share of the object's height (default ``p.grasp_height``)."""
-    share = p.grasp_height if height is None else float(height)
-    z = obj.base[2] + float(np.clip(share * obj.height, p.min_grasp_z_m,
-                                    max(obj.height - 0.015, p.min_grasp_z_m)))
-    point = np.array([obj.base[0], obj.base[1], z])
+    point = np.array([obj.base[0], obj.base[1], grasp_z(obj, p, height)])
     ahead = point - base
     ahead[2] = 0.0
     a0 = unit(ahead)
     out = []
     for turn in p.turns_deg:
         a_flat = rotation_about(UP, np.radians(turn)) @ a0
-        y0 = unit(np.cross(UP, a_flat))             # the fingers close along y
-        for pitch in p.pitches_deg:
-            a = rotation_about(y0, np.radians(pitch)) @ a_flat    # positive pitch: down
-            if a[2] > 0:
-                a = rotation_about(y0, -np.radians(pitch)) @ a_flat
-            for y in (y0, -y0):
-                T = np.eye(4)
-                T[:3, :3] = np.column_stack([np.cross(y, a), y, a])
-                T[:3, 3] = point
-                out.append((T, a))
+        out += level_grasps(point, a_flat, unit(np.cross(UP, a_flat)), p.pitches_deg)
     return out
 
 
