@@ -16,6 +16,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +31,16 @@ DISTANCES_M = (0.5, 1.1)   # the views' distances from the object's middle: near
 
 
 def cache_dir() -> Path:
-    root = os.environ.get("ADL_EXEC_CACHE") or Path.home() / ".cache" / "adl_exec"
-    return Path(root) / "object_models"
+    """Where models are kept: ``$ADL_EXEC_CACHE``/object_models, default under
+    ``~/.cache/adl_exec`` -- or the temp folder when that cannot be written."""
+    root = Path(os.environ.get("ADL_EXEC_CACHE") or Path.home() / ".cache" / "adl_exec")
+    folder = root / "object_models"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        folder = Path(tempfile.gettempdir()) / "adl_exec_object_models"
+        folder.mkdir(parents=True, exist_ok=True)
+    return folder
 
 
 ELEVATIONS_RAD = (-0.1, 0.5, 0.85)   # 6 deg below its middle, 29 and 49 deg above (a head
@@ -88,7 +97,6 @@ def box_model(name: str, size: list[float], texture_seed: int) -> ObjectModel:
     tag = "_".join(f"{s:.4f}" for s in size) + f"_{texture_seed}_v{VERSION}"
     path = cache_dir() / f"box_{tag}.npz"
     if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
         cmd = [sys.executable, "-m", "skills.sim.object_models", "--out", str(path),
                "--seed", str(texture_seed), "--size", *map(str, size)]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
