@@ -97,7 +97,8 @@ class PlaceableSection(EntitySection):
     def model_size(self) -> list[float]:
         """The modelled box's size (x, y, z m) as the file states it."""
         assert self.size is not None
-        return [draw(v, None) for v in (*self.size, self.height)]
+        return [v.nominal if isinstance(v, Randomised) else float(v)
+                for v in (*self.size, self.height)]
 
 
 def tilt_deg(client: int, body: int) -> float:
