@@ -7,6 +7,12 @@ had the freedom to keep it clear.  ``self_motion`` uses that freedom: before eac
 seed moves along the Jacobian's null space (which leaves the TCP where it is, to first order)
 away from the limits of the joints within ``AVOID_WITHIN_RAD`` of one.  It does nothing on a
 non-redundant arm (the JACO2: no null space) or where no joint is near its limit.
+
+Near a singularity one Cartesian step may need a large joint step.  A step over
+``max_jump`` is looked at more closely (``refine_step``): followed in ``REFINE_STEPS`` sub-steps,
+it is kept when each moves the joints less than half as far -- the arm sweeping fast but
+continuously through one posture -- and refused as a posture jump when one sub-step still
+jumps (the IK flipped to another branch).
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
 
 from skills.motion.errors import JointLimitReached, OutOfReach, StoppedAtPose
 from skills.motion.kinematics import RobotKinematics
@@ -22,6 +29,7 @@ MAX_JOINT_STEP = 0.15    # rad: more between two 1-deg / 5-mm Cartesian steps is
 LIMIT_BAND_RAD = 0.01    # a pose nearer a joint limit than this is refused
 AVOID_WITHIN_RAD = 0.6   # joints nearer their limit than this are pushed back by self-motion
 SELF_MOTION_STEP_RAD = 0.04   # the largest self-motion of any joint per pose (rad)
+REFINE_STEPS = 6         # sub-steps a jumping step is followed in
 
 
 def self_motion_step(kin: RobotKinematics, q: np.ndarray, within: float = AVOID_WITHIN_RAD,
@@ -43,6 +51,33 @@ def self_motion_step(kin: RobotKinematics, q: np.ndarray, within: float = AVOID_
         return np.zeros_like(q)
     # as far as the deepest joint is into its band: 0 at its edge, ``max_step`` at the limit
     return dq * (max_step * float(np.max(depth)) ** 2 / float(np.max(np.abs(dq))))
+
+
+def between(T0: np.ndarray, T1: np.ndarray, n: int) -> list[np.ndarray]:
+    """``n`` poses from ``T0`` (excluded) to ``T1`` (included): positions interpolated,
+    orientations slerped."""
+    slerp = Slerp([0, 1], Rotation.from_matrix([T0[:3, :3], T1[:3, :3]]))
+    out = []
+    for k in range(1, n + 1):
+        T = np.eye(4)
+        T[:3, :3] = slerp(k / n).as_matrix()
+        T[:3, 3] = T0[:3, 3] + (T1[:3, 3] - T0[:3, 3]) * (k / n)
+        out.append(T)
+    return out
+
+
+def refine_step(kin: RobotKinematics, q_prev: np.ndarray, T_prev: np.ndarray, T: np.ndarray,
+                max_jump: float, n: int = REFINE_STEPS) -> list[np.ndarray] | None:
+    """The joint configurations of ``n`` sub-steps from ``q_prev`` (at ``T_prev``) to ``T``
+    when each moves the joints less than ``max_jump / 2`` (a continuous sweep), else None."""
+    out, q = [], np.asarray(q_prev, float)
+    for T_sub in between(T_prev, T, n):
+        res = kin.ik(T_sub, q, pos_tol=2e-4, rot_tol=2e-3, posture_gain=0.0)
+        if not res.success or float(np.max(np.abs(res.q - q))) > max_jump / 2:
+            return None
+        q = res.q
+        out.append(q)
+    return out
 
 
 def follow_poses(kin: RobotKinematics, is_hit: Callable[[np.ndarray], object], q0: np.ndarray,
@@ -67,17 +102,24 @@ def follow_poses(kin: RobotKinematics, is_hit: Callable[[np.ndarray], object], q
             raise OutOfReach(kind, i + 1, len(poses), float(res.position_error),
                              float(np.degrees(res.rotation_error)))
         jump = float(np.max(np.abs(q - path[-1])))
+        sweep: list[np.ndarray] = []
         if jump > max_jump:
-            raise StoppedAtPose(kind, i + 1, len(poses), f"the arm would jump {jump:.2f} rad "
-                                f"between poses {i} and {i + 1} (near a singularity)")
-        if not kin.within_limits(q, LIMIT_BAND_RAD):
-            joint = int(np.argmin(kin.limit_margin(q)))
-            raise JointLimitReached(kind, i + 1, len(poses), joint, float(q[joint]))
+            T_prev = poses[i - 1] if i > 0 else kin.fk(path[-1])
+            sweep = refine_step(kin, path[-1], T_prev, T, max_jump) or []
+            if not sweep:
+                raise StoppedAtPose(kind, i + 1, len(poses), f"the arm would jump {jump:.2f} "
+                                    f"rad between poses {i} and {i + 1} (near a singularity)")
+            q = sweep[-1]
+        for q_k in (*sweep[:-1], q):
+            if not kin.within_limits(q_k, LIMIT_BAND_RAD):
+                joint = int(np.argmin(kin.limit_margin(q_k)))
+                raise JointLimitReached(kind, i + 1, len(poses), joint, float(q_k[joint]))
         if before_check is not None:
             before_check(i)
-        hit = is_hit(q)
-        if hit:
-            raise StoppedAtPose(kind, i + 1, len(poses),
-                                f"collision at pose {i + 1}/{len(poses)}: {hit}")
-        path.append(q)
+        for q_k in (*sweep[:-1], q):       # a sweep's sub-steps are checked too
+            hit = is_hit(q_k)
+            if hit:
+                raise StoppedAtPose(kind, i + 1, len(poses),
+                                    f"collision at pose {i + 1}/{len(poses)}: {hit}")
+        path += [*sweep[:-1], q]
     return np.array(path)
