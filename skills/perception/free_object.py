@@ -195,10 +195,17 @@ def detect_cylinders(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstim
                      p: FreeObjectParams = FreeObjectParams()
                      ) -> tuple[list[CylinderEstimate], list[str]]:
     """The upright cylinders standing on the surfaces, and why the other clusters are not."""
-    found, rejected = detect_upright(frame, base, surfaces, p)
-    boxes = [o for o in found if isinstance(o, BoxEstimate)]
-    rejected += [f"a box at {np.round(b.base, 3).tolist()}, not a cylinder" for b in boxes]
-    return [o for o in found if isinstance(o, CylinderEstimate)], rejected
+    return keep_shape(*detect_upright(frame, base, surfaces, p), CylinderEstimate)
+
+
+def keep_shape(found: list[Upright], rejected: list[str], shape: type
+               ) -> tuple[list[Any], list[str]]:
+    """The objects of ``shape`` (CylinderEstimate or BoxEstimate), and the reasons with each
+    object of the other shape added ("a box at [...], not a cylinder")."""
+    words = {CylinderEstimate: "cylinder", BoxEstimate: "box"}
+    others = [f"a {words[type(o)]} at {np.round(o.base, 3).tolist()}, not a {words[shape]}"
+              for o in found if not isinstance(o, shape)]
+    return [o for o in found if isinstance(o, shape)], rejected + others
 
 
 def detect_upright(frame: Frame, base: np.ndarray, surfaces: list[SurfaceEstimate],
@@ -281,13 +288,8 @@ class _FreeObjectSkill(Skill):
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
         t0 = time.perf_counter()
         surfaces = detect_surfaces(frame, base, p)
-        if boxes:
-            found, rejected = detect_upright(frame, base, surfaces, p)
-            rejected += [f"a cylinder at {np.round(o.base, 3).tolist()}, not a box"
-                         for o in found if isinstance(o, CylinderEstimate)]
-            objs: list[Any] = [o for o in found if isinstance(o, BoxEstimate)]
-        else:
-            objs, rejected = detect_cylinders(frame, base, surfaces, p)
+        objs, rejected = keep_shape(*detect_upright(frame, base, surfaces, p),
+                                    BoxEstimate if boxes else CylinderEstimate)
         return surfaces, objs, rejected, base, round(time.perf_counter() - t0, 4)
 
 

@@ -27,7 +27,10 @@ import cv2
 import numpy as np
 
 from adl_exec.skill import Param, Skill, SkillResult
+from adl_exec.skillparams import params_for
 from skills.perception.frame import Frame
+from skills.perception.free_object import FreeObjectParams, detect_surfaces
+from skills.perception.known_box import box_on_surface
 from skills.perception.object_model import ObjectModel, _grey, _match, _sift, mean_shift
 from skills.perception.object_pose import (
     _depth_check,
@@ -230,10 +233,6 @@ class DetectObject(Skill):
     )
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        from adl_exec.skillparams import params_for
-        from skills.perception.free_object import FreeObjectParams, detect_surfaces
-        from skills.perception.known_box import box_on_surface
-
         name = str(inputs.get("object", ""))
         models = self.ctx.object_models
         if name not in models:

@@ -233,6 +233,15 @@ def add_spoon(client: int, scoop_centre, axis, handle_length: float = 0.13,
             "scoop_centre": c}
 
 
+def print_png(assets: AssetDir, texture_seed: int) -> Path:
+    """The PNG of ``feature_texture(seed)`` in the asset folder (written once)."""
+    png = assets.file(f"print_{texture_seed}.png")
+    if not png.exists():
+        tex = feature_texture(np.random.default_rng(texture_seed))
+        cv2.imwrite(str(png), cv2.cvtColor(tex, cv2.COLOR_RGB2BGR))
+    return png
+
+
 def textured_box_obj(assets: AssetDir, size, texture_seed: int) -> Path:
     """A box mesh (centred at the origin) with its material's texture: the print of
     ``feature_texture(seed)`` -- an OBJ + MTL pair, so the EGL renderer shows it too (a texture
@@ -241,10 +250,7 @@ def textured_box_obj(assets: AssetDir, size, texture_seed: int) -> Path:
     obj = assets.file(f"pbox_{tag}.obj")
     if obj.exists():
         return obj
-    png = assets.file(f"pbox_tex_{texture_seed}.png")
-    if not png.exists():
-        tex = feature_texture(np.random.default_rng(texture_seed))
-        cv2.imwrite(str(png), cv2.cvtColor(tex, cv2.COLOR_RGB2BGR))
+    png = print_png(assets, texture_seed)
     assets.file(f"pbox_{tag}.mtl").write_text(f"newmtl print\nKd 1 1 1\nmap_Kd {png.name}\n")
     verts, faces, uvs = box_mesh_uv(size)
     mesh = write_obj(assets.file(f"pbox_{tag}.tmp"), verts, faces, uvs)
@@ -260,10 +266,7 @@ def add_textured_box(client: int, assets: AssetDir, size, position, R: np.ndarra
     obj = assets.file(f"tbox_{tag}.obj")
     if not obj.exists():
         write_obj(obj, verts, faces, uvs)
-    png = assets.file(f"tbox_tex_{texture_seed}.png")
-    if not png.exists():
-        tex = feature_texture(np.random.default_rng(texture_seed))
-        cv2.imwrite(str(png), cv2.cvtColor(tex, cv2.COLOR_RGB2BGR))
+    png = print_png(assets, texture_seed)
     vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=[1, 1, 1, 1],
                               physicsClientId=client)
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=(np.asarray(size) / 2).tolist(),

@@ -123,7 +123,7 @@ class Placeable(Entity):
         self.size = (draw_all(list(section.size), ctx.rng) if section.size is not None
                      else None)                    # a box's footprint, m
         self.radius = (draw(section.radius, ctx.rng) if section.radius is not None
-                       else 0.5 * float(np.hypot(*self.size)))   # a box's: round its corners
+                       else None)                  # a cylinder's or bowl's, m
         self.height = draw(section.height, ctx.rng)
         pose = draw_placement(section.pose, ctx.rng)
         self.body, self.com_height = self._build(section, ctx, pose)
