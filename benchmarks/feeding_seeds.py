@@ -75,6 +75,8 @@ def tree_bites(tree: Path = TREE) -> int:
 BITES = tree_bites()        # the default; --bites N runs `--set bites=N`
 END_TOL_M = 0.01            # estimate spoon pose: handle end within 1 cm of the truth
 AXIS_TOL_DEG = 5.0          # ... and its axis within 5 deg
+EMPTIED_FRAC = 0.10         # a meal empties the bowl: at most this share of its food left
+ENOUGH_FOOD = 10            # pieces: a bite begun with this many in the bowl should get >= 3
 TILT_MAX_DEG = 10.0         # feed user: the spoon tilts at most this much carrying food
 CLEARANCE_MIN_M = 0.05      # ... and nothing but its tip comes closer to the user
 SUBTASKS = ("estimate spoon pose", "grasp spoon", "grab food", "feed user")
@@ -275,7 +277,7 @@ def score_bite(i: int, acts: list[dict], bite: dict | None) -> dict[str, Any]:
     on = int(bite.get("food_on_spoon", 0) or 0)
     grab_ok = any(a["status"] == "success" for a in grabs) and on >= 1
     out: dict[str, Any] = {
-        "bite": i + 1, "scoops": len(grabs), "food_on_spoon": on,
+        "bite": i + 1, "scoops": len(grabs), "food_on_spoon": on, "in_bowl": bite.get("in_bowl"),
         "delivered": int(bite.get("delivered", 0) or 0), "spilled": int(bite.get("spilled", 0)
                                                                         or 0),
         "max_tilt_deg": bite.get("max_tilt_deg"),
@@ -309,8 +311,10 @@ def score_bite(i: int, acts: list[dict], bite: dict | None) -> dict[str, Any]:
     return out
 
 
-def score_run(run: dict[str, Any], bites_wanted: int = BITES) -> dict[str, Any]:
-    """Per-seed record: sub-task results, per-bite numbers, task success and failure reasons."""
+def score_run(run: dict[str, Any], bites_wanted: int = BITES,
+              meal: bool = False) -> dict[str, Any]:
+    """Per-seed record: sub-task results, per-bite numbers, task success and failure reasons.
+    ``meal``: success is an emptied bowl (``EMPTIED_FRAC``), however many bites it took."""
     s = run.get("summary")
     if not s:
         return {"seed": run["seed"], "outcome": "crash", "success": False,
@@ -341,14 +345,19 @@ def score_run(run: dict[str, Any], bites_wanted: int = BITES) -> dict[str, Any]:
             if b[part].get("why"):
                 reasons.append(b[part]["why"])
     fed = [b for b in bites if b["feed"]["attempted"]]
-    if s.get("outcome") == "success" and len(fed) < bites_wanted:
+    start, left = m.get("food_start"), m.get("food_left")
+    emptied = bool(start) and left is not None and left <= EMPTIED_FRAC * start
+    if meal:      # as many bites as it takes: done when the bowl holds <= 10 % of its food
+        if s.get("outcome") == "success" and not emptied:
+            reasons.append(f"the meal ended with {left} of {start} pieces in the bowl")
+    elif s.get("outcome") == "success" and len(fed) < bites_wanted:
         reasons.append(f"only {len(fed)} of {bites_wanted} bites fed")
     if food_on_user:
         reasons.append(f"{food_on_user} piece(s) of food on the user")
     carry_tilt = float(m.get("carry_max_tilt_deg", 0.0) or 0.0)
     if carry_tilt > TILT_MAX_DEG:
         reasons.append(f"the spoon tilted {carry_tilt:.1f} deg carrying food off the bowl")
-    ok = (s.get("outcome") == "success" and len(fed) == bites_wanted
+    ok = (s.get("outcome") == "success" and (emptied if meal else len(fed) == bites_wanted)
           and all(b["feed"]["success"] for b in fed) and food_on_user == 0
           and carry_tilt <= TILT_MAX_DEG)
     return {
@@ -364,6 +373,7 @@ def score_run(run: dict[str, Any], bites_wanted: int = BITES) -> dict[str, Any]:
         "delivered_total": int(m.get("delivered_total", 0) or 0),
         "carry_max_tilt_deg": m.get("carry_max_tilt_deg"),
         "food_spilled": m.get("food_spilled"),
+        "food_start": start, "food_left": left, "emptied": emptied,
         "arm_speed_at_end_rad_s": m.get("arm_speed_at_end_rad_s"),
         "reasons": reasons if not ok else []}
 
@@ -411,6 +421,7 @@ def report(scored: list[dict[str, Any]], seeds: list[int], complete: bool,
             "spilled_total": sum(b["spilled"] for b in bites),
             "food_spilled_runs": _stats([r.get("food_spilled") for r in scored])},
         "food_check": food_check_table(bites),
+        "meal": meal_stats(scored),
         "estimate_errors": {
             "end_error_mm": _stats([r["subtasks"]["estimate spoon pose"].get("end_error_mm")
                                     for r in scored]),
@@ -422,6 +433,24 @@ def report(scored: list[dict[str, Any]], seeds: list[int], complete: bool,
                      for r in scored if not r["success"]],
         "runs": scored,
     }
+
+
+def meal_stats(scored: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per run: emptied or not, the share of food left; per fed bite while the bowl held
+    enough (at least ``ENOUGH_FOOD`` pieces when it began): pieces delivered."""
+    enough = []
+    for r in scored:
+        for b in r["bites"]:
+            if b["feed"]["attempted"] and (b.get("in_bowl") or 0) >= ENOUGH_FOOD:
+                enough.append(b["delivered"])
+    return {"emptied": sum(bool(r.get("emptied")) for r in scored),
+            "food_left_frac": _stats([r["food_left"] / r["food_start"] for r in scored
+                                      if r.get("food_start")]),
+            "bites_fed": _stats([sum(b["feed"]["attempted"] for b in r["bites"])
+                                 for r in scored]),
+            "delivered_while_enough": _stats(enough),
+            "bites_3_plus_while_enough": f"{sum(d >= 3 for d in enough)}/{len(enough)}",
+            "food_on_user_total": sum(int(r.get("food_on_user") or 0) for r in scored)}
 
 
 def food_check_table(bites: list[dict[str, Any]]) -> dict[str, int]:
@@ -476,6 +505,19 @@ def markdown(rep: dict[str, Any]) -> str:
                       f"{fc['accepted_with_food']}, accepted EMPTY {fc['accepted_empty']}, "
                       f"rejected with food {fc['rejected_with_food']}, rejected empty "
                       f"{fc['rejected_empty']}."]
+    meal = rep.get("meal") or {}
+    if meal:
+        ml = meal["food_left_frac"]
+        dw = meal["delivered_while_enough"]
+        lines += ["", f"Meal: {meal['emptied']}/{rep['runs_scored']} runs emptied the bowl "
+                      f"(<= {100 * EMPTIED_FRAC:.0f} % left); share left "
+                      + (f"{ml['min']:.2f} / {ml['median']:.2f} / {ml['max']:.2f}"
+                         if ml.get("n") else "-")
+                      + f"; pieces per fed bite begun with >= {ENOUGH_FOOD} in the bowl "
+                      + (f"{dw['min']:g} / {dw['median']:g} / {dw['max']:g}"
+                         if dw.get("n") else "-")
+                      + f", >= 3 in {meal['bites_3_plus_while_enough']}; food on the user "
+                      f"{meal['food_on_user_total']}."]
     if rep["failures"]:
         lines += ["", "| Seed | Outcome | Failure reasons |", "|---:|---|---|"]
         for f in rep["failures"]:
@@ -516,6 +558,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=1200.0, help="wall s per run")
     ap.add_argument("--bites", type=int, default=None,
                     help=f"bites per run (--set bites=N; default the tree's, {BITES})")
+    ap.add_argument("--meal", action="store_true",
+                    help="a whole meal: success is an emptied bowl (set --bites high)")
     ap.add_argument("--rescore", action="store_true",
                     help="score the run folders already in --out; simulate nothing new")
     ap.add_argument("--truth-of", type=int, help=argparse.SUPPRESS)   # internal
@@ -545,10 +589,11 @@ def main(argv: list[str] | None = None) -> int:
         futures = {pool.submit(one, s): s for s in seeds}
         for i, fut in enumerate(as_completed(futures), start=1):
             try:
-                r = score_run(fut.result(), bites)
+                r = score_run(fut.result(), bites, args.meal)
             except Exception as exc:  # noqa: BLE001 - every seed is scored, none ends the run
                 r = score_run({"seed": futures[fut], "summary": None, "events": [],
-                               "error": f"benchmark error: {type(exc).__name__}: {exc}"}, bites)
+                               "error": f"benchmark error: {type(exc).__name__}: {exc}"},
+                              bites, args.meal)
             scored.append(r)
             print(progress_line(i, len(seeds), r), flush=True)
             scored.sort(key=lambda x: x["seed"])

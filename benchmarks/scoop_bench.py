@@ -8,7 +8,9 @@ of scoops cost minutes, not hours.  Evaluator side: it counts pieces with the si
 Per seed: the world's table, bowl, spoon and food are built as ``adl-exec run`` builds them
 (the other entities are left out), then ``--scoops`` scoops in a row, each from the spoon's
 rest in the bowl, lifting above the rim, counting the pieces in the scoop (the bite scorer's
-``on_spoon``), taking them away (eaten), and lowering the spoon back to its rest.  The scoop
+``on_spoon``), taking them away (eaten), and lowering the spoon to where the task's spoon
+waits between bites (``descent_goal``: level, at the rim, over the rest), where the next scoop
+starts.  The scoop
 directions follow ``scoop_order`` on the true food positions (the skill reads them from the
 camera's depth points; here the truth stands in, so the bench measures the scoop's mechanics,
 not the perception).  The spoon moves at ``--speed`` m/s and ``--turn`` deg/s (the arm's scoop,
@@ -127,7 +129,13 @@ def _interp(A: np.ndarray, B: np.ndarray, n: int) -> list[np.ndarray]:
 def run_seed(world: Path, seed: int, scoops: int, variants: dict[str, dict[str, Any]],
              speed: float, turn: float) -> dict[str, Any]:
     """Every variant on its own fresh build of the seed's bowl (same draws)."""
-    from skills.feeding.scoop import ScoopParams, scoop_order, scoop_spoon_frames
+    from skills.feeding.scoop import (
+        ScoopParams,
+        for_located,
+        scoop_order,
+        scoop_spoon_frames,
+    )
+    from skills.feeding.traceback import descent_goal
     from skills.sim.feeding import on_spoon
 
     out: dict[str, Any] = {"seed": seed}
@@ -137,13 +145,16 @@ def run_seed(world: Path, seed: int, scoops: int, variants: dict[str, dict[str, 
         kw = dict(overrides)
         if "yaws_deg" in kw:
             kw["yaws_deg"] = tuple(kw["yaws_deg"])
+        for nested in ("clearance", "bowl"):       # {"clearance": {"margin_m": 0.002}}
+            if isinstance(kw.get(nested), dict):
+                kw[nested] = dataclasses.replace(getattr(ScoopParams(), nested), **kw[nested])
         P = dataclasses.replace(ScoopParams(), **kw)
         w = build(world, seed)
         try:
             bowl = SimpleNamespace(centre=w.bowl.centre + [0, 0, w.bowl.height],
                                    radius=w.bowl.radius)
             floor = float(w.table.top_z) + P.bowl.bottom_m
-            margin = P.wall_margin_located_m
+            margin, P = for_located(P, True)      # as once the camera located the spoon
             drive = Driver(w, speed, turn)
             S_rest = w.spoon.frame()
             history: list[float] = []
@@ -166,9 +177,11 @@ def run_seed(world: Path, seed: int, scoops: int, variants: dict[str, dict[str, 
                 spilled = before - n_got - left
                 w.food.eat([b for b, m in zip(w.food.bodies, got, strict=True) if m])
                 history.append(yaw)
-                above = S_rest.copy()
+                wait = descent_goal(S_rest, bowl, floor)   # where the task's spoon waits
+                above = wait.copy()
                 above[2, 3] = lifted[2, 3]
-                drive.follow(_interp(lifted, above, 10) + _interp(above, S_rest, 20), 0.5)
+                drive.follow(_interp(lifted, above, 10) + _interp(above, wait, 20), 0.5)
+                S_rest = wait
                 rows.append({"scoop": k + 1, "in_bowl": before, "got": n_got,
                              "spilled": max(spilled, 0), "yaw": yaw})
             out[name] = rows

@@ -4,7 +4,9 @@
 # again if not), feedUser (a level transport with a hard tilt
 # tolerance, then a slow jerk-limited approach to the mouth), wait for the user's "done" (or
 # 10 s of sim time), traceBack into the bowl.  Finally the spoon is put back and the arm goes
-# home.  The number of bites is the task parameter `bites` (default 3; --set bites=N).
+# home.  The number of bites is the task parameter `bites` (default 3; --set bites=N): a meal
+# is as many bites as it takes -- a bite starts only while the camera sees food in the bowl, and
+# a bite that finds no food on the spoon, with the bowl then seen empty, ends the meal as done.
 #
 # A stop at any moment brakes the arm (the executive); the cleanup then backs the spoon away
 # from the user, level and slowly, if the hand still holds it.
@@ -46,39 +48,50 @@ tree:
               times: $bites
               name: bites
               child:
-                sequence:
-                  name: bite
+                fallback:
+                  name: a bite, or the meal is over
                   children:
-                    - retry:
-                        times: 5   # each retry turns the drag to another part of the bowl
-                        name: grab food
-                        child:
-                          fallback:
-                            name: scoop, or put the spoon back and scoop again
-                            children:
-                              - sequence:
-                                  name: scoop
+                    - sequence:
+                        name: bite
+                        children:
+                          - skill: isFoodInBowl    # a depth frame of the bowl: food left?
+                            in: {bowl: bowl, held: held}
+                          - retry:
+                              times: 5   # each retry turns the drag to another part of the bowl
+                              name: grab food
+                              child:
+                                fallback:
+                                  name: scoop, or put the spoon back and scoop again
                                   children:
-                                    - skill: lookAt    # lookAtScoop may have turned it away
-                                      in: {view: "'scoop'"}
-                                    - action: grabFood(spoon, held, gripper, pose2, pose3, traj2, bowl)
-                              - sequence:
-                                  name: spoon empty
-                                  children:
-                                    - skill: currentPose
-                                      out: {pose: here}
-                                    - skill: isDescentPossible
-                                      in: {start: here, goal: pose2, held: held, bowl: bowl}
-                                      out: {traj: back_in, end: pose2}   # the new wait pose
-                                    - skill: execute
-                                      in: {traj: back_in}
-                                    - skill: fail    # not done: the retry scoops again
-                                      in: {reason: "'no food seen on the spoon (empty, or hidden from every view); it is back in the food'"}
-                    - action: feedUser(spoon, held, gripper, pose3, pose4, traj3, mouth)
-                    - skill: waitForUser
-                      in: {event: "'done'", timeout: 10.0}
-                      out: {said: bite_taken}
-                    - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose2, traj4, bowl, mouth)   # pose2 becomes the wait pose over the food
+                                    - sequence:
+                                        name: scoop
+                                        children:
+                                          - skill: lookAt    # lookAtScoop may have turned it away
+                                            in: {view: "'scoop'"}
+                                          - action: grabFood(spoon, held, gripper, pose2, pose3, traj2, bowl)
+                                    - sequence:
+                                        name: spoon empty
+                                        children:
+                                          - skill: currentPose
+                                            out: {pose: here}
+                                          - skill: isDescentPossible
+                                            in: {start: here, goal: pose2, held: held, bowl: bowl}
+                                            out: {traj: back_in, end: pose2}   # the new wait pose
+                                          - skill: execute
+                                            in: {traj: back_in}
+                                          - skill: fail    # not done: the retry scoops again
+                                            in: {reason: "'no food seen on the spoon (empty, or hidden from every view); it is back in the food'"}
+                          - action: feedUser(spoon, held, gripper, pose3, pose4, traj3, mouth)
+                          - skill: waitForUser
+                            in: {event: "'done'", timeout: 10.0}
+                            out: {said: bite_taken}
+                          - action: traceBack(spoon, held, gripper, pose4, pose2, pose3, pose2, traj4, bowl, mouth)   # pose2 becomes the wait pose over the food
+                    - sequence:
+                        name: the meal is over
+                        children:
+                          - condition: At(gripper, pose2)   # the bite failed before the spoon left the bowl
+                          - skill: isBowlEmpty             # ... and the bowl is empty: done
+                            in: {bowl: bowl, held: held}
           - action: release(spoon, gripper, pose2, pose6, traj5)
           - skill: releaseObject
           - action: moveTo(gripper, pose6, home, traj6)

@@ -45,6 +45,8 @@ class HandleClearance:
     axial_uncertainty_m: float = 0.012
     half_thickness_m: float = 0.004
     margin_m: float = 0.006
+    tray_margin_m: float | None = None   # the tray's underside from the floor and wall
+    #   (None: ``margin_m``); a scoop lowers it to slide the front edge under the food
 
 
 def bowl_wall_radius(R: float, depth: float, height: float,
@@ -63,6 +65,9 @@ def bowl_floor(table_z: float | None, bowl: Any, prior: BowlPrior = BowlPrior())
     return float(table_z) + prior.bottom_m
 
 
+TRAY_POINTS = 12     # the first rows of handle_points are on the tray
+
+
 def handle_points(clearance: HandleClearance = HandleClearance(),
                   handle_length: float = NOMINAL_HANDLE_LENGTH) -> np.ndarray:
     """Spoon-frame points (N, 3, m) on the underside of the tray, neck and handle: what must
@@ -71,7 +76,7 @@ def handle_points(clearance: HandleClearance = HandleClearance(),
     xs = np.linspace(x0, x0 + handle_length, 24)
     handle = np.column_stack([xs, np.zeros_like(xs),
                               np.full_like(xs, HANDLE_RISE - clearance.half_thickness_m)])
-    xt = np.linspace(-x0, x0, 12)       # the tray's underside: it may not scrape the bowl
+    xt = np.linspace(-x0, x0, TRAY_POINTS)  # the tray's underside: it may not scrape the bowl
     tray = np.column_stack([xt, np.zeros_like(xt), np.full_like(xt, -SCOOP_PLATE)])
     return np.vstack([tray, handle])
 
@@ -86,14 +91,17 @@ def clear_handle(T: np.ndarray, centre: np.ndarray, R: float, floor: float,
     r0 = bowl_wall_radius(R, depth, 0.0, prior)
     need = 0.0
     pts0 = handle_points(clearance)
+    margin = np.full(len(pts0), clearance.margin_m)
+    if clearance.tray_margin_m is not None:
+        margin[:TRAY_POINTS] = clearance.tray_margin_m
     u = clearance.axial_uncertainty_m
     for shift in (-u, 0.0, u):
         pts = (T[:3, :3] @ (pts0 + [shift, 0.0, 0.0]).T).T + T[:3, 3]
         rho = np.linalg.norm(pts[:, :2] - centre[:2], axis=1)
         wall = depth * np.clip((rho - r0) / (R - r0), 0.0, 1.0)
-        near = rho < R + prior.wall_m + clearance.margin_m
+        near = rho < R + prior.wall_m + margin
         if near.any():
-            need = max(need, float(np.max(floor + wall[near] + clearance.margin_m
+            need = max(need, float(np.max(floor + wall[near] + margin[near]
                                           - pts[near, 2])))
     out = T.copy()
     out[2, 3] += max(need, 0.0)

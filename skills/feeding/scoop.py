@@ -8,7 +8,7 @@ fixed order, the last two count half), written here and cleared with the world m
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -58,6 +58,8 @@ class ScoopParams:
     min_food_points: int = 20        # fewer food points seen: the fixed order
     speed_frac: float = 0.10         # of the joint velocity limits
     food_clear_m: float = 0.004      # food points: this far above the bowl's floor (prior)
+    located_axial_m: float = 0.012   # the spoon's uncertainty along its axis in the hand once
+    #   the camera located it there (refineHeldSpoon); before, ``clearance``'s
     bowl: BowlPrior = field(default_factory=BowlPrior)
     clearance: HandleClearance = field(default_factory=HandleClearance)
 
@@ -143,13 +145,22 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     return [spoon_poses(S_rest, unstuck), drag], lifted
 
 
+def for_located(params: ScoopParams, located: bool) -> tuple[float, ScoopParams]:
+    """The wall margin (m) and the params for a spoon located in the hand or not: once
+    located, the front edge goes nearer the wall and the tray nearer the bowl."""
+    if not located:
+        return params.wall_margin_m, params
+    clearance = replace(params.clearance, axial_uncertainty_m=params.located_axial_m)
+    return params.wall_margin_located_m, replace(params, clearance=clearance)
+
+
 def scoop_path(motion: MotionService, q0: np.ndarray, held: HeldObject, bowl: Any,
                table_z: float | None, yaw: float = 0.0,
                params: ScoopParams = ScoopParams()) -> np.ndarray:
     """The scoop's joint path from ``q0`` (the spoon resting in the bowl); MotionError when
     the arm cannot follow it."""
     S_rest = held.frame_at(motion.kin.fk(q0))
-    margin = params.wall_margin_located_m if held.located else params.wall_margin_m
+    margin, params = for_located(params, held.located)
     floor = bowl_floor(table_z, bowl, params.bowl)
     (unstick, scoop), _ = scoop_spoon_frames(S_rest, bowl, floor, yaw, margin, params)
     first = motion.cartesian_path(q0, [tcp_for(S, held) for S in unstick], kind="scoop",

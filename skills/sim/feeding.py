@@ -165,6 +165,8 @@ class BiteScorer:
                                 "max_tilt_deg": 0.0, "min_head_clearance_m": None,
                                 "actions": {}, "t_start": round(t, 3), "_fed": False}
                 self.in_play = self._in_play()
+                self.current["in_bowl"] = int(self.scene.in_bowl(
+                    self.scene.food_positions()).sum())    # pieces when the bite began
             self.phase = name
             if self.current is not None and name == "feedUser":
                 self.current["_fed"] = True
