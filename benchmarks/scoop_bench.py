@@ -132,6 +132,7 @@ def run_seed(world: Path, seed: int, scoops: int, variants: dict[str, dict[str, 
     from skills.feeding.scoop import (
         ScoopParams,
         for_located,
+        for_scoop,
         scoop_order,
         scoop_spoon_frames,
     )
@@ -165,10 +166,11 @@ def run_seed(world: Path, seed: int, scoops: int, variants: dict[str, dict[str, 
                 before = int(inb.sum())
                 x = S_rest[:3, 0]
                 u_rest = np.array([x[0], x[1], 0.0]) / np.linalg.norm(x[:2])
-                order, _ = scoop_order(pts[inb], bowl, u_rest, len(history), history[-2:], P)
+                Pk = for_scoop(P, k)
+                order, _ = scoop_order(pts[inb], bowl, u_rest, len(history), history[-2:], Pk)
                 yaw = order[0]
                 (unstick, scoop), lifted = scoop_spoon_frames(S_rest, bowl, floor,
-                                                              np.radians(yaw), margin, P)
+                                                              np.radians(yaw), margin, Pk)
                 drive.follow(unstick + scoop, hold_s=0.5)
                 got = on_spoon(w.spoon, w.food)
                 n_got = int(got.sum())

@@ -173,3 +173,37 @@ def test_the_torso_prior_is_cut_back_to_the_arms_shoulder_column():
     # a column covering the box across leaves it as it is
     T, h = clear_of_column(pose.matrix(), half, pose.position, 1.0)
     assert np.allclose(h, half)
+
+
+def _tray_low(T: np.ndarray) -> float:
+    """The lowest point of the tray's underside (m), spoon frame ``T``."""
+    from skills.spoon_model import SCOOP_PLATE
+    lip = SCOOP_LEN / 2 + SCOOP_WALL
+    pts = [T[:3, 3] + T[:3, 0] * s - T[:3, 2] * SCOOP_PLATE for s in (-lip, lip)]
+    return float(min(p[2] for p in pts))
+
+
+def test_later_scoops_are_steeper_and_a_located_spoon_drags_lower():
+    """After the task's first scoop the tray is pitched ``later_pitch_deg``; once the spoon is
+    located in the hand (4 mm along its axis, not 12) the drag's tray comes down to its 2 mm
+    margin over the floor, where the unlocated one is held higher."""
+    from skills.feeding.scoop import for_located, for_scoop
+
+    assert for_scoop(SCOOP, 0).pitch_deg == SCOOP.pitch_deg
+    later = for_scoop(SCOOP, 3)
+    assert SCOOP.later_pitch_deg is not None and later.pitch_deg == SCOOP.later_pitch_deg
+    lows = {}
+    for located in (False, True):
+        margin, P = for_located(later, located)
+        (_, scoop), _ = scoop_spoon_frames(_rest(), BOWL, FLOOR, 0.0, margin, P)
+        pitches = [float(np.degrees(np.arcsin(T[2, 0]))) for T in scoop]
+        assert max(pitches) == pytest.approx(later.pitch_deg, abs=0.5)   # the drag's pitch
+        lows[located] = min(_tray_low(T) for T in scoop)
+    tray = SCOOP.clearance.tray_margin_m
+    assert tray is not None
+    assert lows[True] >= FLOOR + tray - 1e-4             # never under the margin
+    # ... and down to it, but for the spoon up to 4 mm nearer the tip in the hand (the
+    # clearance holds for it too): at a steep pitch that shift lowers the tray most
+    doubt = SCOOP.located_axial_m * np.sin(np.radians(later.pitch_deg))
+    assert lows[True] <= FLOOR + tray + doubt + 0.001
+    assert lows[False] > lows[True] + 0.003              # 12 mm of axial doubt keeps it up

@@ -5,6 +5,9 @@
 # `count` free rigid spheres (nothing attaches them to the spoon).
 world: feeding
 backend: pybullet
+limits:                   # a whole meal (--set bites=N) takes 20-30 s of sim a bite
+  sim_s: 1500.0
+  wall_s: 5400.0
 physics:
   rate_hz: 240
   gravity: -9.81

@@ -36,12 +36,17 @@ from skills.spoon_model import SCOOP_LEN, SCOOP_PLATE, SCOOP_W, SCOOP_WALL
 class ScoopParams:
     """The scoop's shape and speed (isScoopPossible; the spoon grasp's look-ahead too)."""
 
-    pitch_deg: float = 25.0          # tip down while dipping and dragging
-    dip_edge_m: float = 0.005        # the front edge above the bowl's floor while dragging:
+    pitch_deg: float = 25.0          # tip down while dipping and dragging ...
+    later_pitch_deg: float | None = 55.0  # ... and in the scoops after the task's first (None:
+    #   the same); the first starts under the food poured over the spoon, the later ones must
+    #   get under a thinning layer: a steep tray's low edge goes under the pieces, a shallow
+    #   one's front lip meets them at their centres and pushes them to the wall
+    #   (benchmarks/scoop_bench.py, seeds 0-3: 25 deg ~1 piece a later scoop, 55 deg ~5)
+    dip_edge_m: float = 0.002        # the front edge above the bowl's floor while dragging:
     #   below the centres of 15 mm pieces, so they ride over the lip, not ahead of it
     drag_start_frac: float = 0.60    # of the rim radius: scoop centre on the handle's side
     wall_margin_m: float = 0.012     # the front edge stops this short of the (prior) wall ...
-    wall_margin_located_m: float = 0.006  # ... or this once the spoon was located in the
+    wall_margin_located_m: float = 0.003  # ... or this once the spoon was located in the
     #   hand (refineHeldSpoon).  The late bites' food lies at the wall's foot: with the estimate
     #   corrected (9 mm) and 12 mm, seed 201's last bite lifted nothing in five scoops
     climb_m: float = 0.0             # the drag ends with the front edge climbing the (prior)
@@ -58,10 +63,11 @@ class ScoopParams:
     min_food_points: int = 20        # fewer food points seen: the fixed order
     speed_frac: float = 0.10         # of the joint velocity limits
     food_clear_m: float = 0.004      # food points: this far above the bowl's floor (prior)
-    located_axial_m: float = 0.012   # the spoon's uncertainty along its axis in the hand once
+    located_axial_m: float = 0.004   # the spoon's uncertainty along its axis in the hand once
     #   the camera located it there (refineHeldSpoon); before, ``clearance``'s
     bowl: BowlPrior = field(default_factory=BowlPrior)
-    clearance: HandleClearance = field(default_factory=HandleClearance)
+    clearance: HandleClearance = field(   # the tray 2 mm over the floor: under the food
+        default_factory=lambda: HandleClearance(tray_margin_m=0.002))
 
 
 def _centre_for_edge(xy: np.ndarray, pitch: float, edge_z: float) -> np.ndarray:
@@ -143,6 +149,13 @@ def scoop_spoon_frames(S_rest: np.ndarray, bowl: Any, floor_z: float | None = No
     drag += spoon_poses(prev, lifted)
     drag = [clear_handle(T, c, R, floor, P.bowl, P.clearance) for T in drag]
     return [spoon_poses(S_rest, unstuck), drag], lifted
+
+
+def for_scoop(params: ScoopParams, done: int) -> ScoopParams:
+    """The params for the scoop after ``done`` scoops this task (``later_pitch_deg``)."""
+    if done < 1 or params.later_pitch_deg is None:
+        return params
+    return replace(params, pitch_deg=params.later_pitch_deg)
 
 
 def for_located(params: ScoopParams, located: bool) -> tuple[float, ScoopParams]:
@@ -228,6 +241,7 @@ class IsScoopPossible(Skill):
         table_z = self.world.get("table_z")
         history = list(self.world.get("scoop_yaws") or [])
         done = len(history)
+        P = for_scoop(P, done)
         food = self._food_points(held, bowl, table_z, P)
         x = held.frame_at(mo.kin.fk(q0))[:3, 0]
         order, scores = scoop_order(food, bowl, unit(np.array([x[0], x[1], 0.0])), done,

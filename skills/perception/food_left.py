@@ -91,8 +91,10 @@ class IsFoodInBowl(Skill):
                 f"{est.pieces:.0f} pieces")
         if empty:
             msg = f"the bowl is empty: {seen} (under {P.empty_area_m2 * 1e4:.1f} cm^2)"
-        else:
+        elif self.want_food:
             msg = f"food left: {seen}"
+        else:       # asked after a failed bite: the meal stops short
+            msg = f"the bite failed with food left in the bowl: {seen}"
         res = (SkillResult.success(msg) if empty != self.want_food
                else SkillResult.failure(msg))
         res.info = {"food_left": est.to_log()}

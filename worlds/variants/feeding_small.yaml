@@ -2,6 +2,9 @@
 # 10 mm (0.65 g) instead of 72 of 15 mm.
 world: feeding_small
 backend: pybullet
+limits:                   # a whole meal (--set bites=N) takes 20-30 s of sim a bite
+  sim_s: 1500.0
+  wall_s: 5400.0
 physics:
   rate_hz: 240
   gravity: -9.81

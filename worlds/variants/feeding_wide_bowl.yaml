@@ -2,6 +2,9 @@
 # radius 8-10 cm (7.5 shipped), 5.5-6.5 cm deep, with 80 pieces.
 world: feeding_wide_bowl
 backend: pybullet
+limits:                   # a whole meal (--set bites=N) takes 20-30 s of sim a bite
+  sim_s: 1500.0
+  wall_s: 5400.0
 physics:
   rate_hz: 240
   gravity: -9.81
