@@ -85,3 +85,27 @@ def test_full_thin_and_empty_bowls(bowl_seen):
     assert empty.status is Status.FAILURE and "the bowl is empty" in empty.reason, empty.reason
     done = run_skill(IsBowlEmpty, ctx, bowl=bowl, held=held)
     assert done.status is Status.SUCCESS and "the bowl is empty" in done.reason
+
+
+def test_a_hidden_bowl_is_not_called_empty(bowl_seen):
+    """Something over the bowl (a board standing in for the arm): the empty bowl is hidden,
+    so isBowlEmpty fails and isFoodInBowl lets the scoop find out."""
+    backend, ctx, bowl, held = bowl_seen
+    _keep(backend, 0)
+    c = np.asarray(bowl.centre, float)
+    board = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.12, 0.12,
+                                                                               0.005],
+                                                        physicsClientId=backend.client),
+                              p.createVisualShape(p.GEOM_BOX, halfExtents=[0.12, 0.12, 0.005],
+                                                  physicsClientId=backend.client),
+                              [c[0], c[1], c[2] + 0.15], physicsClientId=backend.client)
+    try:
+        hidden = run_skill(IsBowlEmpty, ctx, bowl=bowl, held=held)
+        assert hidden.status is Status.FAILURE and "hidden" in hidden.reason, hidden.reason
+        go_on = run_skill(IsFoodInBowl, ctx, bowl=bowl, held=held)
+        assert go_on.status is Status.SUCCESS and "finds out" in go_on.reason, go_on.reason
+    finally:
+        p.removeBody(board, physicsClientId=backend.client)
+    clear = run_skill(IsBowlEmpty, ctx, bowl=bowl, held=held)
+    assert clear.status is Status.SUCCESS, clear.reason
+    assert clear.info["food_left"]["opening_seen"] > 0.8, clear.info

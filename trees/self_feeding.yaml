@@ -54,6 +54,8 @@ tree:
                     - sequence:
                         name: bite
                         children:
+                          - skill: lookAtBowl      # the view that sees most of the bowl
+                            in: {bowl: bowl}         # (the arm over it hides it from some)
                           - skill: isFoodInBowl    # a depth frame of the bowl: food left?
                             in: {bowl: bowl, held: held}
                           - retry:
@@ -90,6 +92,8 @@ tree:
                         name: the meal is over
                         children:
                           - condition: At(gripper, pose2)   # the bite failed before the spoon left the bowl
+                          - skill: lookAtBowl
+                            in: {bowl: bowl}
                           - skill: isBowlEmpty             # ... and the bowl is empty: done
                             in: {bowl: bowl, held: held}
           - action: release(spoon, gripper, pose2, pose6, traj5)

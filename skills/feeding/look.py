@@ -48,3 +48,44 @@ class LookAtScoop(Skill):
                                   "it was (" + "; ".join(why) + ")")
         res.info = {"view": None}
         return res
+
+
+class LookAtBowl(Skill):
+    """Point the camera from the named view that sees most of the bowl's opening (the arm over
+    the bowl hides it from some): the food-left check (isFoodInBowl, isBowlEmpty) then judges
+    what it can see."""
+
+    name = "lookAtBowl"
+    description = ("Point the camera from the named view (the current one first) that sees "
+                   "most of the bowl's inside.")
+    params = (Param("bowl", "BowlEstimate", "in", "the perceived bowl"),)
+
+    def start(self, inputs: dict[str, Any]) -> SkillResult:
+        import numpy as np
+
+        from skills.perception.food_left import FoodLeftParams, opening_seen
+
+        camera = self.ctx.camera
+        if camera is None:
+            return SkillResult.failure("the robot has no camera to point")
+        P = params_for(FoodLeftParams, self.ctx, "isFoodInBowl")
+        c = np.asarray(inputs["bowl"].centre, float)
+        R = float(inputs["bowl"].radius)
+        here = camera.current_view()
+        views = [("current", here)]
+        for n, v in camera.views().items():
+            if all(v != seen for _, seen in views):
+                views.append((n, v))
+        seen: dict[str, float] = {}
+        for name, view in views:
+            if name != "current":
+                camera.point_at(view)
+            seen[name] = opening_seen(camera.capture(), c, R)
+            if seen[name] >= P.min_seen and name == "current":
+                break                                  # the current view will do
+        best = max(seen, key=lambda k: seen[k])
+        camera.point_at(dict(views)[best])
+        res = SkillResult.success(f"the bowl is seen from view {best!r} "
+                                  f"({100 * seen[best]:.0f} % of its opening)")
+        res.info = {"view": best, "seen": {k: round(v, 2) for k, v in seen.items()}}
+        return res

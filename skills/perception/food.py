@@ -69,6 +69,9 @@ class FoodCheckParams:
     #   thirds of it hid 14 pieces (seed 204, 0.34 seen); empty scoops in clear view showed
     #   0.63-0.92 of it
     points_per_piece: float = 32.0  # a rough count of visible points per 15 mm piece
+    piece_m: float | None = None    # the food's size as the robot is told it (m); smaller
+    #   than 15 mm, the counting box starts at 0.6 of it over the floor (under the rim walls'
+    #   top) and food must reach 0.85 of it: 10 mm pieces never reach the rim-wall cut
     axial_search_m: float = 0.015   # the scoop is found in the data this far along the handle
     lateral_search_m: float = 0.006  # ... and this far across it
     min_edge_points: int = 20       # points on the front half / between the walls to locate it
@@ -188,10 +191,13 @@ def check_food(frame: Frame, T_scoop: np.ndarray,
     # be a few mm off along the normal), within floor_search_m of where the estimate puts it
     floor, floor_seen = floor_surface(local[foot], P)
     local[:, 2] -= floor(local[:, 0], local[:, 1])
-    inside = foot & (local[:, 2] > P.floor_clear_m) & (local[:, 2] < P.top_m)
+    clear_m, top_min_m = P.floor_clear_m, P.min_food_top_m
+    if P.piece_m is not None:
+        clear_m, top_min_m = min(clear_m, 0.6 * P.piece_m), min(top_min_m, 0.85 * P.piece_m)
+    inside = foot & (local[:, 2] > clear_m) & (local[:, 2] < P.top_m)
     n = int(inside.sum())
     height = float(np.percentile(local[inside, 2], 95)) * 1000 if n else 0.0
-    food = n >= P.min_points and height >= P.min_food_top_m * 1000
+    food = n >= P.min_points and height >= top_min_m * 1000
     if not food and seen < P.min_seen_empty * expect:
         return (f"the scoop is partly hidden from this view ({seen} of ~{expect:.0f} points of "
                 f"its inside seen, no food among them): too little to call it empty")

@@ -71,3 +71,7 @@ entities:
       depth_sigma_at_1m: 0.0015
       depth_quantum_at_1m: 0.001
       dropout_edge_px: 1
+skill_params:   # the food as the robot is told it (a caregiver sets the food type): 10 mm pieces
+  isFoodOnSpoon: {piece_m: 0.010}
+  isFoodInBowl: {piece_radius_m: 0.005, empty_area_m2: 1.5e-4}
+  isBowlEmpty: {piece_radius_m: 0.005, empty_area_m2: 1.5e-4}
