@@ -11,8 +11,10 @@ skills/sim/feeding.py); the skills never see it.
   carries food, nothing but the spoon's tip near the user, no food on the user;
 * a user stop while ``feedUser`` carries the food: the arm brakes to a standstill, the spoon
   stays level, nothing lands on the user, the run ends in a safe stop;
-* a bowl without food: every scoop comes up empty, the camera says so, the tree scoops again,
-  and the run ends in a safe, reported stop -- never feeding an empty spoon.
+* a bowl without food: every scoop comes up empty, the camera says so, the tree scoops again
+  -- never feeding an empty spoon -- and then sees the bowl empty: the meal is over, done, and
+  the spoon is put back (the arm over the bowl hid it at the first look, so it scooped to find
+  out).
 """
 
 from __future__ import annotations
@@ -263,9 +265,13 @@ def check_empty_spoon_retried(s: dict, out: Path) -> None:
     first_check_t = seq[scoop_ends[0] + 1]["t_sim"]
     assert seq[scoop_ends[1]]["t_sim"] > first_check_t     # the second scoop came after it
     assert sum(e["kind"] == "action" for e in seq) == len(scoops)
-    # a safe, reported stop: not success, not a defect, the reason names the empty spoon
-    assert not s["success"] and s["outcome"] == "safe_stop", describe_run(s)
-    assert "no food seen on the spoon" in s["reason"], s["reason"]
+    # the bowl is then seen empty: the meal is over, done, and the spoon put back
+    assert s["success"] and s["outcome"] == "success", describe_run(s)
+    ends = [e for e in ev if e["kind"] == "skill_call" and e["skill"] == "isBowlEmpty"
+            and e["status"] != "running"]
+    assert ends and ends[0]["status"] == "success", ends
+    assert "the bowl is empty" in ends[0]["reason"], ends[0]
+    assert [k for k, _ in acts][-2:] == ["release", "moveTo"], acts
     check_no_defect(s)
     m = s["measures"]
     assert m["food_on_user"] == 0 and m["delivered_total"] == 0

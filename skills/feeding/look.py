@@ -11,9 +11,22 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.perception.food import FoodCheckParams, check_food, scoop_frame
+from skills.perception.food_left import FoodLeftParams, opening_seen
+
+
+def views_in_turn(camera: Any) -> list[tuple[str, Any]]:
+    """The camera's current view, then each named view at another place (two names may
+    share one)."""
+    views = [("current", camera.current_view())]
+    for n, v in camera.views().items():
+        if all(v != seen for _, seen in views):
+            views.append((n, v))
+    return views
 
 
 class LookAtScoop(Skill):
@@ -29,10 +42,7 @@ class LookAtScoop(Skill):
         check = params_for(FoodCheckParams, self.ctx, "isFoodOnSpoon")
         T_scoop = scoop_frame(self.ctx, inputs["held"])
         here = camera.current_view()
-        views = [("current", here)]
-        for n, v in camera.views().items():     # each place once (two names may share one)
-            if all(v != seen for _, seen in views):
-                views.append((n, v))
+        views = views_in_turn(camera)
         why: list[str] = []
         for name, view in views:
             if name != "current":
@@ -61,21 +71,13 @@ class LookAtBowl(Skill):
     params = (Param("bowl", "BowlEstimate", "in", "the perceived bowl"),)
 
     def start(self, inputs: dict[str, Any]) -> SkillResult:
-        import numpy as np
-
-        from skills.perception.food_left import FoodLeftParams, opening_seen
-
         camera = self.ctx.camera
         if camera is None:
             return SkillResult.failure("the robot has no camera to point")
         P = params_for(FoodLeftParams, self.ctx, "isFoodInBowl")
         c = np.asarray(inputs["bowl"].centre, float)
         R = float(inputs["bowl"].radius)
-        here = camera.current_view()
-        views = [("current", here)]
-        for n, v in camera.views().items():
-            if all(v != seen for _, seen in views):
-                views.append((n, v))
+        views = views_in_turn(camera)
         seen: dict[str, float] = {}
         for name, view in views:
             if name != "current":
