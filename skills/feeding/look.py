@@ -41,8 +41,8 @@ class LookAtScoop(Skill):
             return SkillResult.failure("the robot has no camera to point")
         check = params_for(FoodCheckParams, self.ctx, "isFoodOnSpoon")
         T_scoop = scoop_frame(self.ctx, inputs["held"])
-        here = camera.current_view()
         views = views_in_turn(camera)
+        here = views[0][1]
         why: list[str] = []
         for name, view in views:
             if name != "current":

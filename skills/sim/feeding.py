@@ -164,9 +164,9 @@ class BiteScorer:
                                 "delivered": 0, "spilled": 0, "scoops": 0, "scoop_log": [],
                                 "max_tilt_deg": 0.0, "min_head_clearance_m": None,
                                 "actions": {}, "t_start": round(t, 3), "_fed": False}
-                self.in_play = self._in_play()
-                self.current["in_bowl"] = int(self.scene.in_bowl(
-                    self.scene.food_positions()).sum())    # pieces when the bite began
+                pts = self.scene.food_positions()
+                self.in_play = self._in_play(pts)
+                self.current["in_bowl"] = int(self.scene.in_bowl(pts).sum())  # at its start
             self.phase = name
             if self.current is not None and name == "feedUser":
                 self.current["_fed"] = True
@@ -226,9 +226,9 @@ class BiteScorer:
         self.bites.append(self.current)
         self.current = None
 
-    def _in_play(self) -> set[int]:
-        """Pieces in the bowl or on the spoon, not eaten."""
-        pts = self.scene.food_positions()
+    def _in_play(self, pts: np.ndarray | None = None) -> set[int]:
+        """Pieces in the bowl or on the spoon, not eaten (``pts``: the food's positions now)."""
+        pts = self.scene.food_positions() if pts is None else pts
         keep = self.scene.on_spoon(pts) | self.scene.in_bowl(pts)
         return {b for b, k in zip(self.scene.food, keep, strict=True)
                 if k and b not in self.scene.eaten}
