@@ -21,7 +21,9 @@ while held (``<obj>_max_lift_m``) and stands upright back within 3 cm of where i
 grasped share of its true height (``<obj>_start_m``, ``<obj>_size_m``): the contact
 affordanceGrasp transferred (which decides the grasp) in mm, and the image-transferred contact
 of retrieveAffordance (``image_contact_mm``, logged only), the lift's direction against
-straight up.  Bowl picks are listed as not run.
+straight up.  A bowl (pick_bowl: trees/pick_bowl.yaml against trees/affordance/pick_bowl.yaml)
+is pinched by its rim: affordanceRimGrasp's pinch point against the true rim at the pinch's
+azimuth and depth.
 
     python benchmarks/affordance.py --seeds 0-19 --workers 2 [--tasks open_drawer,...]
         [--methods pipeline,generic] [--memory DIR] [--results FILE]
@@ -64,8 +66,11 @@ TASKS = {
     "pick_bottle": {"world": "worlds/shelf.yaml", "pick": "bottle",
                     "generic": "trees/pick_bottle.yaml",
                     "memory": "trees/affordance/pick_bottle.yaml", "close": False},
+    "pick_bowl": {"world": "worlds/shelf_bowl.yaml", "pick": "bowl",
+                  "generic": "trees/pick_bowl.yaml",
+                  "memory": "trees/affordance/pick_bowl.yaml", "close": False},
 }
-NOT_RUN = {"pick_bowl": "not run: no world has a bowl to pick and no tree picks one"}
+NOT_RUN: dict[str, str] = {}       # tasks listed but not run, with why
 LIFTED_M, BACK_M, UPRIGHT_DEG = 0.05, 0.03, 10.0   # a pick: lifted, put back, upright
 METHODS = {"pipeline": ("memory", ()), "generic": ("generic", ()),
            "random": ("memory", ("--tune", "retrieveAffordance.mode=random")),
@@ -133,6 +138,9 @@ def pick_errors(m: dict, name: str, aff: dict | None, grasp: dict | None) -> dic
     if grasp is None or start is None or size is None:
         return {}
     truth = np.asarray(start, float) + np.array([0.0, 0.0, float(grasp["share"]) * size[1]])
+    if "azimuth_world_deg" in grasp:         # a rim pinch: on the true rim at its azimuth
+        az = np.radians(float(grasp["azimuth_world_deg"]))
+        truth = truth + float(size[0]) * np.array([np.cos(az), np.sin(az), 0.0])
     out = {"contact_mm": round(1e3 * float(np.linalg.norm(
         np.asarray(grasp["contact_world"], float) - truth)), 1),
         "share": grasp["share"]}
@@ -168,7 +176,8 @@ def score(task: str, summary: dict, events: Path) -> dict:
         out["retrieval_ms"] = sum(float(scores.get(k, 0.0)) for k in
                                   ("segment_ms", "retrieve_ms", "transfer_ms"))
     if spec.get("pick"):
-        return {**out, **pick_errors(m, spec["pick"], aff, infos.get("affordanceGrasp"))}
+        return {**out, **pick_errors(m, spec["pick"], aff, infos.get("affordanceGrasp")
+                                          or infos.get("affordanceRimGrasp"))}
     truth = (m.get("handles_start") or {}).get(spec["handle"])
     if aff is not None and truth is not None:
         c = np.asarray(aff["contact_world"], float)

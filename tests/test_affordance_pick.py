@@ -129,7 +129,8 @@ def test_a_pick_record_holds_the_contact_height_and_the_lift_in_the_object_frame
     T_cam = look_at_pose(camera, base)
     img = ObjectImage(rgb=np.zeros((H, W, 3), np.uint8), mask=np.ones((H, W), bool), K=K,
                       T_world_cam=T_cam)
-    demo = pick_demonstration("pick up the mug", "mug", "pick_mug-t", img, path, ev, {})
+    demo = pick_demonstration("pick up the mug", "mug", "pick_mug-t", img, path, ev, {},
+                              np.zeros(3))
     np.testing.assert_allclose(demo.contact_obj, [0.0, 0.0, 0.06], atol=1e-9)
     assert demo.motion["joint"] == "free"
     assert demo.motion["amount"] == pytest.approx(0.12)

@@ -8,8 +8,9 @@ configuration through the robot model's forward kinematics; the post-contact pat
 lift, the straight line isPickPossible planned, from there to the TCP at the lift's last
 configuration.  The object's frame: origin its base centre, z up, x horizontal toward the
 camera.  The record's motion is ``{"joint": "free", "amount": lift height m}`` with the
-object's perceived ``height_m`` and ``radius_m`` and the contact's ``grasp_share`` (its height
-on the object over the object's height) -- what skills/affordance/pick.py transfers.
+object's perceived ``height_m`` and ``radius_m``, the contact's ``grasp_share`` (its height
+on the object over the object's height) and the grasp's kind (``side``, or ``rim`` with the
+pinch's azimuth and depth below the rim: a bowl) -- what skills/affordance/pick.py transfers.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from skills.perception.frame import RGBDFrame, depth_to_points
 PATH_POINTS = 8            # points on the recorded lift (the contact first)
 MASK_MARGIN_M = 0.006      # a cylinder's mask: points this far outside its radius count
 MASK_ABOVE_M = 0.004       # and this far above its support (not the support's own points)
+RIM_SHARE = 0.5            # a contact this share of the radius off the axis, or more: a rim
+#                            pinch (a side grasp's TCP sits on the axis)
 
 
 @dataclass
@@ -80,6 +83,28 @@ def cylinder_frame(base: np.ndarray, camera: np.ndarray) -> np.ndarray:
     return T
 
 
+def azimuth_from_robot(direction: np.ndarray, base: np.ndarray, robot: np.ndarray) -> float:
+    """The horizontal angle (rad, counter-clockwise seen from above) from the direction
+    ``base`` -> ``robot`` to ``direction`` (world; only x, y count)."""
+    r = np.asarray(robot, float) - np.asarray(base, float)
+    d = np.asarray(direction, float)
+    return float(np.arctan2(r[0] * d[1] - r[1] * d[0], r[0] * d[0] + r[1] * d[1]))
+
+
+def grasp_kind(contact_world: np.ndarray, ev: PickEvidence, robot: np.ndarray
+               ) -> dict[str, Any]:
+    """How the hand held the object, from the contact (world m): ``side`` when the TCP closed
+    near the axis (a side grasp), else ``rim`` -- a pinch of an open container's wall --
+    with where round the rim (``azimuth_deg``, from the side facing the robot's base
+    ``robot`` (3,) world m, counter-clockwise) and how far below its top (``below_top_m``)."""
+    c = np.asarray(contact_world, float) - np.asarray(ev.base, float)
+    if float(np.hypot(c[0], c[1])) < RIM_SHARE * ev.radius:
+        return {"grasp": "side"}
+    az = azimuth_from_robot(c, ev.base, robot)
+    return {"grasp": "rim", "azimuth_deg": round(float(np.degrees(az)), 2),
+            "below_top_m": round(float(ev.height - c[2]), 4)}
+
+
 def lift_path(model: Any, ev: PickEvidence, n: int = PATH_POINTS) -> np.ndarray:
     """(n, 3) world m: the TCP from where the gripper closed to the lift's end (a line)."""
     a = np.asarray(model.fk(ev.q_close), float)[:3, 3]
@@ -107,9 +132,10 @@ def cylinder_mask(frame: RGBDFrame, base: np.ndarray, radius: float, height: flo
 
 def pick_demonstration(task_text: str, category: str, demo_id: str, img: ObjectImage,
                        path_world: np.ndarray, ev: PickEvidence,
-                       provenance: dict[str, Any]) -> Demonstration:
+                       provenance: dict[str, Any], robot: np.ndarray) -> Demonstration:
     """The record of one successful pick from the first frame's crop of the object (holding
-    the lift's path, with the object's mask), the object and the lift."""
+    the lift's path, with the object's mask), the object, the lift and where the robot's
+    base stood (``robot`` (3,) world m: a rim pinch's azimuth is measured from it)."""
     base = np.asarray(ev.base, float)
     traj_px = project(img, path_world)
     assert img.T_world_cam is not None, "a recorded crop has its camera pose"
@@ -118,7 +144,8 @@ def pick_demonstration(task_text: str, category: str, demo_id: str, img: ObjectI
     traj_obj = path_world @ T_obj_world[:3, :3].T + T_obj_world[:3, 3]
     motion = {"joint": "free", "amount": round(float(traj_obj[-1, 2] - traj_obj[0, 2]), 4),
               "height_m": round(ev.height, 4), "radius_m": round(ev.radius, 4),
-              "grasp_share": round(float(traj_obj[0, 2]) / ev.height, 4)}
+              "grasp_share": round(float(traj_obj[0, 2]) / ev.height, 4),
+              **grasp_kind(path_world[0], ev, robot)}
     return Demonstration(id=demo_id, task=task_text, category=category, source="robot",
                          image=img, contact_px=traj_px[0], trajectory_px=traj_px,
                          direction_px=direction_of(traj_px), T_world_obj=T_world_obj,

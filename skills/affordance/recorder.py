@@ -262,7 +262,8 @@ def picked_demonstration(task_text: str, category: str, demo_id: str, first: _Fi
     path_world = lift_path(first.model, ev)
     mask = cylinder_mask(first.frame, ev.base, ev.radius, ev.height)
     img = _crop_with_path(first.frame, mask, path_world)
-    return pick_demonstration(task_text, category, demo_id, img, path_world, ev, provenance)
+    return pick_demonstration(task_text, category, demo_id, img, path_world, ev, provenance,
+                              np.asarray(first.T_world_base, float)[:3, 3])
 
 
 def _repo_relative(p: Path) -> str:

@@ -79,13 +79,19 @@ def pick_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
     return out
 
 
-def rim_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams
+def rim_candidates(obj: CylinderEstimate, base: np.ndarray, p: PickParams,
+                   height: float | None = None, azimuth: float | None = None
                    ) -> list[tuple[np.ndarray, np.ndarray]]:
     """(grasp pose 4x4, approach) pinches of an open container's rim from above, where the
-    rim faces the robot first; the fingers close across the wall (along the radius)."""
-    to_robot = (base - obj.base) * np.array([1.0, 1.0, 0.0])
-    d0 = unit(to_robot)
-    z = obj.base[2] + obj.height - p.rim_depth_m
+    rim faces the robot first -- or, given ``azimuth`` (rad, world: the direction from the
+    axis to the pinch, e.g. a demonstration's), there first; the fingers close across the
+    wall (along the radius).  ``height``: the pads' share of the object's height (default
+    ``p.rim_depth_m`` below its top)."""
+    if azimuth is None:
+        d0 = unit((base - obj.base) * np.array([1.0, 1.0, 0.0]))
+    else:
+        d0 = np.array([np.cos(azimuth), np.sin(azimuth), 0.0])
+    z = obj.base[2] + (obj.height - p.rim_depth_m if height is None else height * obj.height)
     out = []
     for turn in p.rim_turns_deg:
         d = rotation_about(UP, np.radians(turn)) @ d0            # from the axis to the rim
@@ -157,6 +163,16 @@ class IsPickPossible(Skill):
               Param("start", "Any", "in", "where the arm starts"))
     tuning: ClassVar[type] = PickParams
 
+    def candidates(self, obj: CylinderEstimate | BoxEstimate, base: np.ndarray, p: PickParams,
+                   inputs: dict[str, Any], rim: bool) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The (grasp pose, approach) candidates; ``inputs``' ``height`` (the grasp's share of
+        the object's height) when a subclass takes one."""
+        if isinstance(obj, BoxEstimate):
+            return box_candidates(obj, base, p, inputs.get("height"))
+        if rim:
+            return rim_candidates(obj, base, p, inputs.get("height"))
+        return pick_candidates(obj, base, p, inputs.get("height"))
+
     def start(self, inputs: dict[str, Any]) -> SkillResult:
         p = params_for(PickParams, self.ctx, self.name)
         obj: CylinderEstimate | BoxEstimate = inputs["obj"]
@@ -172,13 +188,7 @@ class IsPickPossible(Skill):
                 f"{self.ctx.gripper.max_width * 100:.1f} cm (needs {p.finger_margin_m * 1000:.0f}"
                 f" mm to spare)")
         base = np.asarray(self.ctx.model.T_world_base[:3, 3], float)
-        # ``height``: the grasp's share of the object's height when a subclass takes one
-        if isinstance(obj, BoxEstimate):
-            candidates = box_candidates(obj, base, p, inputs.get("height"))
-        elif rim:
-            candidates = rim_candidates(obj, base, p)
-        else:
-            candidates = pick_candidates(obj, base, p, inputs.get("height"))
+        candidates = self.candidates(obj, base, p, inputs, rim)
         if rim:
             width = p.rim_wall_m
         # the straightest grasps first: when even they are well beyond reach, so is the rest
