@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.034, -0.0525, 0.1724]
 motion: {joint: free, amount: 0.1193, height_m: 0.0646, radius_m: 0.0624, grasp_share: 0.8216, grasp: rim,
   azimuth_deg: 59.46, below_top_m: 0.0115}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1000, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1000, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0033, 0.0559, 0.1641]
 motion: {joint: free, amount: 0.1198, height_m: 0.056, radius_m: 0.056, grasp_share: 0.791, grasp: rim,
   azimuth_deg: -90.05, below_top_m: 0.0117}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1001, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1001, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0324, 0.0586, 0.1675]
 motion: {joint: free, amount: 0.1202, height_m: 0.0592, radius_m: 0.067, grasp_share: 0.7981, grasp: rim,
   azimuth_deg: -59.95, below_top_m: 0.012}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1002, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1002, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0273, 0.0635, 0.1709]
 motion: {joint: free, amount: 0.1196, height_m: 0.0631, radius_m: 0.069, grasp_share: 0.8137, grasp: rim,
   azimuth_deg: -59.95, below_top_m: 0.0118}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1003, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1003, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

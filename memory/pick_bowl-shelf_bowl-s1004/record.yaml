@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0326, -0.0481, 0.1733]
 motion: {joint: free, amount: 0.1191, height_m: 0.0656, radius_m: 0.0579, grasp_share: 0.8252, grasp: rim,
   azimuth_deg: 59.26, below_top_m: 0.0115}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1004, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1004, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

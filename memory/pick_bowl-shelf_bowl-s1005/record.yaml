@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0294, 0.0577, 0.165]
 motion: {joint: free, amount: 0.1196, height_m: 0.0572, radius_m: 0.065, grasp_share: 0.7937, grasp: rim,
   azimuth_deg: -60.29, below_top_m: 0.0118}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1005, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1005, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0283, -0.058, 0.1669]
 motion: {joint: free, amount: 0.1196, height_m: 0.0591, radius_m: 0.0644, grasp_share: 0.8002, grasp: rim,
   azimuth_deg: 59.27, below_top_m: 0.0118}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1006, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1006, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}

@@ -43,5 +43,5 @@ trajectory_obj:
 - [-0.0292, -0.0517, 0.1609]
 motion: {joint: free, amount: 0.1203, height_m: 0.0527, radius_m: 0.0593, grasp_share: 0.7711, grasp: rim,
   azimuth_deg: 59.82, below_top_m: 0.0121}
-provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1007, commit: 063d4d5, outcome: success,
+provenance: {world: worlds/shelf_bowl.yaml, tree: trees/pick_bowl.yaml, seed: 1007, commit: 29395fc, outcome: success,
   mask: the perceived cylinder}
