@@ -56,6 +56,13 @@ def demo_share(demo: Demonstration) -> float:
     return float(np.asarray(demo.contact_obj, float)[2]) / float(m["height_m"])
 
 
+def demo_of(ctx: Any, aff: Affordance) -> Demonstration:
+    """The demonstration ``aff`` was transferred from, read from the memory retrieveAffordance
+    used (its tuning's ``memory``); KeyError when that memory does not hold it."""
+    folder = memory_folder(params_for(AffordanceParams, ctx, "retrieveAffordance"))
+    return loaded_memory(str(folder))[0].get(aff.demo_id)
+
+
 def transfer_share(share: float, obj: CylinderEstimate, p: AffordanceGraspParams
                    ) -> tuple[float, np.ndarray]:
     """(the share clipped to the tuning's bounds, the grasp point on ``obj``'s axis (3,)
@@ -79,9 +86,8 @@ class AffordanceGrasp(Skill):
         p = params_for(AffordanceGraspParams, self.ctx, self.name)
         aff: Affordance = inputs["affordance"]
         obj: CylinderEstimate = inputs["obj"]
-        folder = memory_folder(params_for(AffordanceParams, self.ctx, "retrieveAffordance"))
         try:
-            demo = loaded_memory(str(folder))[0].get(aff.demo_id)
+            demo = demo_of(self.ctx, aff)
             share_demo = demo_share(demo)
         except (KeyError, ValueError) as exc:
             return SkillResult.failure(f"no grasp height from {aff.demo_id}: {exc}")
@@ -141,9 +147,8 @@ class AffordanceRimGrasp(Skill):
         p = params_for(AffordanceGraspParams, self.ctx, self.name)
         aff: Affordance = inputs["affordance"]
         obj: CylinderEstimate = inputs["obj"]
-        folder = memory_folder(params_for(AffordanceParams, self.ctx, "retrieveAffordance"))
         try:
-            demo = loaded_memory(str(folder))[0].get(aff.demo_id)
+            demo = demo_of(self.ctx, aff)
             az_deg, below = demo_rim(demo)
         except (KeyError, ValueError) as exc:
             return SkillResult.failure(f"no rim pinch from {aff.demo_id}: {exc}")
