@@ -26,7 +26,6 @@ from adl_exec.skill import Param, Skill, SkillResult
 from adl_exec.skillparams import params_for
 from skills.affordance.affordance import Affordance
 from skills.affordance.demo import Demonstration
-from skills.affordance.pick_record import azimuth_from_robot
 from skills.affordance.skills import AffordanceParams, loaded_memory, memory_folder
 from skills.perception.free_object_types import CylinderEstimate
 
@@ -121,8 +120,8 @@ def transfer_rim(azimuth_deg: float, below_top_m: float, obj: CylinderEstimate,
     from the axis to the rim --, the pinch point (3,) world m) on ``obj`` for a pinch
     ``azimuth_deg`` round from the side facing ``robot`` (3,) world m, ``below_top_m`` deep."""
     base = np.asarray(obj.base, float)
-    facing = azimuth_from_robot(np.array([1.0, 0.0, 0.0]), base, robot)  # x's angle from it
-    az = float(np.radians(azimuth_deg)) - facing                         # world, from x
+    to_robot = np.asarray(robot, float) - base
+    az = float(np.arctan2(to_robot[1], to_robot[0]) + np.radians(azimuth_deg))  # world, from x
     below = float(np.clip(below_top_m, p.min_below_top_m, p.max_below_share * obj.height))
     share = (obj.height - below) / obj.height
     d = np.array([np.cos(az), np.sin(az), 0.0])
